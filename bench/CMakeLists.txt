@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+twincal_add_benchmark(kinematics_bench SOURCES kinematics_bench.cc LIBS twincal::kinematics)

@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: MIT
+twincal_add_library(kinematics
+  SOURCES
+    src/error.cc
+    src/pose.cc
+    src/robot_model.cc
+    src/urdf_io.cc
+    src/dh_yaml.cc
+    src/mesh_uri.cc
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS urdfdom::urdfdom_model PkgConfig::TINYXML yaml-cpp::yaml-cpp)
