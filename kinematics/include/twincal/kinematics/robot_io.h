@@ -22,7 +22,8 @@
 //       effort: 10.0           # optional, N m or N
 //       link: link1            # optional name of the body moved, default "<name>_link"
 //       mass: 1.2              # optional, kg (body of this joint)
-//       com: [0, 0, 0]         # optional, m, in the body (DH frame i) axes
+//       com: [0, 0, 0]         # optional, m, in the body frame (the joint frame: DH frame
+//                              # i-1 rotated by theta_i, as the URDF link frame)
 //       inertia: [ixx, iyy, izz, ixy, ixz, iyz]   # optional, kg m^2 about the COM
 //       radius: 0.04           # optional, m: a cylinder collider along the link offsets
 #pragma once

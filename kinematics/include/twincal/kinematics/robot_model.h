@@ -94,6 +94,7 @@ struct DhTable {
   std::vector<DhRow> rows;
   Eigen::Isometry3d X_base_frame0 = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_framen_tool = Eigen::Isometry3d::Identity();
+  std::string tool_link = "tool";
 };
 
 /// A URDF link folded into a body: its pose in the body frame is fixed.

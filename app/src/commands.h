@@ -1,0 +1,19 @@
+// SPDX-License-Identifier: MIT
+// The twincal subcommands. Each Register* adds its subcommand to the app and returns the
+// function that runs it; exit codes: 0 done, 1 failure at run time, 2 bad input.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace twincal::app {
+
+constexpr int kExitOk = 0;
+constexpr int kExitRuntimeFailure = 1;
+constexpr int kExitBadInput = 2;
+
+using CommandRunner = std::function<int()>;
+
+CommandRunner RegisterFk(CLI::App* app);
+
+}  // namespace twincal::app

@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: MIT
+// Parsing joint configurations from the command line or standard input.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "twincal/kinematics/robot_model.h"
+
+namespace twincal::app {
+
+/// Splits "a:b:c" into folders (empty items dropped).
+std::vector<std::string> SplitPath(const std::string& colon_separated);
+
+/// Parses "q1 q2 ..." (spaces or commas) into exactly model.num_joints() finite values
+/// inside the joint limits. Throws kinematics::ModelError naming `source` (and the line,
+/// when > 0) otherwise.
+Eigen::VectorXd ParseConfiguration(const std::string& text, const kinematics::RobotModel& model,
+                                   const std::string& source, int line);
+
+/// Calls `fn` with each configuration: the one in `arg`, or, when `arg` is "-", one per
+/// non-empty line of standard input (lines starting with # skipped). Output already made for
+/// earlier lines stands when a later line is bad. Returns the exit code.
+int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& model,
+                         const std::string& flag,
+                         const std::function<void(const Eigen::VectorXd&)>& fn);
+
+}  // namespace twincal::app

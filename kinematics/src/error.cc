@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/kinematics/error.h"
+
+#include <utility>
+
+namespace twincal::kinematics {
+namespace {
+
+std::string Format(const std::string& source, int line, const std::string& element,
+                   const std::string& message) {
+  std::string out;
+  if (!source.empty()) {
+    out += source;
+    if (line > 0) out += ":" + std::to_string(line);
+    out += ": ";
+  }
+  if (!element.empty()) out += element + ": ";
+  out += message;
+  return out;
+}
+
+}  // namespace
+
+ModelError::ModelError(std::string source, int line, std::string element, std::string message)
+    : std::runtime_error(Format(source, line, element, message)),
+      source_(std::move(source)),
+      line_(line),
+      element_(std::move(element)),
+      message_(std::move(message)) {}
+
+}  // namespace twincal::kinematics

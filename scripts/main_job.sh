@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The main job: set up, build, and run twincal on a shipped arm.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+build=build
+generator=()
+if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
+cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
+cmake --build "$build" -j "$(nproc)" --target twincal
+echo "twincal fk: nominal tool pose of the 7-DOF Barrett WAM (urdf/wam7.urdf)"
+"$build/app/twincal" fk --robot urdf/wam7.urdf --q "0.1 0.5 -0.2 1.2 0.3 -0.4 0.5"
