@@ -1,2 +1,3 @@
 # SPDX-License-Identifier: MIT
 add_subdirectory(kinematics)
+add_subdirectory(calib)

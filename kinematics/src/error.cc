@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/kinematics/error.h"
 
+#include <sstream>
 #include <utility>
 
 namespace twincal::kinematics {
@@ -8,15 +9,15 @@ namespace {
 
 std::string Format(const std::string& source, int line, const std::string& element,
                    const std::string& message) {
-  std::string out;
+  std::ostringstream out;
   if (!source.empty()) {
-    out += source;
-    if (line > 0) out += ":" + std::to_string(line);
-    out += ": ";
+    out << source;
+    if (line > 0) out << ':' << line;
+    out << ": ";
   }
-  if (!element.empty()) out += element + ": ";
-  out += message;
-  return out;
+  if (!element.empty()) out << element << ": ";
+  out << message;
+  return out.str();
 }
 
 }  // namespace

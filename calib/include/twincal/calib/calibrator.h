@@ -1,0 +1,109 @@
+// SPDX-License-Identifier: MIT
+// The calibration loop (the paper's Algorithm 1 and its baselines) with hold-out metrics.
+//
+// for t = 1..budget:  strategy picks q_t from the safe pool -> source.Measure(q_t)
+//                     -> on_measurement callback (the app journals it) -> model update
+//                     -> metrics on the hold-out test set (scored against its truth)
+#pragma once
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "twincal/calib/candidate_pool.h"
+#include "twincal/calib/measurement_source.h"
+#include "twincal/calib/residual_model.h"
+#include "twincal/calib/strategy.h"
+#include "twincal/kinematics/robot_model.h"
+
+namespace twincal::calib {
+
+enum class ModelKind { kNonparametric, kHybrid, kParametric };
+const char* ToString(ModelKind kind);
+
+/// Hold-out test set: configurations and their noise-free poses in the measurement frame.
+struct TestSet {
+  std::vector<Eigen::VectorXd> q;
+  std::vector<Eigen::Isometry3d> X_meas_tool_true;
+};
+
+/// Errors of a model on the test set. Position in m, orientation in rad.
+struct Metrics {
+  int num_measurements = 0;
+  double position_rms = 0, position_median = 0, position_max = 0;
+  double rotation_rms = 0, rotation_median = 0, rotation_max = 0;
+  /// The paper's ||F~ - F||: mean over the test set of the norm of the 7-vector difference
+  /// [p (m); quaternion w x y z] between the truth and the prediction.
+  double paper_norm = 0;
+  double seconds = 0;  ///< wall time since the run started
+};
+
+/// Per-test-point errors of the final model (position error vector in m and its norm).
+struct TestErrors {
+  std::vector<Eigen::Vector3d> position_error;  ///< truth - prediction, measurement frame
+  std::vector<double> rotation_error;           ///< rad
+};
+
+struct CalibratorOptions {
+  ModelKind model = ModelKind::kNonparametric;
+  ResidualModelOptions residual;
+  CandidatePoolOptions pool;
+  int budget = 30;               ///< measurements
+  int batch_size = 1;            ///< poses chosen per round (batch-ucb)
+  int refit_every = 5;           ///< hyperparameter refit period (measurements); 0: never
+  int refit_until = 200;         ///< no periodic refits past this many measurements
+  int parametric_every = 10;     ///< hybrid/parametric refresh period (measurements)
+  double stop_position_rms = 0;  ///< stop when the hold-out position RMS (m) is below; 0: off
+  int metrics_every = 1;         ///< hold-out scoring period (the last one always scored)
+};
+
+struct RunResult {
+  std::vector<Metrics> curve;  ///< one entry per scored iteration
+  std::vector<Measurement> measurements;
+  Metrics initial;  ///< the uncalibrated (nominal) model on the test set
+  TestErrors final_errors;
+  std::string stop_reason;
+  int pool_size = 0, pool_rejected_unsafe = 0;
+};
+
+/// Called after each measurement, before the model uses it (journal it durably there).
+using MeasurementCallback = std::function<void(int index, const Measurement&)>;
+/// Called after each scored iteration (progress display).
+using ProgressCallback = std::function<void(const Metrics&)>;
+
+class Calibrator {
+ public:
+  Calibrator(kinematics::RobotModel nominal, CalibratorOptions options);
+
+  /// Runs the loop. `replay` holds measurements already recorded (a resumed run): they are
+  /// taken in order instead of measuring, as long as their q equals the strategy's choice.
+  RunResult Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
+                const MeasurementCallback& on_measurement = {},
+                const ProgressCallback& on_progress = {},
+                const std::vector<Measurement>& replay = {});
+
+  /// Fits a model to given measurements in one go (offline calibration).
+  void FitOffline(const std::vector<Measurement>& measurements);
+
+  /// The corrected FK of the current model.
+  CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  Metrics Score(const TestSet& test_set, TestErrors* errors = nullptr) const;
+
+  const kinematics::RobotModel& nominal() const { return nominal_; }
+  /// The parametric part (nominal for a nonparametric model).
+  const kinematics::RobotModel& parametric() const { return parametric_; }
+  const ResidualModel* residual() const { return residual_ ? &*residual_ : nullptr; }
+  const CalibratorOptions& options() const { return options_; }
+
+ private:
+  void RefreshParametric(const std::vector<Measurement>& measurements);
+
+  kinematics::RobotModel nominal_;
+  kinematics::RobotModel parametric_;
+  CalibratorOptions options_;
+  std::optional<ResidualModel> residual_;
+};
+
+}  // namespace twincal::calib

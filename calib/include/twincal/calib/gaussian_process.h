@@ -1,0 +1,109 @@
+// SPDX-License-Identifier: MIT
+// Exact Gaussian-process regression with a Cholesky factor that grows one row per observation.
+//
+// With training inputs X (d x N, one joint configuration q per column, rad), targets Y (N x P,
+// P outputs sharing this kernel, in output units) and A = K(X, X) + (sn^2 + jitter) I = L L^T,
+// the posterior at test inputs X* (the paper's eqs. deGP1 and deGP2) is
+//
+//   mean     = K(X*, X) A^-1 Y            = V^T beta,     V = L^-1 K(X, X*),  beta = L^-1 Y
+//   variance = k(x*, x*) - K(X*, X) A^-1 K(X, X*) = sf^2 - colwise |V|^2
+//
+// (variance of the latent function f; add noise_variance() for a new noisy observation).
+// Adding an observation (x, y) appends one row to L: l = L^-1 k(X, x),
+// l_nn = sqrt(k(x, x) + sn^2 + jitter - l^T l), and one row to beta: (y - l^T beta) / l_nn,
+// in O(N^2 + N P) instead of the O(N^3) batch factorisation.
+//
+// Jitter: when the factorisation fails or a pivot is negligible (duplicate inputs with little
+// noise), a diagonal jitter is added and escalated geometrically; what was needed is reported
+// in FactorReport, and a factorisation that still fails leaves ok = false, never a NaN.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "twincal/calib/kernel.h"
+
+namespace twincal::calib {
+
+/// Jitter policy of the Cholesky factorisation (relative values scale with sf^2 + sn^2).
+struct GpOptions {
+  double jitter_initial = 1e-10;   ///< first jitter tried, relative
+  double jitter_max = 1e-4;        ///< last jitter tried, relative
+  double jitter_factor = 10.0;     ///< growth between attempts
+  double min_pivot_ratio = 1e-12;  ///< a pivot L_ii^2 below this (relative) counts as singular
+};
+
+/// Outcome of a factorisation (Fit, SetKernel) or of adding one observation.
+struct FactorReport {
+  bool ok = true;             ///< the factor is valid and finite
+  double jitter = 0.0;        ///< absolute jitter on the diagonal now in force (output units^2)
+  int attempts = 0;           ///< factorisations tried (0 for a plain incremental add)
+  bool refactorized = false;  ///< Add had to refactorise the whole matrix (jitter changed)
+  std::string message;        ///< empty when ok and no jitter was needed
+};
+
+/// Posterior at M test inputs: mean M x P (output units), variance M (output units^2, latent).
+struct GpPrediction {
+  Eigen::MatrixXd mean;
+  Eigen::VectorXd variance;
+};
+
+/// One kernel, P outputs sharing it (P = 1 for a plain GP), one factorisation.
+class GaussianProcess {
+ public:
+  /// \param[in] num_outputs P >= 1. Throws std::invalid_argument.
+  GaussianProcess(const Kernel& kernel, int num_outputs = 1, GpOptions options = {});
+
+  /// Replaces the data and factorises. X is d x N (d = kernel().input_dim()), Y is N x P.
+  FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                   const Eigen::Ref<const Eigen::MatrixXd>& Y);
+  /// Appends one observation: x of size d (rad), y of size P. O(N^2).
+  FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
+                   const Eigen::Ref<const Eigen::VectorXd>& y);
+  /// New hyperparameters (same type, dimension and ARD flag): refactorises the data.
+  FactorReport SetKernel(const Kernel& kernel);
+
+  /// Posterior at Xs (d x M). Throws std::logic_error if the last factorisation failed.
+  GpPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const;
+  /// -log p(Y | X, theta) summed over the P outputs (eq. MLL), with the jitter in force.
+  double NegLogMarginalLikelihood() const;
+
+  int size() const { return static_cast<int>(n_); }
+  int input_dim() const { return kernel_.input_dim(); }
+  int num_outputs() const { return static_cast<int>(Y_.cols()); }
+  const Kernel& kernel() const { return kernel_; }
+  const GpOptions& options() const { return options_; }
+  bool ok() const { return ok_; }
+  double jitter() const { return jitter_; }
+  /// sn^2 + jitter: what is added to the diagonal of K(X, X).
+  double diagonal_offset() const { return kernel_.noise_variance() + jitter_; }
+  /// Incremented by every full factorisation (Fit, SetKernel, jitter refactorisation), so that
+  /// caches built on L (PoolPosterior) know when to rebuild rather than extend.
+  std::uint64_t factor_version() const { return factor_version_; }
+
+  /// Training inputs d x N, targets N x P, lower factor N x N, beta = L^-1 Y (N x P).
+  Eigen::Ref<const Eigen::MatrixXd> inputs() const { return X_.leftCols(n_); }
+  Eigen::Ref<const Eigen::MatrixXd> targets() const { return Y_.topRows(n_); }
+  Eigen::Ref<const Eigen::MatrixXd> cholesky() const { return L_.topLeftCorner(n_, n_); }
+  Eigen::Ref<const Eigen::MatrixXd> beta() const { return beta_.topRows(n_); }
+  /// A^-1 Y (N x P), O(N^2 P).
+  Eigen::MatrixXd Alpha() const;
+
+ private:
+  void Reserve(Eigen::Index capacity);
+  FactorReport Factorize();
+
+  Kernel kernel_;
+  GpOptions options_;
+  Eigen::Index n_ = 0;
+  Eigen::MatrixXd X_;     // d x capacity
+  Eigen::MatrixXd Y_;     // capacity x P
+  Eigen::MatrixXd L_;     // capacity x capacity, top-left n x n lower triangle valid
+  Eigen::MatrixXd beta_;  // capacity x P
+  double jitter_ = 0.0;
+  bool ok_ = true;
+  std::uint64_t factor_version_ = 0;
+};
+
+}  // namespace twincal::calib

@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: MIT
+// Posterior mean and variance over a fixed pool of M candidate configurations, kept current
+// in O(N M) per new observation instead of O(N^2 M).
+//
+// For each factor group of a MultiOutputGp (P groups, or one with a shared kernel) the pool
+// keeps V = L^-1 K(X, X*), N x M. When the GP appends observation n (Cholesky row l^T, l_nn,
+// beta row b_n), V gains the row
+//
+//   v_n = (k(x_n, X*) - l^T V) / l_nn          (one pass over V: O(N M), memory bound)
+//
+// and every candidate's posterior follows in O(M):  mean += v_n b_n,  variance -= v_n^2.
+// V is rebuilt (O(N^2 M), blocked triangular solves) only when the factor changed as a whole:
+// new hyperparameters, a new Fit (new normalisation), or a jitter refactorisation.
+//
+// Memory: V takes capacity x M x (8 or 4) bytes per group. At N = 1500, M = 1e5 and 7 groups
+// that is 8.4 GB in float64 and 4.2 GB (3.9 GiB) in float32; a shared kernel needs one group.
+// With float32 storage the rebuild is still computed in double; incremental rows then carry a
+// relative error of about 1e-7 (ample for ranking candidates by UCB).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "twincal/calib/multi_output_gp.h"
+
+namespace twincal::calib {
+
+enum class PoolStorage { kFloat64, kFloat32 };
+
+struct PoolPosteriorOptions {
+  PoolStorage storage = PoolStorage::kFloat64;
+  /// Rows of V reserved up front (0: grow by half as needed). Reserve the final N to avoid
+  /// reallocation peaks (a growth briefly holds old and new buffers).
+  int capacity = 0;
+  /// Threads sharing the candidates of one update or rebuild (>= 1).
+  int num_threads = 1;
+};
+
+struct PoolUpdateReport {
+  bool ok = true;        ///< false if the GP's factor is not valid (nothing was updated)
+  bool rebuilt = false;  ///< a full O(N^2 M) rebuild was done instead of an O(N M) update
+  std::string message;
+};
+
+class PoolPosterior {
+ public:
+  /// \param[in] candidates d x M joint configurations (rad), copied.
+  explicit PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates,
+                         PoolPosteriorOptions options = {});
+
+  /// Recomputes V, mean and variance from the GP's current factor.
+  PoolUpdateReport Rebuild(const MultiOutputGp& gp);
+  /// Brings the pool up to date with gp: an O(N M) row append when gp gained exactly one
+  /// observation since the last call with an unchanged factor, a rebuild otherwise.
+  PoolUpdateReport Update(const MultiOutputGp& gp);
+
+  /// Posterior mean at every candidate, M x P (output units: m or rad).
+  const Eigen::MatrixXd& mean() const { return mean_; }
+  /// Posterior variance of the latent residual, M x P (output units^2); may be a rounding
+  /// error below zero for candidates at training inputs: clamp before taking a square root.
+  const Eigen::MatrixXd& variance() const { return variance_; }
+
+  int num_candidates() const { return static_cast<int>(candidates_.cols()); }
+  const Eigen::MatrixXd& candidates() const { return candidates_; }
+  /// N the cache reflects.
+  int size() const { return static_cast<int>(n_); }
+  /// Bytes held by the V matrices (allocated capacity).
+  std::size_t storage_bytes() const;
+  /// Row i (< size()) of V for group g, as double (for tests and diagnostics).
+  Eigen::VectorXd VRow(int g, int i) const;
+
+ private:
+  struct Group {
+    std::unique_ptr<double[]> v64;
+    std::unique_ptr<float[]> v32;
+    Eigen::Index capacity = 0;
+  };
+
+  void Reserve(Eigen::Index rows);
+  void CheckGp(const MultiOutputGp& gp) const;
+
+  Eigen::MatrixXd candidates_;
+  PoolPosteriorOptions options_;
+  std::vector<Group> groups_;
+  Eigen::MatrixXd mean_;
+  Eigen::MatrixXd variance_;
+  Eigen::Index n_ = 0;
+  std::uint64_t factor_version_ = 0;
+  bool built_ = false;
+};
+
+}  // namespace twincal::calib

@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: MIT
+// The forward-kinematics residual Delta F(q) = measured pose - base-model FK, one GP per
+// output over joint space (the paper's eq. RP4KC), and the corrected FK it gives.
+//
+// Outputs (ResidualOutputs):
+//   kPositionRotation (6, default): [p_meas - p_model (m); Log(R_meas R_model^T) (rad)],
+//     the rotation error as a rotation vector in the measurement frame;
+//   kPositionQuaternion (7, the paper's literal F): [p (m); quaternion w x y z], the measured
+//     quaternion's sign chosen continuous with the model's, component-wise difference;
+//   kPosition (3): position only (a laser tracker).
+// The base model is the nominal RobotModel (nonparametric calibration) or a parametrically
+// calibrated one (hybrid); see Calibrator. Inputs are joint values q (rad or m), size n.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <vector>
+
+#include "twincal/calib/hyperparameter_fit.h"
+#include "twincal/calib/measurement.h"
+#include "twincal/calib/multi_output_gp.h"
+#include "twincal/kinematics/robot_model.h"
+
+namespace twincal::calib {
+
+enum class ResidualOutputs { kPositionRotation, kPositionQuaternion, kPosition };
+
+int NumOutputs(ResidualOutputs outputs);
+const char* ToString(ResidualOutputs outputs);
+
+/// Residual target of one measurement against a model pose X_meas_model (size NumOutputs).
+Eigen::VectorXd ResidualOf(ResidualOutputs outputs, const Eigen::Isometry3d& X_meas_tool,
+                           const Eigen::Isometry3d& X_meas_model);
+/// The pose X_meas_model corrected by residual r (inverse of ResidualOf). For kPosition the
+/// orientation is the model's.
+Eigen::Isometry3d ApplyResidual(ResidualOutputs outputs, const Eigen::Isometry3d& X_meas_model,
+                                const Eigen::Ref<const Eigen::VectorXd>& r);
+
+struct ResidualModelOptions {
+  ResidualOutputs outputs = ResidualOutputs::kPositionRotation;
+  KernelType kernel = KernelType::kSquaredExponential;
+  bool ard = false;
+  MultiOutputGpOptions gp;
+  HyperparameterFitOptions fit;
+  /// Initial kernel hyperparameters, in normalised output units.
+  double initial_lengthscale = 1.0;  ///< rad
+  double initial_signal_std = 1.0;
+  double initial_noise_std = 1e-2;
+};
+
+/// Corrected forward kinematics with uncertainty.
+struct CorrectedPose {
+  Eigen::Isometry3d X_meas_tool;  ///< base-model FK corrected by the GP mean
+  Eigen::VectorXd mean;           ///< residual mean, size P (m, rad)
+  Eigen::VectorXd stddev;         ///< residual standard deviation, size P (m, rad)
+};
+
+class ResidualModel {
+ public:
+  /// \param[in] base_model the model whose FK the residual corrects (copied).
+  ResidualModel(kinematics::RobotModel base_model, ResidualModelOptions options);
+
+  /// Residual of a measurement against the current base model.
+  Eigen::VectorXd Residual(const Measurement& m) const;
+
+  /// Appends one measurement: an O(N^2) incremental update of every output's GP.
+  FactorReport Add(const Measurement& m);
+  /// Refits the hyperparameters by marginal likelihood (warm-started) on all data so far and
+  /// refactorises. Returns one result per output group.
+  std::vector<HyperparameterFitResult> RefitHyperparameters();
+  /// Replaces the base model (hybrid refresh) and refits the GP targets to it.
+  FactorReport SetBaseModel(kinematics::RobotModel base_model);
+
+  /// Corrected FK at q with the residual's standard deviation per output.
+  CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+
+  int size() const { return static_cast<int>(measurements_.size()); }
+  int num_outputs() const { return NumOutputs(options_.outputs); }
+  const ResidualModelOptions& options() const { return options_; }
+  const kinematics::RobotModel& base_model() const { return base_model_; }
+  /// The GP, nullptr before the first measurement.
+  const MultiOutputGp* gp() const { return gp_.get(); }
+  const std::vector<Measurement>& measurements() const { return measurements_; }
+
+ private:
+  FactorReport FitAll();
+
+  kinematics::RobotModel base_model_;
+  ResidualModelOptions options_;
+  std::vector<Measurement> measurements_;
+  std::vector<Kernel> kernels_;  // per output group, kept across refits (warm start)
+  std::unique_ptr<MultiOutputGp> gp_;
+};
+
+}  // namespace twincal::calib

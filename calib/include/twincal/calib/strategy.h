@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: MIT
+// Pose-selection strategies behind one interface: GP-UCB (the paper's Algorithm 1), Expected
+// Improvement, random, D-optimal design, and batch GP-BUCB.
+//
+// Every strategy picks indices into the safe candidate pool (candidate_pool.h), so no strategy
+// can propose an unsafe or out-of-limit pose; an index is never picked twice.
+//
+// GP-UCB utility (the paper's eq. utilitymod), summed over the P outputs:
+//   V_t(x) = sum_i  m_i(x) / s_i + beta_t^1/2 sigma_i(x) / s_i,
+// where s_i is output i's normalisation scale (so that metres and radians add) and m_i is
+//   UcbMeanTerm::kAbsolute (default): |mu_i(x)|: a large residual of either sign is worth
+//     measuring; the residual's sign carries no information about where the model is wrong;
+//   UcbMeanTerm::kLiteral: mu_i(x), the paper's literal form (favours positive residuals);
+//   UcbMeanTerm::kNone: 0, pure uncertainty sampling.
+// beta_t follows the paper's eq. (beta) (Srinivas et al. 2009, Theorem 2):
+//   beta_t = 2 log(t^2 2 pi^2 / (3 delta)) + 2 d log(t^2 d a b r sqrt(log(4 d / delta))),
+// with d the number of joints, times `beta_scale`.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "twincal/calib/pool_posterior.h"
+#include "twincal/calib/residual_model.h"
+
+namespace twincal::calib {
+
+struct BetaSchedule {
+  double delta = 0.1;  ///< confidence parameter, (0, 1)
+  double a = 1.0;      ///< Srinivas et al.'s Lipschitz-tail constants
+  double b = 1.0;
+  double r = 0.0;      ///< input-domain side length; 0: the largest joint range of the pool
+  double scale = 1.0;  ///< multiplies beta_t
+  /// beta_t for iteration t >= 1 and input dimension d, with domain side r_domain when r = 0.
+  double operator()(int t, int d, double r_domain) const;
+};
+
+enum class UcbMeanTerm { kAbsolute, kLiteral, kNone };
+
+/// What a strategy sees when choosing.
+struct SelectionContext {
+  const ResidualModel* model = nullptr;      ///< the residual model (may be empty, size 0)
+  const PoolPosterior* posterior = nullptr;  ///< pool posterior (null while the model is empty)
+  const Eigen::MatrixXd* pool = nullptr;     ///< n x M candidates
+  const std::vector<bool>* taken = nullptr;  ///< size M, candidates already measured
+  int t = 1;                                 ///< iteration (1-based)
+  double domain_side = 1.0;                  ///< largest joint range of the pool (rad)
+};
+
+class Strategy {
+ public:
+  virtual ~Strategy() = default;
+  virtual std::string name() const = 0;
+  /// Up to k distinct untaken candidate indices, best first.
+  virtual std::vector<int> Select(const SelectionContext& ctx, int k) = 0;
+};
+
+struct StrategyOptions {
+  std::string name = "gp-ucb";  ///< gp-ucb | ei | random | d-optimal | batch-ucb
+  std::uint64_t seed = 1;
+  BetaSchedule beta;
+  UcbMeanTerm mean_term = UcbMeanTerm::kAbsolute;
+  double ei_xi = 0.01;         ///< EI exploration margin (normalised units)
+  int d_optimal_initial = 10;  ///< random poses before the D-optimal exchange starts
+  bool d_optimal_dh = true;    ///< D-optimal over DH parameters when the model has a table
+};
+
+/// The strategies' names, for validation messages.
+const std::vector<std::string>& StrategyNames();
+
+/// Makes a strategy; throws std::invalid_argument for an unknown name.
+std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options);
+
+/// GP-UCB scores of every candidate (size M), for inspection and tests.
+Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
+                          UcbMeanTerm mean_term);
+
+}  // namespace twincal::calib

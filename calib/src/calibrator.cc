@@ -1,0 +1,221 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/calibrator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "twincal/calib/parametric_refresh.h"
+#include "twincal/kinematics/pose.h"
+
+namespace twincal::calib {
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
+}
+
+double Rms(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / v.size());
+}
+
+}  // namespace
+
+const char* ToString(ModelKind kind) {
+  switch (kind) {
+    case ModelKind::kNonparametric:
+      return "nonparametric";
+    case ModelKind::kHybrid:
+      return "hybrid";
+    case ModelKind::kParametric:
+      return "parametric";
+  }
+  return "?";
+}
+
+Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options)
+    : nominal_(std::move(nominal)), parametric_(nominal_), options_(std::move(options)) {
+  if (options_.budget < 1 || options_.batch_size < 1) {
+    throw std::invalid_argument("Calibrator: budget and batch_size must be >= 1, got " +
+                                std::to_string(options_.budget) + " and " +
+                                std::to_string(options_.batch_size));
+  }
+  residual_.emplace(parametric_, options_.residual);
+}
+
+void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements) {
+  if (options_.model == ModelKind::kNonparametric) return;
+  parametric_ = IdentifyParametric(nominal_, parametric_, measurements, options_.residual.outputs);
+  if (options_.model == ModelKind::kHybrid) residual_->SetBaseModel(parametric_);
+}
+
+CorrectedPose Calibrator::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  if (options_.model == ModelKind::kParametric) {
+    CorrectedPose out;
+    out.X_meas_tool = parametric_.ToolPose(q);
+    out.mean = Eigen::VectorXd::Zero(residual_->num_outputs());
+    out.stddev = Eigen::VectorXd::Zero(residual_->num_outputs());
+    return out;
+  }
+  return residual_->Predict(q);
+}
+
+Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
+  Metrics m;
+  m.num_measurements = residual_->size();
+  std::vector<double> ep, er;
+  double paper = 0.0;
+  if (errors) *errors = {};
+  const bool position_only = options_.residual.outputs == ResidualOutputs::kPosition;
+  for (size_t i = 0; i < test_set.q.size(); ++i) {
+    const Eigen::Isometry3d X_pred = Predict(test_set.q[i]).X_meas_tool;
+    const Eigen::Isometry3d& X_true = test_set.X_meas_tool_true[i];
+    const kinematics::Vector6d e = kinematics::PoseError(X_true, X_pred);
+    ep.push_back(e.head<3>().norm());
+    er.push_back(position_only ? 0.0 : e.tail<3>().norm());
+    const auto pv_true = kinematics::ToPoseVector(X_true);
+    const auto pv_pred = kinematics::ToPoseVector(X_pred, &pv_true.quaternion_wxyz);
+    Eigen::Matrix<double, 7, 1> d;
+    d << pv_true.position - pv_pred.position,
+        position_only ? Eigen::Vector4d::Zero()
+                      : Eigen::Vector4d(pv_true.quaternion_wxyz - pv_pred.quaternion_wxyz);
+    paper += d.norm();
+    if (errors) {
+      errors->position_error.push_back(e.head<3>());
+      errors->rotation_error.push_back(er.back());
+    }
+  }
+  m.position_rms = Rms(ep);
+  m.position_median = Median(ep);
+  m.position_max = ep.empty() ? 0.0 : *std::max_element(ep.begin(), ep.end());
+  m.rotation_rms = Rms(er);
+  m.rotation_median = Median(er);
+  m.rotation_max = er.empty() ? 0.0 : *std::max_element(er.begin(), er.end());
+  m.paper_norm = test_set.q.empty() ? 0.0 : paper / test_set.q.size();
+  return m;
+}
+
+void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
+  residual_.emplace(nominal_, options_.residual);
+  parametric_ = nominal_;
+  if (options_.model != ModelKind::kNonparametric) {
+    parametric_ = IdentifyParametric(nominal_, nominal_, measurements, options_.residual.outputs);
+    residual_.emplace(parametric_, options_.residual);
+  }
+  for (const Measurement& m : measurements) residual_->Add(m);
+  if (options_.model != ModelKind::kParametric) residual_->RefitHyperparameters();
+}
+
+RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
+                          const MeasurementCallback& on_measurement,
+                          const ProgressCallback& on_progress,
+                          const std::vector<Measurement>& replay) {
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  RunResult result;
+  CandidatePool pool = MakeCandidatePool(
+      nominal_, options_.pool, [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); });
+  result.pool_size = static_cast<int>(pool.q.cols());
+  result.pool_rejected_unsafe = pool.rejected_unsafe;
+  if (pool.q.cols() == 0) {
+    throw std::runtime_error("Calibrator: no safe candidate pose in the pool (" +
+                             std::to_string(pool.drawn) + " drawn, all unsafe)");
+  }
+  const Eigen::MatrixXd box = PoolBox(nominal_, options_.pool.range_fraction);
+  const double domain_side = (box.col(1) - box.col(0)).maxCoeff();
+
+  parametric_ = nominal_;
+  residual_.emplace(parametric_, options_.residual);
+  PoolPosteriorOptions ppo;
+  ppo.capacity = options_.budget;
+  PoolPosterior posterior(pool.q, ppo);
+  std::vector<bool> taken(pool.q.cols(), false);
+
+  result.initial = Score(test_set);
+  result.initial.seconds = elapsed();
+  size_t replayed = 0;
+  int t = 0;
+  while (static_cast<int>(result.measurements.size()) < options_.budget) {
+    ++t;
+    SelectionContext ctx;
+    ctx.model = &*residual_;
+    ctx.posterior = residual_->size() > 0 ? &posterior : nullptr;
+    ctx.pool = &pool.q;
+    ctx.taken = &taken;
+    ctx.t = t;
+    ctx.domain_side = domain_side;
+    const int k = std::min(options_.batch_size,
+                           options_.budget - static_cast<int>(result.measurements.size()));
+    const std::vector<int> picks = strategy.Select(ctx, k);
+    if (picks.empty()) {
+      result.stop_reason = "candidate pool exhausted";
+      break;
+    }
+    for (int i : picks) {
+      if (i < 0 || i >= pool.q.cols() || taken[i]) {
+        throw std::logic_error("strategy " + strategy.name() + " picked an invalid candidate");
+      }
+      taken[i] = true;
+      const Eigen::VectorXd q = pool.q.col(i);
+      Measurement m;
+      if (replayed < replay.size()) {
+        if (!replay[replayed].q.isApprox(q, 0.0)) {
+          throw std::runtime_error("resume: recorded measurement " + std::to_string(replayed) +
+                                   " was taken at another pose than this run chooses (the "
+                                   "journal belongs to another scenario or seed)");
+        }
+        m = replay[replayed++];
+      } else {
+        m = source.Measure(q);
+        if (on_measurement) on_measurement(static_cast<int>(result.measurements.size()), m);
+      }
+      result.measurements.push_back(m);
+      residual_->Add(m);
+      const int n = static_cast<int>(result.measurements.size());
+      if (options_.model != ModelKind::kNonparametric && options_.parametric_every > 0 &&
+          n % options_.parametric_every == 0) {
+        RefreshParametric(result.measurements);
+      }
+      if (options_.refit_every > 0 && n % options_.refit_every == 0 && n <= options_.refit_until) {
+        residual_->RefitHyperparameters();
+      }
+    }
+    posterior.Update(*residual_->gp());
+    const int n = static_cast<int>(result.measurements.size());
+    const bool last = n >= options_.budget;
+    if (last || options_.metrics_every <= 1 || n % options_.metrics_every == 0) {
+      Metrics metrics = Score(test_set);
+      metrics.seconds = elapsed();
+      result.curve.push_back(metrics);
+      if (on_progress) on_progress(metrics);
+      if (options_.stop_position_rms > 0 && metrics.position_rms < options_.stop_position_rms) {
+        result.stop_reason = "hold-out position RMS below the stop threshold";
+        break;
+      }
+    }
+  }
+  if (options_.model != ModelKind::kNonparametric) {
+    // A last identification on every measurement; the final entry of the curve is rescored.
+    RefreshParametric(result.measurements);
+    if (!result.curve.empty()) {
+      result.curve.back() = Score(test_set);
+      result.curve.back().seconds = elapsed();
+    }
+  }
+  if (result.stop_reason.empty()) result.stop_reason = "budget reached";
+  Score(test_set, &result.final_errors);
+  return result;
+}
+
+}  // namespace twincal::calib

@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/gaussian_process.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace twincal::calib {
+namespace {
+
+constexpr Eigen::Index kPredictBlock = 2048;
+
+std::string Size(Eigen::Index rows, Eigen::Index cols) {
+  return std::to_string(rows) + " x " + std::to_string(cols);
+}
+
+}  // namespace
+
+GaussianProcess::GaussianProcess(const Kernel& kernel, int num_outputs, GpOptions options)
+    : kernel_(kernel), options_(options) {
+  if (num_outputs < 1) {
+    throw std::invalid_argument("GaussianProcess: num_outputs must be >= 1, got " +
+                                std::to_string(num_outputs));
+  }
+  X_.resize(kernel_.input_dim(), 0);
+  Y_.resize(0, num_outputs);
+  beta_.resize(0, num_outputs);
+}
+
+void GaussianProcess::Reserve(Eigen::Index capacity) {
+  if (capacity <= X_.cols()) return;
+  X_.conservativeResize(Eigen::NoChange, capacity);
+  Y_.conservativeResize(capacity, Eigen::NoChange);
+  beta_.conservativeResize(capacity, Eigen::NoChange);
+  L_.conservativeResize(capacity, capacity);
+}
+
+FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs()) {
+    throw std::invalid_argument("GaussianProcess::Fit: expected X " + std::to_string(input_dim()) +
+                                " x N and Y N x " + std::to_string(num_outputs()) + ", got X " +
+                                Size(X.rows(), X.cols()) + " and Y " + Size(Y.rows(), Y.cols()));
+  }
+  n_ = X.cols();
+  Reserve(std::max<Eigen::Index>(n_, 16));
+  X_.leftCols(n_) = X;
+  Y_.topRows(n_) = Y;
+  return Factorize();
+}
+
+FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
+  if (kernel.type() != kernel_.type() || kernel.input_dim() != kernel_.input_dim() ||
+      kernel.ard() != kernel_.ard()) {
+    throw std::invalid_argument("GaussianProcess::SetKernel: kernel must keep type, input_dim (" +
+                                std::to_string(kernel_.input_dim()) +
+                                ") and ARD flag; got input_dim " +
+                                std::to_string(kernel.input_dim()));
+  }
+  kernel_ = kernel;
+  return Factorize();
+}
+
+FactorReport GaussianProcess::Factorize() {
+  ++factor_version_;
+  FactorReport report;
+  const double scale = kernel_.signal_variance() + kernel_.noise_variance();
+  const double min_pivot = options_.min_pivot_ratio * scale;
+  if (n_ == 0) {
+    jitter_ = 0.0;
+    ok_ = true;
+    return report;
+  }
+  const Eigen::MatrixXd K = kernel_.Gram(X_.leftCols(n_));
+  double jitter = 0.0;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::MatrixXd A;
+  while (true) {
+    ++report.attempts;
+    A = K;
+    A.diagonal().array() += jitter;
+    llt.compute(A);
+    bool good = llt.info() == Eigen::Success;
+    if (good) {
+      const Eigen::MatrixXd& L = llt.matrixLLT();
+      good = L.allFinite() && L.diagonal().array().square().minCoeff() >= min_pivot;
+    }
+    if (good) break;
+    const double next =
+        jitter == 0.0 ? options_.jitter_initial * scale : jitter * options_.jitter_factor;
+    if (next > options_.jitter_max * scale * (1.0 + 1e-12)) {
+      ok_ = false;
+      jitter_ = jitter;
+      report.ok = false;
+      report.jitter = jitter;
+      report.message = "Cholesky failed with jitter up to " + std::to_string(jitter) +
+                       " at N = " + std::to_string(n_);
+      return report;
+    }
+    jitter = next;
+  }
+  jitter_ = jitter;
+  ok_ = true;
+  L_.topLeftCorner(n_, n_) = llt.matrixL();
+  beta_.topRows(n_) = L_.topLeftCorner(n_, n_).triangularView<Eigen::Lower>().solve(Y_.topRows(n_));
+  report.jitter = jitter;
+  if (jitter > 0.0) {
+    report.message = "jitter " + std::to_string(jitter) + " added after " +
+                     std::to_string(report.attempts) + " attempts";
+  }
+  return report;
+}
+
+FactorReport GaussianProcess::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& y) {
+  if (x.size() != input_dim() || y.size() != num_outputs()) {
+    throw std::invalid_argument("GaussianProcess::Add: expected x of size " +
+                                std::to_string(input_dim()) + " and y of size " +
+                                std::to_string(num_outputs()) + ", got " +
+                                std::to_string(x.size()) + " and " + std::to_string(y.size()));
+  }
+  if (n_ == X_.cols()) Reserve(std::max<Eigen::Index>(16, 2 * X_.cols()));
+  const Eigen::Index n = n_;
+  X_.col(n) = x;
+  Y_.row(n) = y.transpose();
+  FactorReport report;
+  if (ok_) {
+    const double scale = kernel_.signal_variance() + kernel_.noise_variance();
+    Eigen::VectorXd l = kernel_.Cross(X_.leftCols(n), x);
+    L_.topLeftCorner(n, n).triangularView<Eigen::Lower>().solveInPlace(l);
+    const double d2 = kernel_.signal_variance() + diagonal_offset() - l.squaredNorm();
+    if (d2 >= options_.min_pivot_ratio * scale && std::isfinite(d2)) {
+      const double lnn = std::sqrt(d2);
+      L_.row(n).head(n) = l.transpose();
+      L_.col(n).head(n).setZero();
+      L_(n, n) = lnn;
+      beta_.row(n) = (Y_.row(n) - l.transpose() * beta_.topRows(n)) / lnn;
+      n_ = n + 1;
+      report.jitter = jitter_;
+      return report;
+    }
+  }
+  // Negligible pivot (a duplicate input with little noise) or a failed factor: refactorise
+  // with escalated jitter.
+  n_ = n + 1;
+  report = Factorize();
+  report.refactorized = true;
+  return report;
+}
+
+Eigen::MatrixXd GaussianProcess::Alpha() const {
+  const Eigen::Ref<const Eigen::MatrixXd> L = cholesky();
+  return L.triangularView<Eigen::Lower>().transpose().solve(beta());
+}
+
+GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const {
+  if (Xs.rows() != input_dim()) {
+    throw std::invalid_argument("GaussianProcess::Predict: expected Xs " +
+                                std::to_string(input_dim()) + " x M, got " +
+                                Size(Xs.rows(), Xs.cols()));
+  }
+  if (!ok_) throw std::logic_error("GaussianProcess::Predict: the last factorisation failed");
+  const Eigen::Index m = Xs.cols();
+  GpPrediction out;
+  out.mean.setZero(m, num_outputs());
+  out.variance.setConstant(m, kernel_.signal_variance());
+  if (n_ == 0) return out;
+  const Eigen::MatrixXd alpha = Alpha();
+  const Eigen::Ref<const Eigen::MatrixXd> Lfull = cholesky();
+  const auto L = Lfull.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd Ks;
+  for (Eigen::Index j0 = 0; j0 < m; j0 += kPredictBlock) {
+    const Eigen::Index b = std::min(kPredictBlock, m - j0);
+    Ks.resize(n_, b);
+    kernel_.CrossInto(inputs(), Xs.middleCols(j0, b), Ks);
+    out.mean.middleRows(j0, b).noalias() = Ks.transpose() * alpha;
+    L.solveInPlace(Ks);
+    out.variance.segment(j0, b).array() -= Ks.colwise().squaredNorm().transpose().array();
+  }
+  return out;
+}
+
+double GaussianProcess::NegLogMarginalLikelihood() const {
+  if (!ok_) return std::numeric_limits<double>::infinity();
+  const double p = num_outputs();
+  const double log_det = 2.0 * cholesky().diagonal().array().log().sum();
+  return 0.5 * beta().squaredNorm() + 0.5 * p * log_det +
+         0.5 * p * static_cast<double>(n_) * std::log(2.0 * std::numbers::pi);
+}
+
+}  // namespace twincal::calib

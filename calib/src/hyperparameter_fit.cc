@@ -1,0 +1,246 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/hyperparameter_fit.h"
+
+#include <LBFGSB.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+namespace twincal::calib {
+namespace {
+
+// Value returned for hyperparameters where even the jittered factorisation fails: large
+// enough that the line search backs off, finite so that L-BFGS-B arithmetic stays defined.
+constexpr double kFailedNlml = 1e30;
+
+std::string Size(Eigen::Index rows, Eigen::Index cols) {
+  return std::to_string(rows) + " x " + std::to_string(cols);
+}
+
+void Bounds(const Kernel& k, const HyperparameterBounds& b, Eigen::VectorXd* lo,
+            Eigen::VectorXd* hi) {
+  lo->resize(k.num_params());
+  hi->resize(k.num_params());
+  lo->head(k.num_lengthscales()).setConstant(std::log(b.lengthscale_min));
+  hi->head(k.num_lengthscales()).setConstant(std::log(b.lengthscale_max));
+  (*lo)(k.signal_index()) = std::log(b.signal_std_min);
+  (*hi)(k.signal_index()) = std::log(b.signal_std_max);
+  (*lo)(k.noise_index()) = std::log(b.noise_std_min);
+  (*hi)(k.noise_index()) = std::log(b.noise_std_max);
+}
+
+// The objective LBFGS++ calls; remembers the best point it has seen.
+class Objective {
+ public:
+  Objective(const Kernel& kernel, const Eigen::Ref<const Eigen::MatrixXd>& X,
+            const Eigen::Ref<const Eigen::MatrixXd>& Y, const GpOptions& gp)
+      : kernel_(kernel), X_(X), Y_(Y), gp_(gp) {}
+
+  double operator()(const Eigen::VectorXd& theta, Eigen::VectorXd& grad) {
+    ++evaluations_;
+    kernel_.set_log_params(theta);
+    const NlmlEvaluation e = EvaluateNlml(kernel_, X_, Y_, true, gp_);
+    if (!e.ok || !std::isfinite(e.value) || !e.gradient.allFinite()) {
+      grad.setZero(theta.size());
+      return kFailedNlml;
+    }
+    grad = e.gradient;
+    if (e.value < best_value_) {
+      best_value_ = e.value;
+      best_theta_ = theta;
+    }
+    return e.value;
+  }
+
+  int evaluations() const { return evaluations_; }
+  double best_value() const { return best_value_; }
+  const Eigen::VectorXd& best_theta() const { return best_theta_; }
+
+ private:
+  Kernel kernel_;
+  const Eigen::Ref<const Eigen::MatrixXd>& X_;
+  const Eigen::Ref<const Eigen::MatrixXd>& Y_;
+  GpOptions gp_;
+  int evaluations_ = 0;
+  double best_value_ = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_theta_;
+};
+
+}  // namespace
+
+NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::MatrixXd>& X,
+                            const Eigen::Ref<const Eigen::MatrixXd>& Y, bool with_gradient,
+                            const GpOptions& options) {
+  if (X.rows() != kernel.input_dim() || Y.rows() != X.cols() || Y.cols() < 1) {
+    throw std::invalid_argument("EvaluateNlml: expected X " + std::to_string(kernel.input_dim()) +
+                                " x N and Y N x P, got X " + Size(X.rows(), X.cols()) + " and Y " +
+                                Size(Y.rows(), Y.cols()));
+  }
+  NlmlEvaluation out;
+  const Eigen::Index n = X.cols();
+  const double p = static_cast<double>(Y.cols());
+  const double scale = kernel.signal_variance() + kernel.noise_variance();
+  const Eigen::MatrixXd K = kernel.Gram(X);
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::MatrixXd A;
+  double jitter = 0.0;
+  while (true) {
+    A = K;
+    A.diagonal().array() += jitter;
+    llt.compute(A);
+    bool good = llt.info() == Eigen::Success;
+    if (good) {
+      good =
+          llt.matrixLLT().diagonal().array().square().minCoeff() >= options.min_pivot_ratio * scale;
+    }
+    if (good) break;
+    const double next =
+        jitter == 0.0 ? options.jitter_initial * scale : jitter * options.jitter_factor;
+    if (next > options.jitter_max * scale * (1.0 + 1e-12)) return out;
+    jitter = next;
+  }
+  out.jitter = jitter;
+  const Eigen::MatrixXd alpha = llt.solve(Y);
+  const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  out.value = 0.5 * (Y.array() * alpha.array()).sum() + 0.5 * p * log_det +
+              0.5 * p * static_cast<double>(n) * std::log(2.0 * std::numbers::pi);
+  out.ok = std::isfinite(out.value);
+  if (!with_gradient || !out.ok) return out;
+  // W = P A^-1 - alpha alpha^T, so that dNLML/dtheta_j = 1/2 sum_ij W_ij dA_ij/dtheta_j.
+  Eigen::MatrixXd W = Eigen::MatrixXd::Identity(n, n);
+  llt.matrixL().solveInPlace(W);  // L^-1
+  const Eigen::MatrixXd Linv = W.triangularView<Eigen::Lower>();
+  W.setZero();
+  W.selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose(), p);  // P A^-1 (lower)
+  W.triangularView<Eigen::StrictlyUpper>() = W.transpose();
+  W.noalias() -= alpha * alpha.transpose();
+  out.gradient = 0.5 * kernel.ContractGramGradients(X, W);
+  return out;
+}
+
+bool HyperparameterFitOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (num_starts < 1) return fail("num_starts must be >= 1, got " + std::to_string(num_starts));
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " + std::to_string(max_iterations));
+  }
+  if (num_threads < 1) return fail("num_threads must be >= 1, got " + std::to_string(num_threads));
+  const HyperparameterBounds& b = bounds;
+  if (!(0.0 < b.lengthscale_min && b.lengthscale_min <= b.lengthscale_max) ||
+      !(0.0 < b.signal_std_min && b.signal_std_min <= b.signal_std_max) ||
+      !(0.0 < b.noise_std_min && b.noise_std_min <= b.noise_std_max)) {
+    return fail("bounds must satisfy 0 < min <= max for lengthscale, signal_std and noise_std");
+  }
+  if (!(gradient_tolerance > 0.0)) return fail("gradient_tolerance must be > 0");
+  return true;
+}
+
+HyperparameterFitResult FitHyperparameters(const Kernel& initial,
+                                           const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                           const Eigen::Ref<const Eigen::MatrixXd>& Y,
+                                           const HyperparameterFitOptions& options,
+                                           std::uint64_t stream) {
+  std::string error;
+  if (!options.IsValid(&error)) {
+    throw std::invalid_argument("FitHyperparameters: " + error);
+  }
+  if (X.rows() != initial.input_dim() || Y.rows() != X.cols() || Y.cols() < 1) {
+    throw std::invalid_argument("FitHyperparameters: expected X " +
+                                std::to_string(initial.input_dim()) + " x N and Y N x P, got X " +
+                                Size(X.rows(), X.cols()) + " and Y " + Size(Y.rows(), Y.cols()));
+  }
+  HyperparameterFitResult result{initial, false, 0.0, 0.0, -1, 0, 0, 0, {}};
+  Eigen::VectorXd lo, hi;
+  Bounds(initial, options.bounds, &lo, &hi);
+
+  LBFGSpp::LBFGSBParam<double> param;
+  param.m = 8;
+  param.epsilon = options.gradient_tolerance;
+  param.epsilon_rel = 0.0;
+  param.past = 1;
+  param.delta = options.relative_decrease;
+  param.max_iterations = options.max_iterations;
+  param.max_linesearch = 30;
+  LBFGSpp::LBFGSBSolver<double> solver(param);
+
+  std::mt19937_64 rng(options.seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1)));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double best = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < options.num_starts; ++s) {
+    Eigen::VectorXd theta(initial.num_params());
+    if (s == 0) {
+      theta = initial.log_params().cwiseMax(lo).cwiseMin(hi);
+    } else {
+      for (int j = 0; j < theta.size(); ++j) theta(j) = lo(j) + (hi(j) - lo(j)) * unit(rng);
+    }
+    Objective objective(initial, X, Y, options.gp);
+    double fx = 0.0;
+    try {
+      result.iterations += solver.minimize(objective, theta, fx, lo, hi);
+    } catch (const std::exception& e) {
+      ++result.failed_starts;
+      if (result.message.empty())
+        result.message = std::string("start ") + std::to_string(s) + ": " + e.what();
+    }
+    result.evaluations += objective.evaluations();
+    if (s == 0) {
+      Kernel k0 = initial;
+      k0.set_log_params(initial.log_params().cwiseMax(lo).cwiseMin(hi));
+      const NlmlEvaluation e0 = EvaluateNlml(k0, X, Y, false, options.gp);
+      result.initial_nlml = e0.ok ? e0.value : std::numeric_limits<double>::infinity();
+    }
+    if (objective.best_value() < best) {
+      best = objective.best_value();
+      result.best_start = s;
+      result.kernel.set_log_params(objective.best_theta());
+    }
+  }
+  result.ok = std::isfinite(best);
+  result.nlml = best;
+  if (!result.ok) result.message = "no start gave a finite NLML; " + result.message;
+  return result;
+}
+
+std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
+                                                        const HyperparameterFitOptions& options,
+                                                        FactorReport* report) {
+  std::string error;
+  if (!options.IsValid(&error)) {
+    throw std::invalid_argument("FitHyperparameters: " + error);
+  }
+  const int groups = gp.num_groups();
+  std::vector<HyperparameterFitResult> results(
+      groups, HyperparameterFitResult{gp.group(0).kernel(), false, 0.0, 0.0, -1, 0, 0, 0, {}});
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int g = next.fetch_add(1); g < groups; g = next.fetch_add(1)) {
+      const GaussianProcess& group = gp.group(g);
+      const Eigen::MatrixXd X = group.inputs();
+      const Eigen::MatrixXd Y = group.targets();
+      results[g] = FitHyperparameters(group.kernel(), X, Y, options, g);
+    }
+  };
+  const int threads = std::min(options.num_threads, groups);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  std::vector<Kernel> kernels;
+  for (const auto& r : results) kernels.push_back(r.kernel);
+  const FactorReport r = gp.SetKernels(kernels);
+  if (report != nullptr) *report = r;
+  return results;
+}
+
+}  // namespace twincal::calib

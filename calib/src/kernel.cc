@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/kernel.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace twincal::calib {
+namespace {
+
+constexpr double kSqrt5 = 2.2360679774997896964;
+
+// Kernel profile at unit signal variance as a function of r2 (element-wise).
+Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
+  if (type == KernelType::kSquaredExponential) return (-0.5 * r2).exp();
+  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
+  return (1.0 + s + s.square() * (1.0 / 3.0)) * (-s).exp();
+}
+
+// h(r2) with dk/dlog l_k = sf^2 h(r2) D_k, D_k = (x_k - x'_k)^2 / l_k^2.
+Eigen::ArrayXd LengthscaleFactor(KernelType type, const Eigen::ArrayXd& r2) {
+  if (type == KernelType::kSquaredExponential) return (-0.5 * r2).exp();
+  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
+  return (5.0 / 3.0) * (1.0 + s) * (-s).exp();
+}
+
+std::string Size(Eigen::Index rows, Eigen::Index cols) {
+  return std::to_string(rows) + " x " + std::to_string(cols);
+}
+
+}  // namespace
+
+Kernel::Kernel(KernelType type, int input_dim, bool ard)
+    : type_(type), input_dim_(input_dim), ard_(ard) {
+  if (input_dim < 1) {
+    throw std::invalid_argument("Kernel: input_dim must be >= 1, got " + std::to_string(input_dim));
+  }
+  log_params_ = Eigen::VectorXd::Zero(num_params());
+  log_params_(noise_index()) = std::log(0.1);
+  Refresh();
+}
+
+void Kernel::set_log_params(const Eigen::VectorXd& theta) {
+  if (theta.size() != num_params()) {
+    throw std::invalid_argument("Kernel::set_log_params: expected " + std::to_string(num_params()) +
+                                " values, got " + std::to_string(theta.size()));
+  }
+  if (!theta.allFinite()) {
+    throw std::invalid_argument("Kernel::set_log_params: non-finite log-hyperparameter");
+  }
+  log_params_ = theta;
+  Refresh();
+}
+
+void Kernel::Refresh() {
+  inv_lengthscales_.resize(input_dim_);
+  for (int k = 0; k < input_dim_; ++k) {
+    inv_lengthscales_(k) = std::exp(-log_params_(ard_ ? k : 0));
+  }
+  signal_variance_ = std::exp(2.0 * log_params_(signal_index()));
+  noise_variance_ = std::exp(2.0 * log_params_(noise_index()));
+}
+
+double Kernel::lengthscale(int k) const {
+  if (k < 0 || k >= input_dim_) {
+    throw std::invalid_argument("Kernel::lengthscale: dimension " + std::to_string(k) +
+                                " outside [0, " + std::to_string(input_dim_) + ")");
+  }
+  return 1.0 / inv_lengthscales_(k);
+}
+
+void Kernel::SetLengthscale(double l) {
+  if (!(l > 0.0) || !std::isfinite(l)) {
+    throw std::invalid_argument("Kernel::SetLengthscale: expected l > 0, got " + std::to_string(l));
+  }
+  log_params_.head(num_lengthscales()).setConstant(std::log(l));
+  Refresh();
+}
+
+void Kernel::SetLengthscales(const Eigen::VectorXd& l) {
+  if (l.size() != num_lengthscales() || !(l.array() > 0.0).all() || !l.allFinite()) {
+    throw std::invalid_argument("Kernel::SetLengthscales: expected " +
+                                std::to_string(num_lengthscales()) +
+                                " positive lengthscales, got " + std::to_string(l.size()));
+  }
+  log_params_.head(num_lengthscales()) = l.array().log().matrix();
+  Refresh();
+}
+
+void Kernel::SetSignalStd(double sf) {
+  if (!(sf > 0.0) || !std::isfinite(sf)) {
+    throw std::invalid_argument("Kernel::SetSignalStd: expected sf > 0, got " + std::to_string(sf));
+  }
+  log_params_(signal_index()) = std::log(sf);
+  Refresh();
+}
+
+void Kernel::SetNoiseStd(double sn) {
+  if (!(sn > 0.0) || !std::isfinite(sn)) {
+    throw std::invalid_argument("Kernel::SetNoiseStd: expected sn > 0, got " + std::to_string(sn));
+  }
+  log_params_(noise_index()) = std::log(sn);
+  Refresh();
+}
+
+void Kernel::CheckInputs(const Eigen::Ref<const Eigen::MatrixXd>& A, const char* what) const {
+  if (A.rows() != input_dim_) {
+    throw std::invalid_argument(std::string("Kernel::") + what + ": inputs must be " +
+                                std::to_string(input_dim_) + " x N (one column per q), got " +
+                                Size(A.rows(), A.cols()));
+  }
+}
+
+double Kernel::Eval(const Eigen::Ref<const Eigen::VectorXd>& a,
+                    const Eigen::Ref<const Eigen::VectorXd>& b) const {
+  if (a.size() != input_dim_ || b.size() != input_dim_) {
+    throw std::invalid_argument("Kernel::Eval: expected two vectors of size " +
+                                std::to_string(input_dim_) + ", got " + std::to_string(a.size()) +
+                                " and " + std::to_string(b.size()));
+  }
+  Eigen::ArrayXd r2(1);
+  r2(0) = ((a - b).array() * inv_lengthscales_.array()).square().sum();
+  return signal_variance_ * Profile(type_, r2)(0);
+}
+
+Eigen::MatrixXd Kernel::Cross(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                              const Eigen::Ref<const Eigen::MatrixXd>& B) const {
+  Eigen::MatrixXd out(A.cols(), B.cols());
+  CrossInto(A, B, out);
+  return out;
+}
+
+void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                       const Eigen::Ref<const Eigen::MatrixXd>& B,
+                       Eigen::Ref<Eigen::MatrixXd> out) const {
+  CheckInputs(A, "Cross");
+  CheckInputs(B, "Cross");
+  if (out.rows() != A.cols() || out.cols() != B.cols()) {
+    throw std::invalid_argument("Kernel::CrossInto: output must be " + Size(A.cols(), B.cols()) +
+                                ", got " + Size(out.rows(), out.cols()));
+  }
+  const Eigen::MatrixXd As = inv_lengthscales_.asDiagonal() * A;
+  Eigen::VectorXd b(input_dim_);
+  Eigen::ArrayXd r2(A.cols());
+  for (Eigen::Index j = 0; j < B.cols(); ++j) {
+    b = inv_lengthscales_.cwiseProduct(B.col(j));
+    r2 = (As.colwise() - b).colwise().squaredNorm().transpose().array();
+    out.col(j) = signal_variance_ * Profile(type_, r2).matrix();
+  }
+}
+
+Eigen::MatrixXd Kernel::Gram(const Eigen::Ref<const Eigen::MatrixXd>& X) const {
+  Eigen::MatrixXd K = Cross(X, X);
+  K.diagonal().array() += noise_variance_;
+  return K;
+}
+
+Eigen::MatrixXd Kernel::GramGradient(const Eigen::Ref<const Eigen::MatrixXd>& X, int p) const {
+  CheckInputs(X, "GramGradient");
+  if (p < 0 || p >= num_params()) {
+    throw std::invalid_argument("Kernel::GramGradient: parameter index " + std::to_string(p) +
+                                " outside [0, " + std::to_string(num_params()) + ")");
+  }
+  const Eigen::Index n = X.cols();
+  if (p == noise_index()) {
+    return 2.0 * noise_variance_ * Eigen::MatrixXd::Identity(n, n);
+  }
+  if (p == signal_index()) return 2.0 * Cross(X, X);
+  const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
+  Eigen::MatrixXd G(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::ArrayXXd D = (Xs.colwise() - Xs.col(j)).array().square();
+    const Eigen::ArrayXd r2 = D.colwise().sum().transpose();
+    const Eigen::ArrayXd dist = ard_ ? Eigen::ArrayXd(D.row(p).transpose()) : r2;
+    G.col(j) = (signal_variance_ * LengthscaleFactor(type_, r2) * dist).matrix();
+  }
+  return G;
+}
+
+Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                              const Eigen::Ref<const Eigen::MatrixXd>& W) const {
+  CheckInputs(X, "ContractGramGradients");
+  const Eigen::Index n = X.cols();
+  if (W.rows() != n || W.cols() != n) {
+    throw std::invalid_argument("Kernel::ContractGramGradients: W must be " + Size(n, n) +
+                                ", got " + Size(W.rows(), W.cols()));
+  }
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
+  const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
+  Eigen::ArrayXXd D(input_dim_, n);
+  Eigen::ArrayXd r2(n);
+  Eigen::VectorXd weight(n);
+  double signal_sum = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    D = (Xs.colwise() - Xs.col(j)).array().square();
+    r2 = D.colwise().sum().transpose();
+    const Eigen::ArrayXd prof = Profile(type_, r2);
+    signal_sum += (W.col(j).array() * prof).sum();
+    weight = (W.col(j).array() * LengthscaleFactor(type_, r2)).matrix();
+    if (ard_) {
+      g.head(input_dim_).noalias() += D.matrix() * weight;
+    } else {
+      g(0) += r2.matrix().dot(weight);
+    }
+  }
+  g.head(num_lengthscales()) *= signal_variance_;
+  g(signal_index()) = 2.0 * signal_variance_ * signal_sum;
+  g(noise_index()) = 2.0 * noise_variance_ * W.trace();
+  return g;
+}
+
+}  // namespace twincal::calib

@@ -1,0 +1,148 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/multi_output_gp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace twincal::calib {
+
+OutputNormalizer OutputNormalizer::Identity(int num_outputs) {
+  return {Eigen::VectorXd::Zero(num_outputs), Eigen::VectorXd::Ones(num_outputs)};
+}
+
+OutputNormalizer OutputNormalizer::FromData(const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  OutputNormalizer out = Identity(static_cast<int>(Y.cols()));
+  if (Y.rows() == 0) return out;
+  out.mean = Y.colwise().mean().transpose();
+  if (Y.rows() < 2) return out;
+  for (Eigen::Index o = 0; o < Y.cols(); ++o) {
+    const double var =
+        (Y.col(o).array() - out.mean(o)).square().sum() / static_cast<double>(Y.rows() - 1);
+    const double sd = std::sqrt(var);
+    const double tiny = 1e-12 * std::max(1.0, std::abs(out.mean(o)));
+    out.scale(o) = sd > tiny ? sd : 1.0;
+  }
+  return out;
+}
+
+Eigen::MatrixXd OutputNormalizer::Apply(const Eigen::Ref<const Eigen::MatrixXd>& Y) const {
+  if (Y.cols() != mean.size()) {
+    throw std::invalid_argument("OutputNormalizer::Apply: expected " + std::to_string(mean.size()) +
+                                " columns, got " + std::to_string(Y.cols()));
+  }
+  return ((Y.rowwise() - mean.transpose()).array().rowwise() / scale.transpose().array()).matrix();
+}
+
+MultiOutputGp::MultiOutputGp(const Kernel& prototype, int num_outputs, MultiOutputGpOptions options)
+    : num_outputs_(num_outputs), options_(options) {
+  if (num_outputs < 1) {
+    throw std::invalid_argument("MultiOutputGp: num_outputs must be >= 1, got " +
+                                std::to_string(num_outputs));
+  }
+  normalizer_ = OutputNormalizer::Identity(num_outputs);
+  if (options_.shared_kernel) {
+    groups_.emplace_back(prototype, num_outputs, options_.gp);
+  } else {
+    for (int o = 0; o < num_outputs; ++o) groups_.emplace_back(prototype, 1, options_.gp);
+  }
+}
+
+FactorReport MultiOutputGp::Merge(const std::vector<FactorReport>& reports) {
+  FactorReport out;
+  for (std::size_t g = 0; g < reports.size(); ++g) {
+    const FactorReport& r = reports[g];
+    out.ok = out.ok && r.ok;
+    out.jitter = std::max(out.jitter, r.jitter);
+    out.attempts += r.attempts;
+    out.refactorized = out.refactorized || r.refactorized;
+    if (!r.message.empty()) {
+      if (!out.message.empty()) out.message += "; ";
+      out.message += "group " + std::to_string(g) + ": " + r.message;
+    }
+  }
+  return out;
+}
+
+FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs_) {
+    throw std::invalid_argument("MultiOutputGp::Fit: expected X " + std::to_string(input_dim()) +
+                                " x N and Y N x " + std::to_string(num_outputs_) + ", got X " +
+                                std::to_string(X.rows()) + " x " + std::to_string(X.cols()) +
+                                " and Y " + std::to_string(Y.rows()) + " x " +
+                                std::to_string(Y.cols()));
+  }
+  normalizer_ = options_.normalize_outputs ? OutputNormalizer::FromData(Y)
+                                           : OutputNormalizer::Identity(num_outputs_);
+  const Eigen::MatrixXd Yn = normalizer_.Apply(Y);
+  std::vector<FactorReport> reports;
+  if (options_.shared_kernel) {
+    reports.push_back(groups_[0].Fit(X, Yn));
+  } else {
+    for (int o = 0; o < num_outputs_; ++o) reports.push_back(groups_[o].Fit(X, Yn.col(o)));
+  }
+  return Merge(reports);
+}
+
+FactorReport MultiOutputGp::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                const Eigen::Ref<const Eigen::VectorXd>& y) {
+  if (x.size() != input_dim() || y.size() != num_outputs_) {
+    throw std::invalid_argument("MultiOutputGp::Add: expected x of size " +
+                                std::to_string(input_dim()) + " and y of size " +
+                                std::to_string(num_outputs_) + ", got " + std::to_string(x.size()) +
+                                " and " + std::to_string(y.size()));
+  }
+  const Eigen::VectorXd yn = ((y - normalizer_.mean).array() / normalizer_.scale.array()).matrix();
+  std::vector<FactorReport> reports;
+  if (options_.shared_kernel) {
+    reports.push_back(groups_[0].Add(x, yn));
+  } else {
+    for (int o = 0; o < num_outputs_; ++o) reports.push_back(groups_[o].Add(x, yn.segment(o, 1)));
+  }
+  return Merge(reports);
+}
+
+FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels) {
+  if (static_cast<int>(kernels.size()) != num_groups()) {
+    throw std::invalid_argument("MultiOutputGp::SetKernels: expected " +
+                                std::to_string(num_groups()) + " kernels, got " +
+                                std::to_string(kernels.size()));
+  }
+  std::vector<FactorReport> reports;
+  for (int g = 0; g < num_groups(); ++g) reports.push_back(groups_[g].SetKernel(kernels[g]));
+  return Merge(reports);
+}
+
+MultiOutputPrediction MultiOutputGp::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const {
+  MultiOutputPrediction out;
+  out.mean.resize(Xs.cols(), num_outputs_);
+  out.variance.resize(Xs.cols(), num_outputs_);
+  for (int g = 0; g < num_groups(); ++g) {
+    const GpPrediction p = groups_[g].Predict(Xs);
+    for (int c = 0; c < p.mean.cols(); ++c) {
+      const int o = options_.shared_kernel ? c : g;
+      const double s = normalizer_.scale(o);
+      out.mean.col(o) = (p.mean.col(c).array() * s + normalizer_.mean(o)).matrix();
+      out.variance.col(o) = p.variance * (s * s);
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd MultiOutputGp::NormalizedTargets() const {
+  Eigen::MatrixXd Y(size(), num_outputs_);
+  for (int o = 0; o < num_outputs_; ++o) {
+    Y.col(o) = groups_[group_of(o)].targets().col(column_of(o));
+  }
+  return Y;
+}
+
+std::uint64_t MultiOutputGp::factor_version() const {
+  std::uint64_t v = 0;
+  for (const auto& g : groups_) v += g.factor_version();
+  return v;
+}
+
+}  // namespace twincal::calib

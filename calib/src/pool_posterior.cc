@@ -1,0 +1,273 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/pool_posterior.h"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+namespace twincal::calib {
+namespace {
+
+constexpr Eigen::Index kRebuildBlock = 512;  // candidates per triangular solve
+constexpr Eigen::Index kUpdateChunk = 2048;  // candidates per accumulator (16 KiB in L1/L2)
+
+// Runs body(begin, end) over [0, m) split in `threads` contiguous ranges.
+template <typename Body>
+void ParallelRanges(Eigen::Index m, int threads, Body body) {
+  threads = static_cast<int>(std::max<Eigen::Index>(1, std::min<Eigen::Index>(threads, m)));
+  if (threads <= 1) {
+    body(Eigen::Index{0}, m);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const Eigen::Index step = (m + threads - 1) / threads;
+  for (int t = 1; t < threads; ++t) {
+    const Eigen::Index b = std::min(m, t * step), e = std::min(m, (t + 1) * step);
+    pool.emplace_back([=] { body(b, e); });
+  }
+  body(Eigen::Index{0}, std::min(m, step));
+  for (auto& t : pool) t.join();
+}
+
+// acc -= V(0:n, c0:c0+w)^T l, V row-major with row stride m: one streaming pass over the rows
+// through Eigen's GEMV kernel. float32 storage multiplies in float (its own precision).
+void SubtractRowCombination(const double* V, Eigen::Index m, const Eigen::VectorXd& l,
+                            Eigen::Index n, Eigen::Index c0, Eigen::Index w,
+                            Eigen::Ref<Eigen::VectorXd> acc, Eigen::VectorXf* /*scratch*/,
+                            const Eigen::VectorXf& /*lf*/) {
+  if (n == 0) return;
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> block(V + c0, n, w,
+                                                                  Eigen::OuterStride<>(m));
+  acc.noalias() -= block.transpose() * l.head(n);
+}
+
+void SubtractRowCombination(const float* V, Eigen::Index m, const Eigen::VectorXd& /*l*/,
+                            Eigen::Index n, Eigen::Index c0, Eigen::Index w,
+                            Eigen::Ref<Eigen::VectorXd> acc, Eigen::VectorXf* scratch,
+                            const Eigen::VectorXf& lf) {
+  if (n == 0) return;
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> block(V + c0, n, w,
+                                                                  Eigen::OuterStride<>(m));
+  scratch->resize(w);
+  scratch->noalias() = block.transpose() * lf.head(n);
+  acc -= scratch->cast<double>();
+}
+
+}  // namespace
+
+PoolPosterior::PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates,
+                             PoolPosteriorOptions options)
+    : candidates_(candidates), options_(options) {
+  if (candidates_.cols() < 1 || candidates_.rows() < 1) {
+    throw std::invalid_argument("PoolPosterior: candidates must be d x M with d, M >= 1, got " +
+                                std::to_string(candidates_.rows()) + " x " +
+                                std::to_string(candidates_.cols()));
+  }
+  if (options_.num_threads < 1 || options_.capacity < 0) {
+    throw std::invalid_argument("PoolPosterior: num_threads must be >= 1 and capacity >= 0, got " +
+                                std::to_string(options_.num_threads) + " and " +
+                                std::to_string(options_.capacity));
+  }
+}
+
+std::size_t PoolPosterior::storage_bytes() const {
+  std::size_t bytes = 0;
+  const std::size_t elem = options_.storage == PoolStorage::kFloat32 ? 4 : 8;
+  for (const auto& g : groups_)
+    bytes += static_cast<std::size_t>(g.capacity) * candidates_.cols() * elem;
+  return bytes;
+}
+
+void PoolPosterior::Reserve(Eigen::Index rows) {
+  const Eigen::Index m = candidates_.cols();
+  for (auto& g : groups_) {
+    if (rows <= g.capacity) continue;
+    Eigen::Index cap = std::max<Eigen::Index>(rows, options_.capacity);
+    if (g.capacity > 0) cap = std::max(cap, g.capacity + g.capacity / 2 + 16);
+    const std::size_t count = static_cast<std::size_t>(cap) * m;
+    const std::size_t keep = static_cast<std::size_t>(std::min(n_, g.capacity)) * m;
+    // new T[] without () leaves the memory untouched: RSS grows only as rows are written.
+    if (options_.storage == PoolStorage::kFloat32) {
+      std::unique_ptr<float[]> fresh(new float[count]);
+      if (g.v32 && keep > 0) std::memcpy(fresh.get(), g.v32.get(), keep * sizeof(float));
+      g.v32 = std::move(fresh);
+    } else {
+      std::unique_ptr<double[]> fresh(new double[count]);
+      if (g.v64 && keep > 0) std::memcpy(fresh.get(), g.v64.get(), keep * sizeof(double));
+      g.v64 = std::move(fresh);
+    }
+    g.capacity = cap;
+  }
+}
+
+void PoolPosterior::CheckGp(const MultiOutputGp& gp) const {
+  if (gp.input_dim() != candidates_.rows()) {
+    throw std::invalid_argument("PoolPosterior: GP input_dim " + std::to_string(gp.input_dim()) +
+                                " differs from the candidates' dimension " +
+                                std::to_string(candidates_.rows()));
+  }
+}
+
+PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
+  CheckGp(gp);
+  PoolUpdateReport report;
+  report.rebuilt = true;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    if (!gp.group(g).ok()) {
+      report.ok = false;
+      report.message = "group " + std::to_string(g) + " has no valid factor";
+      built_ = false;
+      return report;
+    }
+  }
+  const Eigen::Index m = candidates_.cols();
+  const Eigen::Index n = gp.size();
+  const int P = gp.num_outputs();
+  if (static_cast<int>(groups_.size()) != gp.num_groups()) {
+    groups_.clear();
+    groups_.resize(gp.num_groups());
+  }
+  n_ = 0;  // nothing worth keeping when growing
+  Reserve(std::max<Eigen::Index>(n, 1));
+  n_ = n;
+  mean_.resize(m, P);
+  variance_.resize(m, P);
+  const OutputNormalizer& norm = gp.normalizer();
+  const bool f32 = options_.storage == PoolStorage::kFloat32;
+
+  ParallelRanges(m, options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
+    Eigen::MatrixXd Kb;
+    for (int g = 0; g < gp.num_groups(); ++g) {
+      const GaussianProcess& gpg = gp.group(g);
+      const Eigen::Ref<const Eigen::MatrixXd> Lfull = gpg.cholesky();
+      const auto L = Lfull.triangularView<Eigen::Lower>();
+      const Eigen::MatrixXd beta = gpg.beta();
+      const double sf2 = gpg.kernel().signal_variance();
+      Group& grp = groups_[g];
+      for (Eigen::Index j0 = begin; j0 < end; j0 += kRebuildBlock) {
+        const Eigen::Index b = std::min(kRebuildBlock, end - j0);
+        Kb.resize(n, b);
+        if (n > 0) {
+          gpg.kernel().CrossInto(gpg.inputs(), candidates_.middleCols(j0, b), Kb);
+          L.solveInPlace(Kb);
+        }
+        for (Eigen::Index i = 0; i < n; ++i) {
+          if (f32) {
+            float* row = grp.v32.get() + i * m + j0;
+            for (Eigen::Index j = 0; j < b; ++j) row[j] = static_cast<float>(Kb(i, j));
+          } else {
+            double* row = grp.v64.get() + i * m + j0;
+            for (Eigen::Index j = 0; j < b; ++j) row[j] = Kb(i, j);
+          }
+        }
+        Eigen::VectorXd var = Eigen::VectorXd::Constant(b, sf2);
+        if (n > 0) var -= Kb.colwise().squaredNorm().transpose();
+        for (int c = 0; c < beta.cols(); ++c) {
+          const int o = gp.shared_kernel() ? c : g;
+          const double s = norm.scale(o);
+          if (n > 0) {
+            mean_.col(o).segment(j0, b) =
+                ((Kb.transpose() * beta.col(c)).array() * s + norm.mean(o)).matrix();
+          } else {
+            mean_.col(o).segment(j0, b).setConstant(norm.mean(o));
+          }
+          variance_.col(o).segment(j0, b) = var * (s * s);
+        }
+      }
+    }
+  });
+  factor_version_ = gp.factor_version();
+  built_ = true;
+  return report;
+}
+
+PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
+  CheckGp(gp);
+  const Eigen::Index n = n_;
+  if (!built_ || gp.factor_version() != factor_version_ || gp.size() != n + 1 ||
+      static_cast<int>(groups_.size()) != gp.num_groups()) {
+    if (built_ && gp.factor_version() == factor_version_ && gp.size() == n) return {};
+    return Rebuild(gp);
+  }
+  const Eigen::Index m = candidates_.cols();
+  Reserve(n + 1);
+  const OutputNormalizer& norm = gp.normalizer();
+  const bool f32 = options_.storage == PoolStorage::kFloat32;
+
+  // Per group: the new Cholesky row and beta row, copied once.
+  struct NewRow {
+    Eigen::VectorXd l;
+    Eigen::VectorXf lf;
+    double lnn;
+    Eigen::VectorXd b;
+    Eigen::VectorXd x;
+  };
+  std::vector<NewRow> rows(gp.num_groups());
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    const GaussianProcess& gpg = gp.group(g);
+    const auto L = gpg.cholesky();
+    rows[g].l = L.row(n).head(n).transpose();
+    rows[g].lf = rows[g].l.cast<float>();
+    rows[g].lnn = L(n, n);
+    rows[g].b = gpg.beta().row(n).transpose();
+    rows[g].x = gpg.inputs().col(n);
+  }
+
+  ParallelRanges(m, options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
+    Eigen::VectorXd acc(kUpdateChunk);
+    Eigen::VectorXf scratch(kUpdateChunk);
+    for (int g = 0; g < gp.num_groups(); ++g) {
+      const GaussianProcess& gpg = gp.group(g);
+      const NewRow& r = rows[g];
+      Group& grp = groups_[g];
+      for (Eigen::Index c0 = begin; c0 < end; c0 += kUpdateChunk) {
+        const Eigen::Index w = std::min(kUpdateChunk, end - c0);
+        auto a = acc.head(w);
+        gpg.kernel().CrossInto(candidates_.middleCols(c0, w), r.x, a);
+        if (f32) {
+          SubtractRowCombination(grp.v32.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+        } else {
+          SubtractRowCombination(grp.v64.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+        }
+        a /= r.lnn;
+        if (f32) {
+          float* row = grp.v32.get() + n * m + c0;
+          for (Eigen::Index j = 0; j < w; ++j) row[j] = static_cast<float>(a(j));
+        } else {
+          double* row = grp.v64.get() + n * m + c0;
+          for (Eigen::Index j = 0; j < w; ++j) row[j] = a(j);
+        }
+        for (int c = 0; c < r.b.size(); ++c) {
+          const int o = gp.shared_kernel() ? c : g;
+          const double s = norm.scale(o);
+          mean_.col(o).segment(c0, w) += (s * r.b(c)) * a;
+          variance_.col(o).segment(c0, w).array() -= (s * s) * a.array().square();
+        }
+      }
+    }
+  });
+  n_ = n + 1;
+  return {};
+}
+
+Eigen::VectorXd PoolPosterior::VRow(int g, int i) const {
+  if (g < 0 || g >= static_cast<int>(groups_.size()) || i < 0 || i >= n_) {
+    throw std::invalid_argument("PoolPosterior::VRow: group " + std::to_string(g) + " row " +
+                                std::to_string(i) + " outside " + std::to_string(groups_.size()) +
+                                " x " + std::to_string(n_));
+  }
+  const Eigen::Index m = candidates_.cols();
+  Eigen::VectorXd out(m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    out(j) = options_.storage == PoolStorage::kFloat32
+                 ? static_cast<double>(groups_[g].v32[i * m + j])
+                 : groups_[g].v64[i * m + j];
+  }
+  return out;
+}
+
+}  // namespace twincal::calib

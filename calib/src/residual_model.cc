@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/residual_model.h"
+
+#include <stdexcept>
+
+#include "twincal/kinematics/pose.h"
+
+namespace twincal::calib {
+
+int NumOutputs(ResidualOutputs outputs) {
+  switch (outputs) {
+    case ResidualOutputs::kPositionRotation:
+      return 6;
+    case ResidualOutputs::kPositionQuaternion:
+      return 7;
+    case ResidualOutputs::kPosition:
+      return 3;
+  }
+  return 0;
+}
+
+const char* ToString(ResidualOutputs outputs) {
+  switch (outputs) {
+    case ResidualOutputs::kPositionRotation:
+      return "position-rotation";
+    case ResidualOutputs::kPositionQuaternion:
+      return "position-quaternion";
+    case ResidualOutputs::kPosition:
+      return "position";
+  }
+  return "?";
+}
+
+Eigen::VectorXd ResidualOf(ResidualOutputs outputs, const Eigen::Isometry3d& X_meas_tool,
+                           const Eigen::Isometry3d& X_meas_model) {
+  Eigen::VectorXd r(NumOutputs(outputs));
+  r.head<3>() = X_meas_tool.translation() - X_meas_model.translation();
+  if (outputs == ResidualOutputs::kPositionRotation) {
+    r.tail<3>() = kinematics::RotationLog(X_meas_tool.linear() * X_meas_model.linear().transpose());
+  } else if (outputs == ResidualOutputs::kPositionQuaternion) {
+    const kinematics::PoseVector model = kinematics::ToPoseVector(X_meas_model);
+    const kinematics::PoseVector meas =
+        kinematics::ToPoseVector(X_meas_tool, &model.quaternion_wxyz);
+    r.tail<4>() = meas.quaternion_wxyz - model.quaternion_wxyz;
+  }
+  return r;
+}
+
+Eigen::Isometry3d ApplyResidual(ResidualOutputs outputs, const Eigen::Isometry3d& X_meas_model,
+                                const Eigen::Ref<const Eigen::VectorXd>& r) {
+  Eigen::Isometry3d X = X_meas_model;
+  X.translation() += r.head<3>();
+  if (outputs == ResidualOutputs::kPositionRotation) {
+    X.linear() = kinematics::RotationExp(r.tail<3>()) * X_meas_model.linear();
+  } else if (outputs == ResidualOutputs::kPositionQuaternion) {
+    const Eigen::Vector4d q = kinematics::ToPoseVector(X_meas_model).quaternion_wxyz + r.tail<4>();
+    X.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  }
+  return X;
+}
+
+ResidualModel::ResidualModel(kinematics::RobotModel base_model, ResidualModelOptions options)
+    : base_model_(std::move(base_model)), options_(std::move(options)) {
+  Kernel prototype(options_.kernel, base_model_.num_joints(), options_.ard);
+  prototype.SetLengthscale(options_.initial_lengthscale);
+  prototype.SetSignalStd(options_.initial_signal_std);
+  prototype.SetNoiseStd(options_.initial_noise_std);
+  const int groups = options_.gp.shared_kernel ? 1 : num_outputs();
+  kernels_.assign(groups, prototype);
+}
+
+Eigen::VectorXd ResidualModel::Residual(const Measurement& m) const {
+  return ResidualOf(options_.outputs, m.X_meas_tool, base_model_.ToolPose(m.q));
+}
+
+FactorReport ResidualModel::FitAll() {
+  const int n = size();
+  Eigen::MatrixXd X(base_model_.num_joints(), n);
+  Eigen::MatrixXd Y(n, num_outputs());
+  for (int i = 0; i < n; ++i) {
+    X.col(i) = measurements_[i].q;
+    Y.row(i) = Residual(measurements_[i]).transpose();
+  }
+  // One GP object for the model's lifetime: its factor version then grows monotonically,
+  // which is how a PoolPosterior tells an appended row from a refactorisation.
+  if (!gp_) gp_ = std::make_unique<MultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
+  const FactorReport report = gp_->Fit(X, Y);
+  if (!report.ok) return report;
+  return gp_->SetKernels(kernels_);
+}
+
+FactorReport ResidualModel::Add(const Measurement& m) {
+  if (m.q.size() != base_model_.num_joints()) {
+    throw std::invalid_argument("ResidualModel::Add: expected " +
+                                std::to_string(base_model_.num_joints()) + " joint values, got " +
+                                std::to_string(m.q.size()));
+  }
+  measurements_.push_back(m);
+  // Renormalise while the data set is tiny; afterwards append in O(N^2).
+  if (!gp_ || size() <= 3) return FitAll();
+  return gp_->Add(m.q, Residual(m));
+}
+
+std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
+  if (size() < 2) return {};
+  FitAll();  // fresh normalisation on all data
+  FactorReport report;
+  std::vector<HyperparameterFitResult> results = FitHyperparameters(*gp_, options_.fit, &report);
+  for (size_t g = 0; g < results.size() && g < kernels_.size(); ++g) {
+    if (results[g].ok) kernels_[g] = results[g].kernel;
+  }
+  return results;
+}
+
+FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model) {
+  base_model_ = std::move(base_model);
+  if (measurements_.empty()) return {};
+  return FitAll();
+}
+
+CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  CorrectedPose out;
+  const Eigen::Isometry3d X_model = base_model_.ToolPose(q);
+  if (!gp_) {
+    out.mean = Eigen::VectorXd::Zero(num_outputs());
+    out.stddev = Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());
+    out.X_meas_tool = X_model;
+    return out;
+  }
+  const MultiOutputPrediction p = gp_->Predict(q);
+  out.mean = p.mean.row(0).transpose();
+  out.stddev = p.variance.row(0).transpose().cwiseMax(0.0).cwiseSqrt();
+  out.X_meas_tool = ApplyResidual(options_.outputs, X_model, out.mean);
+  return out;
+}
+
+}  // namespace twincal::calib

@@ -1,0 +1,294 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/strategy.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace twincal::calib {
+namespace {
+
+// Untaken candidate with the largest score, or -1.
+int ArgMaxUntaken(const Eigen::VectorXd& score, const std::vector<bool>& taken,
+                  const std::vector<int>& also_taken) {
+  int best = -1;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < score.size(); ++i) {
+    if (taken[i] || std::find(also_taken.begin(), also_taken.end(), i) != also_taken.end()) {
+      continue;
+    }
+    if (score[i] > best_score || best < 0) {
+      best = i;
+      best_score = score[i];
+    }
+  }
+  return best;
+}
+
+std::vector<int> RandomUntaken(const std::vector<bool>& taken, int k, std::mt19937_64* rng) {
+  std::vector<int> free;
+  for (int i = 0; i < static_cast<int>(taken.size()); ++i) {
+    if (!taken[i]) free.push_back(i);
+  }
+  std::vector<int> out;
+  for (int s = 0; s < k && !free.empty(); ++s) {
+    const size_t j = std::uniform_int_distribution<size_t>(0, free.size() - 1)(*rng);
+    out.push_back(free[j]);
+    free[j] = free.back();
+    free.pop_back();
+  }
+  return out;
+}
+
+bool HasData(const SelectionContext& ctx) {
+  return ctx.model != nullptr && ctx.model->size() > 0 && ctx.posterior != nullptr &&
+         ctx.model->gp() != nullptr;
+}
+
+// Per-output normalisation scale s_i (output units).
+Eigen::VectorXd Scales(const SelectionContext& ctx) { return ctx.model->gp()->normalizer().scale; }
+
+Eigen::VectorXd UcbFromVariance(const SelectionContext& ctx, const Eigen::MatrixXd& variance,
+                                const BetaSchedule& beta, UcbMeanTerm mean_term) {
+  const Eigen::MatrixXd& mean = ctx.posterior->mean();
+  const Eigen::VectorXd s = Scales(ctx);
+  const double sqrt_beta =
+      std::sqrt(beta(ctx.t, static_cast<int>(ctx.pool->rows()), ctx.domain_side));
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(mean.rows());
+  for (Eigen::Index o = 0; o < mean.cols(); ++o) {
+    const double inv = 1.0 / s[o];
+    for (Eigen::Index i = 0; i < mean.rows(); ++i) {
+      double m = 0.0;
+      if (mean_term == UcbMeanTerm::kAbsolute) m = std::abs(mean(i, o));
+      if (mean_term == UcbMeanTerm::kLiteral) m = mean(i, o);
+      score[i] += inv * (m + sqrt_beta * std::sqrt(std::max(variance(i, o), 0.0)));
+    }
+  }
+  return score;
+}
+
+class GpUcb : public Strategy {
+ public:
+  explicit GpUcb(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  std::string name() const override { return "gp-ucb"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
+    const Eigen::VectorXd score = UcbScores(ctx, options_.beta, options_.mean_term);
+    std::vector<int> out;
+    for (int s = 0; s < k; ++s) {
+      const int i = ArgMaxUntaken(score, *ctx.taken, out);
+      if (i < 0) break;
+      out.push_back(i);
+    }
+    return out;
+  }
+
+ private:
+  StrategyOptions options_;
+  std::mt19937_64 rng_;
+};
+
+// GP-BUCB: after each pick, the pool variance is conditioned on a hallucinated observation
+// at the pick (its mean, so the posterior mean is unchanged), through the posterior
+// covariance columns c(x, x_j) = k(x, x_j) - V(:, x)^T V(:, x_j).
+class BatchUcb : public Strategy {
+ public:
+  explicit BatchUcb(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  std::string name() const override { return "batch-ucb"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
+    const MultiOutputGp& gp = *ctx.model->gp();
+    const Eigen::MatrixXd& pool = *ctx.pool;
+    const Eigen::Index M = pool.cols();
+    const int P = gp.num_outputs();
+    const int N = ctx.posterior->size();
+    Eigen::MatrixXd variance = ctx.posterior->variance();
+    const Eigen::VectorXd s = Scales(ctx);
+    // Rows of V per group, loaded once: N x M per group.
+    std::vector<Eigen::MatrixXd> V(gp.num_groups(), Eigen::MatrixXd(N, M));
+    for (int g = 0; g < gp.num_groups(); ++g) {
+      for (int r = 0; r < N; ++r) V[g].row(r) = ctx.posterior->VRow(g, r).transpose();
+    }
+    std::vector<int> out;
+    std::vector<std::vector<Eigen::VectorXd>> u(gp.num_groups());  // conditioning vectors
+    for (int step = 0; step < k; ++step) {
+      const Eigen::VectorXd score =
+          UcbFromVariance(ctx, variance, options_.beta, options_.mean_term);
+      const int j = ArgMaxUntaken(score, *ctx.taken, out);
+      if (j < 0) break;
+      out.push_back(j);
+      if (step + 1 == k) break;
+      for (int g = 0; g < gp.num_groups(); ++g) {
+        const Kernel& kernel = gp.group(g).kernel();
+        // Normalised-units posterior covariance with candidate j.
+        Eigen::VectorXd c = kernel.Cross(pool, pool.col(j)).col(0);
+        if (N > 0) c -= V[g].transpose() * V[g].col(j);
+        for (const Eigen::VectorXd& um : u[g]) c -= um * um[j];
+        const double d = std::max(c[j], 0.0) + gp.group(g).diagonal_offset();
+        Eigen::VectorXd un = c / std::sqrt(d);
+        for (int o = 0; o < P; ++o) {
+          if (gp.group_of(o) != g) continue;
+          variance.col(o) -= (s[o] * s[o]) * un.cwiseAbs2();
+        }
+        u[g].push_back(std::move(un));
+      }
+    }
+    return out;
+  }
+
+ private:
+  StrategyOptions options_;
+  std::mt19937_64 rng_;
+};
+
+double NormalPdf(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI); }
+double NormalCdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+
+class ExpectedImprovement : public Strategy {
+ public:
+  explicit ExpectedImprovement(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  std::string name() const override { return "ei"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
+    const Eigen::MatrixXd& mean = ctx.posterior->mean();
+    const Eigen::MatrixXd& variance = ctx.posterior->variance();
+    const Eigen::VectorXd s = Scales(ctx);
+    // Best observed residual per output (the incumbent of a maximisation).
+    const auto& ms = ctx.model->measurements();
+    Eigen::VectorXd best =
+        Eigen::VectorXd::Constant(mean.cols(), -std::numeric_limits<double>::infinity());
+    for (const Measurement& m : ms) best = best.cwiseMax(ctx.model->Residual(m));
+    Eigen::VectorXd score = Eigen::VectorXd::Zero(mean.rows());
+    for (Eigen::Index o = 0; o < mean.cols(); ++o) {
+      for (Eigen::Index i = 0; i < mean.rows(); ++i) {
+        const double sigma = std::sqrt(std::max(variance(i, o), 0.0)) / s[o];
+        const double gain = (mean(i, o) - best[o]) / s[o] - options_.ei_xi;
+        if (sigma <= 0.0) {
+          score[i] += std::max(gain, 0.0);
+          continue;
+        }
+        const double z = gain / sigma;
+        score[i] += gain * NormalCdf(z) + sigma * NormalPdf(z);
+      }
+    }
+    std::vector<int> out;
+    for (int step = 0; step < k; ++step) {
+      const int i = ArgMaxUntaken(score, *ctx.taken, out);
+      if (i < 0) break;
+      out.push_back(i);
+    }
+    return out;
+  }
+
+ private:
+  StrategyOptions options_;
+  std::mt19937_64 rng_;
+};
+
+class RandomSelection : public Strategy {
+ public:
+  explicit RandomSelection(const StrategyOptions& o) : rng_(o.seed) {}
+  std::string name() const override { return "random"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    return RandomUntaken(*ctx.taken, k, &rng_);
+  }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
+// Greedy D-optimal design (a sequential Fedorov-type exchange without removals): each pick
+// maximises log det(M + J_c^T J_c) = log det(M) + log det(I + J_c M^-1 J_c^T), with M the
+// information matrix of the poses measured so far over the parameter Jacobian (DH parameters
+// when the base model has a DH table, joint-origin parameters otherwise), after
+// `d_optimal_initial` random poses as in the paper.
+class DOptimal : public Strategy {
+ public:
+  explicit DOptimal(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  std::string name() const override { return "d-optimal"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    const int measured = std::count(ctx.taken->begin(), ctx.taken->end(), true);
+    if (measured < options_.d_optimal_initial || ctx.model == nullptr) {
+      return RandomUntaken(*ctx.taken, k, &rng_);
+    }
+    const kinematics::RobotModel& model = ctx.model->base_model();
+    const bool position_only = ctx.model->options().outputs == ResidualOutputs::kPosition;
+    const int rows = position_only ? 3 : 6;
+    const bool dh = options_.d_optimal_dh && model.dh().has_value();
+    auto jacobian = [&](const Eigen::VectorXd& q) -> Eigen::MatrixXd {
+      const Eigen::MatrixXd J =
+          dh ? model.DhParameterJacobian(q) : model.OriginParameterJacobian(q);
+      return J.topRows(rows);
+    };
+    if (cached_pool_ != ctx.pool) {
+      cached_pool_ = ctx.pool;
+      J_.clear();
+      for (Eigen::Index i = 0; i < ctx.pool->cols(); ++i) J_.push_back(jacobian(ctx.pool->col(i)));
+    }
+    const Eigen::Index P = J_.front().cols();
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(P, P);
+    for (int i = 0; i < static_cast<int>(ctx.taken->size()); ++i) {
+      if ((*ctx.taken)[i]) info.noalias() += J_[i].transpose() * J_[i];
+    }
+    std::vector<int> out;
+    for (int step = 0; step < k; ++step) {
+      // Tikhonov term: unidentifiable directions would make M singular.
+      const double ridge = 1e-9 * std::max(info.trace() / P, 1e-12);
+      const Eigen::LLT<Eigen::MatrixXd> llt(info + ridge * Eigen::MatrixXd::Identity(P, P));
+      Eigen::VectorXd score(ctx.pool->cols());
+      for (Eigen::Index i = 0; i < ctx.pool->cols(); ++i) {
+        const Eigen::MatrixXd B = llt.matrixL().solve(J_[i].transpose());  // P x rows
+        const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(rows, rows) + B.transpose() * B;
+        score[i] = std::log(S.determinant());
+      }
+      const int j = ArgMaxUntaken(score, *ctx.taken, out);
+      if (j < 0) break;
+      out.push_back(j);
+      info.noalias() += J_[j].transpose() * J_[j];
+    }
+    return out;
+  }
+
+ private:
+  StrategyOptions options_;
+  std::mt19937_64 rng_;
+  const Eigen::MatrixXd* cached_pool_ = nullptr;
+  std::vector<Eigen::MatrixXd> J_;
+};
+
+}  // namespace
+
+double BetaSchedule::operator()(int t, int d, double r_domain) const {
+  const double rr = r > 0.0 ? r : r_domain;
+  const double tt = static_cast<double>(std::max(t, 1));
+  const double b1 = 2.0 * std::log(tt * tt * 2.0 * M_PI * M_PI / (3.0 * delta));
+  const double b2 =
+      2.0 * d * std::log(tt * tt * d * a * b * rr * std::sqrt(std::log(4.0 * d / delta)));
+  return scale * std::max(b1 + b2, 0.0);
+}
+
+Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
+                          UcbMeanTerm mean_term) {
+  return UcbFromVariance(ctx, ctx.posterior->variance(), beta, mean_term);
+}
+
+const std::vector<std::string>& StrategyNames() {
+  static const std::vector<std::string> kNames = {"gp-ucb", "ei", "random", "d-optimal",
+                                                  "batch-ucb"};
+  return kNames;
+}
+
+std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options) {
+  if (options.name == "gp-ucb") return std::make_unique<GpUcb>(options);
+  if (options.name == "batch-ucb") return std::make_unique<BatchUcb>(options);
+  if (options.name == "ei") return std::make_unique<ExpectedImprovement>(options);
+  if (options.name == "random") return std::make_unique<RandomSelection>(options);
+  if (options.name == "d-optimal") return std::make_unique<DOptimal>(options);
+  std::string list;
+  for (const auto& n : StrategyNames()) list += (list.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown strategy \"" + options.name +
+                              "\"; expected one of: " + list);
+}
+
+}  // namespace twincal::calib

@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: MIT
+twincal_add_test(calib_kernel_test SOURCES kernel_test.cc LIBS twincal::calib LABELS calib)
+twincal_add_test(calib_gaussian_process_test SOURCES gaussian_process_test.cc LIBS twincal::calib
+                 LABELS calib)
+twincal_add_test(calib_hyperparameter_fit_test SOURCES hyperparameter_fit_test.cc
+                 LIBS twincal::calib LABELS calib)
+twincal_add_test(calib_pool_posterior_test SOURCES pool_posterior_test.cc LIBS twincal::calib
+                 LABELS calib)
+twincal_add_test(calib_calibrator_test SOURCES calibrator_test.cc LIBS twincal::calib LABELS calib)
+target_include_directories(calib_calibrator_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_parametric_calibration_test SOURCES parametric_calibration_test.cc
+                 LIBS twincal::calib LABELS calib)
+target_include_directories(calib_parametric_calibration_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_identifiability_test SOURCES identifiability_test.cc LIBS twincal::calib
+                 LABELS calib)
+target_include_directories(calib_identifiability_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -1,0 +1,191 @@
+// SPDX-License-Identifier: MIT
+// The calibration loop on a kinematic stand-in for the arm (a perturbed DH model measured
+// exactly): strategy comparisons, validity and safety of selections, batch = sequential.
+#include "twincal/calib/calibrator.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "test_support.h"
+#include "twincal/kinematics/robot_io.h"
+
+namespace twincal::calib {
+namespace {
+
+constexpr uint64_t kSeed = 5;
+constexpr int kNumPairedSeeds = 5;
+
+// An arm whose true kinematics are a perturbed DH table, measured without noise.
+class PerturbedArm : public MeasurementSource {
+ public:
+  PerturbedArm(kinematics::RobotModel truth, std::function<bool(const Eigen::VectorXd&)> safe = {})
+      : truth_(std::move(truth)), safe_(std::move(safe)) {}
+  Measurement Measure(const Eigen::VectorXd& q) override {
+    if (safe_ && !safe_(q)) throw std::logic_error("measured an unsafe pose");
+    Measurement m;
+    m.q = q;
+    m.X_meas_tool = truth_.ToolPose(q);
+    return m;
+  }
+  bool IsSafe(const Eigen::VectorXd& q, std::string* why) const override {
+    const bool ok = !safe_ || safe_(q);
+    if (!ok && why) *why = "keep-out";
+    return ok;
+  }
+  const kinematics::RobotModel& truth() const { return truth_; }
+
+ private:
+  kinematics::RobotModel truth_;
+  std::function<bool(const Eigen::VectorXd&)> safe_;
+};
+
+// The 2R arm of the paper with its DH parameters drawn within +-(0.1 m, 0.2 m, 0.1 rad).
+kinematics::RobotModel PerturbedPlanar(const kinematics::RobotModel& nominal, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd p = nominal.DhParameters();
+  for (int i = 0; i < nominal.num_joints(); ++i) {
+    p[4 * i + 0] += 0.1 * u(rng);
+    p[4 * i + 1] += 0.2 * u(rng);
+    p[4 * i + 2] += 0.1 * u(rng);
+  }
+  kinematics::RobotModel truth = nominal;
+  truth.SetDhParameters(p);
+  return truth;
+}
+
+TestSet MakeTestSet(const kinematics::RobotModel& truth, int size, uint64_t seed) {
+  TestSet t;
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < size; ++k) {
+    Eigen::VectorXd q(truth.num_joints());
+    for (int i = 0; i < q.size(); ++i) {
+      q[i] = std::uniform_real_distribution<double>(truth.joints()[i].lower,
+                                                    truth.joints()[i].upper)(rng);
+    }
+    t.q.push_back(q);
+    t.X_meas_tool_true.push_back(truth.ToolPose(q));
+  }
+  return t;
+}
+
+CalibratorOptions SmallOptions(int budget, uint64_t seed) {
+  CalibratorOptions o;
+  o.budget = budget;
+  o.pool.size = 1500;
+  o.pool.seed = seed;
+  o.residual.fit.seed = seed;
+  o.refit_every = 5;
+  return o;
+}
+
+RunResult RunStrategy(const std::string& name, uint64_t seed, int budget, int batch = 1) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  PerturbedArm arm(PerturbedPlanar(nominal, seed));
+  CalibratorOptions o = SmallOptions(budget, seed);
+  o.batch_size = batch;
+  Calibrator calibrator(nominal, o);
+  StrategyOptions so;
+  so.name = name;
+  so.seed = seed;
+  auto strategy = MakeStrategy(so);
+  return calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 200, seed + 100));
+}
+
+TEST(CalibratorTest, GpUcbBeatsRandomOnThePlanarArm) {
+  constexpr int kBudget = 30;
+  int wins = 0;
+  double sum_ucb = 0, sum_random = 0;
+  for (int s = 0; s < kNumPairedSeeds; ++s) {
+    const double ucb = RunStrategy("gp-ucb", kSeed + s, kBudget).curve.back().position_rms;
+    const double rnd = RunStrategy("random", kSeed + s, kBudget).curve.back().position_rms;
+    wins += ucb < rnd;
+    sum_ucb += ucb;
+    sum_random += rnd;
+    std::cout << "seed " << kSeed + s << ": gp-ucb " << ucb << " m, random " << rnd << " m\n";
+  }
+  EXPECT_GE(wins, 4) << "GP-UCB won " << wins << " of " << kNumPairedSeeds << " paired seeds";
+  EXPECT_LT(sum_ucb, 0.7 * sum_random);  // measured: 0.52
+}
+
+TEST(CalibratorTest, ErrorFallsFromTheNominal) {
+  const RunResult r = RunStrategy("gp-ucb", kSeed, 30);
+  ASSERT_EQ(r.curve.size(), 30u);
+  EXPECT_LT(r.curve.back().position_rms, 0.05 * r.initial.position_rms);
+  EXPECT_EQ(r.stop_reason, "budget reached");
+}
+
+TEST(CalibratorTest, EveryStrategyMakesValidDistinctSelections) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  for (const std::string& name : StrategyNames()) {
+    const RunResult r = RunStrategy(name, kSeed, 15, name == "batch-ucb" ? 3 : 1);
+    ASSERT_EQ(r.measurements.size(), 15u) << name;
+    for (size_t i = 0; i < r.measurements.size(); ++i) {
+      EXPECT_EQ(nominal.CheckLimits(r.measurements[i].q), "") << name;
+      for (size_t j = 0; j < i; ++j) {
+        EXPECT_FALSE(r.measurements[i].q.isApprox(r.measurements[j].q, 0.0)) << name;
+      }
+    }
+    EXPECT_LT(r.curve.back().position_rms, r.initial.position_rms) << name;
+  }
+}
+
+TEST(CalibratorTest, BatchOfOneEqualsSequentialGpUcb) {
+  const RunResult sequential = RunStrategy("gp-ucb", kSeed, 12);
+  const RunResult batch = RunStrategy("batch-ucb", kSeed, 12, 1);
+  ASSERT_EQ(sequential.measurements.size(), batch.measurements.size());
+  for (size_t i = 0; i < batch.measurements.size(); ++i) {
+    EXPECT_TRUE(batch.measurements[i].q.isApprox(sequential.measurements[i].q, 0.0)) << i;
+  }
+  EXPECT_EQ(batch.curve.back().position_rms, sequential.curve.back().position_rms);
+}
+
+TEST(CalibratorTest, UnsafeCandidatesAreNeverSelected) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  auto safe = [](const Eigen::VectorXd& q) { return q[0] < 0.5 && std::abs(q[1]) > 0.3; };
+  PerturbedArm arm(PerturbedPlanar(nominal, kSeed), safe);
+  for (const std::string& name : StrategyNames()) {
+    Calibrator calibrator(nominal, SmallOptions(15, kSeed));
+    StrategyOptions so;
+    so.name = name;
+    auto strategy = MakeStrategy(so);
+    const RunResult r = calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 50, 1));
+    EXPECT_GT(r.pool_rejected_unsafe, 0);
+    for (const Measurement& m : r.measurements) EXPECT_TRUE(safe(m.q)) << name;
+  }
+}
+
+TEST(CalibratorTest, SameSeedSameResult) {
+  const RunResult a = RunStrategy("gp-ucb", kSeed, 10);
+  const RunResult b = RunStrategy("gp-ucb", kSeed, 10);
+  EXPECT_EQ(a.curve.back().position_rms, b.curve.back().position_rms);
+}
+
+TEST(StrategyTest, UnknownNameIsRejected) {
+  StrategyOptions so;
+  so.name = "gp-ucbb";
+  try {
+    MakeStrategy(so);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "unknown strategy \"gp-ucbb\"; expected one of: gp-ucb, ei, random, d-optimal, "
+                 "batch-ucb");
+  }
+}
+
+TEST(StrategyTest, BetaScheduleFollowsThePaper) {
+  BetaSchedule beta;
+  // t = 1, d = 2, r = 6: 2 log(2 pi^2 / 0.3) + 4 log(2 * 6 * sqrt(log(80))).
+  const double expected =
+      2 * std::log(2 * M_PI * M_PI / 0.3) + 4 * std::log(2 * 6 * std::sqrt(std::log(80.0)));
+  EXPECT_NEAR(beta(1, 2, 6.0), expected, 1e-12);
+  EXPECT_GT(beta(10, 2, 6.0), beta(1, 2, 6.0));
+}
+
+}  // namespace
+}  // namespace twincal::calib
