@@ -54,7 +54,7 @@ Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options
 
 void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements) {
   if (options_.model == ModelKind::kNonparametric) return;
-  parametric_ = IdentifyParametric(nominal_, parametric_, measurements, options_.residual.outputs);
+  parametric_ = IdentifyParametric(nominal_, parametric_, measurements, options_.parametric);
   if (options_.model == ModelKind::kHybrid) residual_->SetBaseModel(parametric_);
 }
 
@@ -108,7 +108,7 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   residual_.emplace(nominal_, options_.residual);
   parametric_ = nominal_;
   if (options_.model != ModelKind::kNonparametric) {
-    parametric_ = IdentifyParametric(nominal_, nominal_, measurements, options_.residual.outputs);
+    parametric_ = IdentifyParametric(nominal_, nominal_, measurements, options_.parametric);
     residual_.emplace(parametric_, options_.residual);
   }
   for (const Measurement& m : measurements) residual_->Add(m);

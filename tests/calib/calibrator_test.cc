@@ -80,12 +80,14 @@ CalibratorOptions SmallOptions(int budget, uint64_t seed) {
   return o;
 }
 
-RunResult RunStrategy(const std::string& name, uint64_t seed, int budget, int batch = 1) {
+RunResult RunStrategy(const std::string& name, uint64_t seed, int budget, int batch = 1,
+                      ModelKind model = ModelKind::kNonparametric) {
   const kinematics::RobotModel nominal =
       kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
   PerturbedArm arm(PerturbedPlanar(nominal, seed));
   CalibratorOptions o = SmallOptions(budget, seed);
   o.batch_size = batch;
+  o.model = model;
   Calibrator calibrator(nominal, o);
   StrategyOptions so;
   so.name = name;
@@ -108,6 +110,26 @@ TEST(CalibratorTest, GpUcbBeatsRandomOnThePlanarArm) {
   }
   EXPECT_GE(wins, 4) << "GP-UCB won " << wins << " of " << kNumPairedSeeds << " paired seeds";
   EXPECT_LT(sum_ucb, 0.7 * sum_random);  // measured: 0.52
+}
+
+TEST(CalibratorTest, HybridRecoversDhErrorsAndBeatsTheGpAlone) {
+  constexpr int kBudget = 30;
+  // m; measured 7e-7 and 1e-6 (hybrid), 7e-5 and 1.5e-4 (parametric alone: the parameters
+  // that the rank-revealing QR finds unidentifiable stay at their nominal values).
+  constexpr double kHybridPositionRms = 1e-5;
+  constexpr double kParametricPositionRms = 1e-3;
+  for (int s = 0; s < 2; ++s) {
+    const RunResult gp = RunStrategy("gp-ucb", kSeed + s, kBudget);
+    const RunResult hybrid = RunStrategy("gp-ucb", kSeed + s, kBudget, 1, ModelKind::kHybrid);
+    const RunResult parametric =
+        RunStrategy("gp-ucb", kSeed + s, kBudget, 1, ModelKind::kParametric);
+    std::cout << "seed " << kSeed + s << ": gp " << gp.curve.back().position_rms << " m, hybrid "
+              << hybrid.curve.back().position_rms << " m, parametric "
+              << parametric.curve.back().position_rms << " m\n";
+    EXPECT_LT(hybrid.curve.back().position_rms, kHybridPositionRms);
+    EXPECT_LT(parametric.curve.back().position_rms, kParametricPositionRms);
+    EXPECT_LT(hybrid.curve.back().position_rms, gp.curve.back().position_rms);
+  }
 }
 
 TEST(CalibratorTest, ErrorFallsFromTheNominal) {

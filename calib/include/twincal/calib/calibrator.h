@@ -14,6 +14,7 @@
 
 #include "twincal/calib/candidate_pool.h"
 #include "twincal/calib/measurement_source.h"
+#include "twincal/calib/parametric_refresh.h"
 #include "twincal/calib/residual_model.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/robot_model.h"
@@ -49,6 +50,7 @@ struct TestErrors {
 struct CalibratorOptions {
   ModelKind model = ModelKind::kNonparametric;
   ResidualModelOptions residual;
+  ParametricStepOptions parametric;  ///< the parametric step of hybrid and parametric models
   CandidatePoolOptions pool;
   int budget = 30;               ///< measurements
   int batch_size = 1;            ///< poses chosen per round (batch-ucb)

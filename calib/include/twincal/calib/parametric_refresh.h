@@ -11,12 +11,24 @@
 
 namespace twincal::calib {
 
-/// Geometric identification (nonlinear least squares over the identifiable DH or origin
-/// parameters, started from `current`) of `nominal` on `measurements`. Returns the
-/// calibrated model; returns `current` unchanged when there are too few measurements.
+/// What the calibrator's parametric step estimates besides the geometry.
+struct ParametricStepOptions {
+  bool estimate_encoder_offsets = true;
+  bool estimate_X_meas_base = false;    ///< the tracker's pose, unknown to the calibrator
+  bool estimate_p_tool_marker = false;  ///< the marker's offset on the tool
+  double huber_delta = 0.0;             ///< Huber loss scale (whitened units); 0: squared loss
+};
+
+/// Geometric identification (Ceres nonlinear least squares over the identifiable DH or origin
+/// parameters, calibrate_nonlinear in parametric_calibration.h) of `nominal` on
+/// `measurements`. The estimated measurement frame and marker offset are folded into the
+/// first joint's origin and the tool transform, so that ToolPose of the result predicts the
+/// measurement X_meas_tool directly. Returns `current` unchanged when the measurements are
+/// too few to determine the parameters (fewer residuals than twice the parameter count) or
+/// the solver fails.
 kinematics::RobotModel IdentifyParametric(const kinematics::RobotModel& nominal,
                                           const kinematics::RobotModel& current,
                                           const std::vector<Measurement>& measurements,
-                                          ResidualOutputs outputs);
+                                          const ParametricStepOptions& options = {});
 
 }  // namespace twincal::calib
