@@ -25,6 +25,7 @@ include(TwincalHelpers)
 set(TWINCAL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(kinematics)
+add_subdirectory(twin)
 add_subdirectory(calib)
 add_subdirectory(app)
 

@@ -1,3 +1,4 @@
 # SPDX-License-Identifier: MIT
 add_subdirectory(kinematics)
+add_subdirectory(twin)
 add_subdirectory(calib)

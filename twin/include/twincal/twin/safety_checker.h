@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: MIT
+// Collision checks of a configuration: self-collision of non-adjacent bodies and contact with
+// the environment (ground plane, keep-out boxes), with Bullet's narrow phase (GJK/EPA on the
+// collision shapes).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "twincal/kinematics/robot_model.h"
+#include "twincal/twin/twin_options.h"
+
+class btCollisionShape;
+
+namespace twincal::twin {
+
+struct SafetyResult {
+  bool safe = true;
+  std::string reason;  ///< empty when safe, e.g. "link 'link4' touches the ground plane (z = 0 m)"
+};
+
+class SafetyChecker {
+ public:
+  /// \param[in] model the geometry whose FK places the shapes (the twin's actual model).
+  /// \param[in] body_shapes one shape per body (size n + 1, may be null), not owned.
+  /// Bodies i and i + 1 (sharing a joint) are never checked against each other, and the base
+  /// is not checked against the environment (it is mounted on it).
+  SafetyChecker(const kinematics::RobotModel& model,
+                const std::vector<btCollisionShape*>& body_shapes,
+                const EnvironmentOptions& environment);
+  ~SafetyChecker();
+
+  /// \param[in] q_joint actual joint values (rad or m, size n, offsets included).
+  SafetyResult Check(const Eigen::VectorXd& q_joint) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace twincal::twin

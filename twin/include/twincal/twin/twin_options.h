@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: MIT
+// Plain options of the digital twin: which distortions are on and how large they are, the
+// sensor, the environment and the simulation settings. docs/twin_options.md documents the
+// YAML form (options_yaml.h) field by field.
+//
+// Frames: "base" is the robot's base link frame, which is also the simulation world frame
+// (gravity and the ground plane are given in it); "tool" is the model's tool frame;
+// "tracker" is the measurement frame of the sensor; "marker" is the point/frame the sensor
+// sees, rigidly attached to the tool.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+namespace twincal::twin {
+
+/// Geometric errors of the twin relative to the nominal model.
+struct GeometricPerturbation {
+  enum class Parameters {
+    kNone,    ///< no geometric error
+    kOrigin,  ///< RobotModel origin parameters: per joint [x y z roll pitch yaw offset], tool
+    kDh,      ///< DH parameters per joint [d a alpha theta_offset]; needs a DH model
+  };
+  Parameters parameters = Parameters::kNone;
+  /// Given additive errors (m, rad), size 7 n + 6 (kOrigin) or 4 n (kDh). When empty, errors
+  /// are drawn uniformly in [-bounds, +bounds] with the twin's seed.
+  Eigen::VectorXd delta;
+  /// Half-widths of the uniform draw, same size as delta would have (m, rad).
+  Eigen::VectorXd bounds;
+  /// kDh only, used when `bounds` is empty: a *.bounds.yaml file (urdf/README.md) with d, a,
+  /// alpha half-widths per joint (theta_offset bound 0).
+  std::string bounds_file;
+};
+
+/// Encoder offsets: the actual joint angle is the command plus the offset (rad or m).
+struct EncoderOffsets {
+  /// Given offsets, size n; when empty and `bound` > 0 they are drawn in [-bound, bound].
+  Eigen::VectorXd values;
+  double bound = 0.0;  ///< rad or m
+};
+
+/// A compliant link: two rotational springs (one per bending axis, both perpendicular to the
+/// link's beam) at a hinge one third along the beam, from the body's joint to the next joint
+/// (or the tool). With stiffness k = 4 E I / (3 L) the tip deflection and tip slope under a
+/// tip load equal the Euler-Bernoulli cantilever's (P L^3 / 3EI and P L^2 / 2EI).
+struct LinkBending {
+  std::string link;  ///< body (URDF link) name, or "*" for every body with a beam
+  /// Spring stiffness at the hinge (N m/rad). When 0 it comes from the beam properties.
+  double stiffness = 0.0;
+  double youngs_modulus = 0.0;  ///< E (Pa)
+  double second_moment = 0.0;   ///< I, area moment of inertia of the section (m^4)
+  double length = 0.0;          ///< L (m) for the stiffness; 0: the link's beam length
+};
+
+/// Gear backlash of one joint: the link is free on a motor-side rotor within +-width/2.
+struct JointBacklash {
+  std::string joint;   ///< joint name, or "*" for every revolute joint
+  double width = 0.0;  ///< total play b (rad)
+  /// Reflected rotor inertia about the joint axis (kg m^2): rotor inertia times gear ratio^2.
+  double rotor_inertia = 0.05;
+  /// Viscous damping between rotor and link (N m s/rad).
+  double damping = 0.5;
+};
+
+/// A point mass rigidly attached to the tool.
+struct Payload {
+  double mass = 0.0;                                      ///< kg
+  Eigen::Vector3d p_tool_mass = Eigen::Vector3d::Zero();  ///< m, tool frame
+};
+
+/// What the sensor reports: X_tracker_marker = noise * X_tracker_base X_base_tool X_tool_marker.
+struct SensorOptions {
+  enum class Kind { kPose, kPosition };
+  Kind kind = Kind::kPose;
+  double sigma_position = 0.0;     ///< m, per axis, Gaussian
+  double sigma_orientation = 0.0;  ///< rad, per axis of the rotation vector, Gaussian
+  /// Pose of the robot base in the measurement frame (unknown to the calibrator).
+  Eigen::Isometry3d X_tracker_base = Eigen::Isometry3d::Identity();
+  /// Pose of the measured marker in the tool frame.
+  Eigen::Isometry3d X_tool_marker = Eigen::Isometry3d::Identity();
+};
+
+/// An obstacle the arm must not touch: a box of full extents `size` (m) at X_base_box.
+struct KeepOutBox {
+  std::string name;
+  Eigen::Isometry3d X_base_box = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+struct EnvironmentOptions {
+  bool ground = false;         ///< a ground plane z = ground_height (base frame), normal +z
+  double ground_height = 0.0;  ///< m
+  std::vector<KeepOutBox> keep_out;
+};
+
+struct SimulationOptions {
+  double dt = 1e-3;                                        ///< s, fixed step
+  Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
+  double settle_threshold = 1e-7;           ///< m per step of tool (marker origin) motion
+  double settle_threshold_rotation = 1e-7;  ///< rad per step of tool rotation
+  int settle_steps = 5;                     ///< consecutive steps below the thresholds
+  int max_steps = 20000;                    ///< step cap per Measure
+  int solver_iterations = 50;               ///< PGS iterations
+  double motor_max_torque = 1000.0;         ///< N m (or N): the motor impulse cap is this times dt
+  double bending_damping_ratio = 1.0;       ///< of the bending springs
+};
+
+struct TwinOptions {
+  GeometricPerturbation geometric;
+  EncoderOffsets encoder_offsets;
+  std::vector<LinkBending> bending;
+  std::vector<JointBacklash> backlash;
+  Payload payload;
+  SensorOptions sensor;
+  EnvironmentOptions environment;
+  SimulationOptions simulation;
+
+  /// Checks ranges that do not depend on the robot (non-negative sigmas, dt > 0, ...).
+  /// Returns false and sets *error to "field: expected ..., got ..." on the first problem.
+  bool IsValid(std::string* error) const;
+};
+
+}  // namespace twincal::twin

@@ -1,0 +1,463 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/twin/multibody_builder.h"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <stdexcept>
+
+namespace twincal::twin {
+namespace {
+
+using Eigen::Isometry3d;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using kinematics::JointType;
+
+constexpr double kMinMass = 1e-3;        // kg, floor for a Bullet link
+constexpr double kMinInertia = 1e-4;     // kg m^2, floor of a principal moment
+constexpr double kMinBeamLength = 1e-3;  // m, shorter bodies do not bend
+constexpr double kHingeFraction = 1.0 / 3.0;
+constexpr double kOmegaDtMax = 0.4;  // stability bound of the explicit springs
+constexpr double kRotorMass = 0.1;   // kg, rotor link (at the pivot: no gravity torque)
+constexpr double kPseudoMassFraction = 1e-3;
+
+btVector3 ToBt(const Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+Vector3d ToEigen(const btVector3& v) { return Vector3d(v.x(), v.y(), v.z()); }
+
+btQuaternion ToBtQuat(const Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+
+btTransform ToBt(const Isometry3d& X) {
+  btTransform t;
+  t.setOrigin(ToBt(Vector3d(X.translation())));
+  t.setRotation(ToBtQuat(X.linear()));
+  return t;
+}
+
+Isometry3d ToEigen(const btTransform& t) {
+  Isometry3d X = Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = t.getBasis()[r][c];
+  }
+  X.translation() = ToEigen(t.getOrigin());
+  return X;
+}
+
+struct Mass {
+  double m = 0;
+  Vector3d c = Vector3d::Zero();  // body frame
+  Matrix3d I = Matrix3d::Zero();  // about c, body axes
+};
+
+Matrix3d Shift(double m, const Vector3d& d) {
+  return m * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose());
+}
+
+Mass Combine(const Mass& a, const Mass& b) {
+  Mass r;
+  r.m = a.m + b.m;
+  if (r.m <= 0) return r;
+  r.c = (a.m * a.c + b.m * b.c) / r.m;
+  r.I = a.I + Shift(a.m, a.c - r.c) + b.I + Shift(b.m, b.c - r.c);
+  return r;
+}
+
+/// One Bullet link to create.
+struct LinkDef {
+  int parent = -1;  // Bullet link index, -1 base
+  int body = 0;     // model body whose frame the poses below are given in
+  enum class Type { kRevolute, kPrismatic } type = Type::kRevolute;
+  Isometry3d X_parentbody_J = Isometry3d::Identity();  // joint frame, parent's body frame
+  Isometry3d X_body_J = Isometry3d::Identity();        // joint frame, this body frame
+  Vector3d axis_J = Vector3d::UnitZ();
+  Mass mass;
+  btCollisionShape* shape = nullptr;             // in body frame
+  Isometry3d X_body_C = Isometry3d::Identity();  // filled: principal COM frame
+};
+
+/// Principal COM frame and moments of a mass (floors applied).
+Isometry3d PrincipalFrame(const Mass& m, Vector3d* moments) {
+  Eigen::SelfAdjointEigenSolver<Matrix3d> es(0.5 * (m.I + m.I.transpose()));
+  Matrix3d R = es.eigenvectors();
+  if (R.determinant() < 0) R.col(2) = -R.col(2);
+  *moments = es.eigenvalues().cwiseMax(kMinInertia);
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = m.c;
+  return X;
+}
+
+}  // namespace
+
+struct SimulatedArm::World {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  std::unique_ptr<btMultiBody> mb;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<btMultiBodyJointMotor*> motors;
+  btAlignedObjectArray<btQuaternion> scratch_q;
+  btAlignedObjectArray<btVector3> scratch_m;
+  std::vector<btScalar> tau_ff;
+  double dt = 1e-3;
+
+  ~World() {
+    for (auto& c : constraints) world.removeMultiBodyConstraint(c.get());
+    for (auto& c : colliders) world.removeCollisionObject(c.get());
+    if (mb) world.removeMultiBody(mb.get());
+  }
+};
+
+SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec& spec)
+    : w_(std::make_unique<World>()) {
+  const int n = model.num_joints();
+  if (static_cast<int>(spec.bending_stiffness.size()) != n + 1 ||
+      static_cast<int>(spec.backlash.size()) != n ||
+      static_cast<int>(spec.body_shapes.size()) != n + 1) {
+    throw std::invalid_argument("SimulatedArm: spec sizes do not match a model with " +
+                                std::to_string(n) + " joints");
+  }
+  const SimulationOptions& sim = spec.simulation;
+  w_->dt = sim.dt;
+  const auto& joints = model.joints();
+  const auto& bodies = model.bodies();
+
+  auto body_mass = [&](int b) {
+    Mass m{bodies[b].inertial.mass, bodies[b].inertial.p_body_com, bodies[b].inertial.I_com_body};
+    if (b == n && spec.payload.mass > 0) {
+      m = Combine(m, Mass{spec.payload.mass, model.X_last_tool() * spec.payload.p_tool_mass,
+                          Matrix3d::Zero()});
+    }
+    return m;
+  };
+
+  std::vector<LinkDef> defs;
+  std::vector<int> last_link(n + 1, -1);  // last Bullet link of each body
+  motor_link_.assign(n, -1);
+  free_link_.assign(n, -1);
+  body_link_.assign(n + 1, -1);
+  struct PendingSpring {
+    int def;
+    double k;
+    Vector3d hinge, axis;  // body frame
+    int body;
+  };
+  std::vector<PendingSpring> pending;
+
+  for (int i = 1; i <= n; ++i) {
+    const kinematics::Joint& jt = joints[i - 1];
+    const bool prismatic = jt.type == JointType::kPrismatic;
+    const JointBacklash& bl = spec.backlash[i - 1];
+    const double k_bend = spec.bending_stiffness[i];
+    if (prismatic && (bl.width > 0 || k_bend > 0)) {
+      throw std::invalid_argument("joint '" + jt.name +
+                                  "': backlash and bending are for revolute joints only");
+    }
+    const int parent = last_link[i - 1];
+    LinkDef main;
+    main.parent = parent;
+    main.body = i;
+    main.type = prismatic ? LinkDef::Type::kPrismatic : LinkDef::Type::kRevolute;
+    main.X_parentbody_J = jt.Origin();
+    main.axis_J = jt.axis;
+    main.shape = spec.body_shapes[i];
+    if (bl.width > 0) {
+      LinkDef rotor;
+      rotor.parent = parent;
+      rotor.body = i;
+      rotor.X_parentbody_J = jt.Origin();
+      rotor.axis_J = jt.axis;
+      rotor.mass.m = kRotorMass;
+      rotor.mass.I = bl.rotor_inertia * Matrix3d::Identity();
+      motor_link_[i - 1] = static_cast<int>(defs.size());
+      defs.push_back(rotor);
+      main.parent = motor_link_[i - 1];
+      main.X_parentbody_J = Isometry3d::Identity();
+      free_link_[i - 1] = static_cast<int>(defs.size());
+      free_joints_.push_back({free_link_[i - 1], bl.damping});
+    } else {
+      motor_link_[i - 1] = static_cast<int>(defs.size());
+    }
+    Mass m = body_mass(i);
+    // Beam: from the body origin to the next joint origin (or the tool).
+    const Vector3d p_end = i < n ? Vector3d(joints[i].origin_xyz) : Vector3d(model.tool_xyz());
+    const double L = p_end.norm();
+    if (k_bend > 0 && L >= kMinBeamLength) {
+      const Vector3d u = p_end / L;
+      Vector3d e1 = u.unitOrthogonal();
+      Vector3d e2 = u.cross(e1);
+      const Vector3d hinge = kHingeFraction * p_end;
+      // Split the body's own mass by length; the payload stays on the distal part.
+      Mass own{bodies[i].inertial.mass, bodies[i].inertial.p_body_com,
+               bodies[i].inertial.I_com_body};
+      const double fd = 1.0 - kHingeFraction;
+      Mass distal{fd * own.m, own.c - own.c.dot(u) * u + (kHingeFraction + 0.5 * fd) * L * u,
+                  fd * own.I};
+      Mass proximal{(1 - fd) * own.m, Vector3d::Zero(), (1 - fd) * own.I};
+      proximal.c = own.m > 0 ? Vector3d((own.m * own.c - distal.m * distal.c) / proximal.m)
+                             : Vector3d(0.5 * hinge);
+      if (i == n && spec.payload.mass > 0) {
+        distal =
+            Combine(distal, Mass{spec.payload.mass, model.X_last_tool() * spec.payload.p_tool_mass,
+                                 Matrix3d::Zero()});
+      }
+      main.mass = proximal;
+      defs.push_back(main);
+      body_link_[i] = static_cast<int>(defs.size()) - 1;
+      LinkDef pseudo;
+      pseudo.parent = body_link_[i];
+      pseudo.body = i;
+      pseudo.X_parentbody_J.translation() = hinge;
+      pseudo.X_body_J.translation() = hinge;
+      pseudo.axis_J = e1;
+      pseudo.mass.m = std::max(kMinMass, kPseudoMassFraction * own.m);
+      pseudo.mass.c = hinge;
+      pending.push_back({static_cast<int>(defs.size()), k_bend, hinge, e1, i});
+      defs.push_back(pseudo);
+      LinkDef dist;
+      dist.parent = static_cast<int>(defs.size()) - 1;
+      dist.body = i;
+      dist.X_parentbody_J.translation() = hinge;
+      dist.X_body_J.translation() = hinge;
+      dist.axis_J = e2;
+      // Raise the distal inertia so that the explicit spring is stable.
+      const double I_needed = k_bend * sim.dt * sim.dt / (kOmegaDtMax * kOmegaDtMax);
+      double I_axis = 1e300;
+      for (const Vector3d& e : {e1, e2}) {
+        const Vector3d r = distal.c - hinge;
+        I_axis = std::min(
+            I_axis, e.dot(distal.I * e) + distal.m * (r.squaredNorm() - std::pow(r.dot(e), 2)));
+      }
+      if (I_axis < I_needed) distal.I += (I_needed - I_axis) * Matrix3d::Identity();
+      dist.mass = distal;
+      pending.push_back({static_cast<int>(defs.size()), k_bend, hinge, e2, i});
+      defs.push_back(dist);
+    } else {
+      main.mass = m;
+      defs.push_back(main);
+      body_link_[i] = static_cast<int>(defs.size()) - 1;
+    }
+    last_link[i] = static_cast<int>(defs.size()) - 1;
+  }
+
+  // Principal frames.
+  std::vector<Vector3d> moments(defs.size());
+  for (size_t k = 0; k < defs.size(); ++k) {
+    defs[k].mass.m = std::max(defs[k].mass.m, kMinMass);
+    defs[k].X_body_C = PrincipalFrame(defs[k].mass, &moments[k]);
+  }
+  Mass base_mass{std::max(bodies[0].inertial.mass, kMinMass), bodies[0].inertial.p_body_com,
+                 bodies[0].inertial.I_com_body};
+  Vector3d base_moments;
+  const Isometry3d X_base_C0 = PrincipalFrame(base_mass, &base_moments);
+
+  auto mb = std::make_unique<btMultiBody>(static_cast<int>(defs.size()), base_mass.m,
+                                          ToBt(base_moments), true, false);
+  mb->setBaseWorldTransform(ToBt(X_base_C0));
+  for (size_t k = 0; k < defs.size(); ++k) {
+    const LinkDef& d = defs[k];
+    const Isometry3d X_bodyP_CP = d.parent < 0 ? X_base_C0 : defs[d.parent].X_body_C;
+    const Isometry3d X_P_J = X_bodyP_CP.inverse() * d.X_parentbody_J;
+    const Isometry3d X_J_C = d.X_body_J.inverse() * d.X_body_C;
+    const Matrix3d R_PC0 = X_P_J.linear() * X_J_C.linear();
+    const btQuaternion rot_parent_to_this = ToBtQuat(R_PC0.transpose());
+    const Vector3d axis_C = X_J_C.linear().transpose() * d.axis_J;
+    const Vector3d e = X_P_J.translation();
+    const Vector3d dvec = X_J_C.linear().transpose() * X_J_C.translation();
+    if (d.type == LinkDef::Type::kPrismatic) {
+      mb->setupPrismatic(static_cast<int>(k), d.mass.m, ToBt(moments[k]), d.parent,
+                         rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
+    } else {
+      mb->setupRevolute(static_cast<int>(k), d.mass.m, ToBt(moments[k]), d.parent,
+                        rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
+    }
+  }
+  mb->finalizeMultiDof();
+  mb->setHasSelfCollision(false);
+  mb->setCanSleep(false);
+  w_->world.addMultiBody(mb.get());
+  w_->world.setGravity(ToBt(sim.gravity));
+  btContactSolverInfo& info = w_->world.getSolverInfo();
+  info.m_solverMode |= SOLVER_USE_ARTICULATED_WARMSTARTING;
+  info.m_articulatedWarmstartingFactor = 1.0;
+  info.m_numIterations = sim.solver_iterations;
+
+  // Colliders on every link (and the base), filtered out of all pairs: the dynamics has no
+  // contacts; safety checks use their own collision world.
+  auto make_collider = [&](int link, btCollisionShape* body_shape, const Isometry3d& X_body_C) {
+    auto col = std::make_unique<btMultiBodyLinkCollider>(mb.get(), link);
+    btCollisionShape* shape;
+    if (body_shape != nullptr) {
+      auto compound = std::make_unique<btCompoundShape>();
+      compound->addChildShape(ToBt(Isometry3d(X_body_C.inverse())), body_shape);
+      shape = compound.get();
+      w_->shapes.push_back(std::move(compound));
+    } else {
+      auto sphere = std::make_unique<btSphereShape>(0.01);
+      shape = sphere.get();
+      w_->shapes.push_back(std::move(sphere));
+    }
+    col->setCollisionShape(shape);
+    w_->world.addCollisionObject(col.get(), 2, 0);
+    if (link < 0) {
+      mb->setBaseCollider(col.get());
+    } else {
+      mb->getLink(link).m_collider = col.get();
+    }
+    w_->colliders.push_back(std::move(col));
+  };
+  make_collider(-1, spec.body_shapes[0], X_base_C0);
+  for (size_t k = 0; k < defs.size(); ++k) {
+    const bool owns_geometry = body_link_[defs[k].body] == static_cast<int>(k);
+    make_collider(static_cast<int>(k), owns_geometry ? defs[k].shape : nullptr, defs[k].X_body_C);
+  }
+
+  // Motors and backlash limits.
+  const double max_impulse = sim.motor_max_torque * sim.dt;
+  for (int j = 0; j < n; ++j) {
+    auto motor =
+        std::make_unique<btMultiBodyJointMotor>(mb.get(), motor_link_[j], 0.0, max_impulse);
+    motor->setErp(1.0);
+    motor->setPositionTarget(0.0, 1.0);
+    motor->setVelocityTarget(0.0, 1.0);
+    w_->motors.push_back(motor.get());
+    w_->world.addMultiBodyConstraint(motor.get());
+    w_->constraints.push_back(std::move(motor));
+    if (free_link_[j] >= 0) {
+      const double h = 0.5 * spec.backlash[j].width;
+      auto limit =
+          std::make_unique<btMultiBodyJointLimitConstraint>(mb.get(), free_link_[j], -h, h);
+      w_->world.addMultiBodyConstraint(limit.get());
+      w_->constraints.push_back(std::move(limit));
+    }
+  }
+
+  // Springs: damping for the inertia about the hinge axis of the segments beyond the hinge
+  // within the body (the explicit damping is stable for it: c dt / I = 2 zeta omega dt).
+  for (const PendingSpring& p : pending) {
+    const LinkDef& d = defs[p.def];
+    Mass beyond = d.mass;
+    beyond.I = defs[p.def].X_body_C.linear() * moments[p.def].asDiagonal() *
+               defs[p.def].X_body_C.linear().transpose();
+    if (p.def + 1 < static_cast<int>(defs.size()) && defs[p.def + 1].body == p.body) {
+      const LinkDef& dn = defs[p.def + 1];
+      Mass m2 = dn.mass;
+      m2.I =
+          dn.X_body_C.linear() * moments[p.def + 1].asDiagonal() * dn.X_body_C.linear().transpose();
+      beyond = Combine(beyond, m2);
+    }
+    const Vector3d r = beyond.c - p.hinge;
+    const double I_axis =
+        p.axis.dot(beyond.I * p.axis) + beyond.m * (r.squaredNorm() - std::pow(r.dot(p.axis), 2));
+    const double c = 2.0 * sim.bending_damping_ratio * std::sqrt(p.k * I_axis);
+    springs_.push_back({p.def, p.k, c});
+  }
+
+  tool_link_ = last_link[n];
+  if (tool_link_ < 0) {
+    X_C_tool_ = X_base_C0.inverse() * model.X_last_tool();
+  } else {
+    X_C_tool_ = defs[tool_link_].X_body_C.inverse() * model.X_last_tool();
+  }
+  X_C_body_.resize(n + 1);
+  X_C_body_[0] = X_base_C0.inverse();
+  for (int i = 1; i <= n; ++i) X_C_body_[i] = defs[body_link_[i]].X_body_C.inverse();
+  mb_ = mb.get();
+  w_->mb = std::move(mb);
+  UpdateKinematics();
+}
+
+SimulatedArm::~SimulatedArm() = default;
+
+int SimulatedArm::num_bullet_links() const { return mb_->getNumLinks(); }
+
+void SimulatedArm::UpdateKinematics() { mb_->forwardKinematics(w_->scratch_q, w_->scratch_m); }
+
+void SimulatedArm::Command(const Eigen::VectorXd& q_joint) {
+  for (int j = 0; j < num_joints(); ++j) {
+    w_->motors[j]->setPositionTarget(q_joint[j], 1.0);
+    mb_->setJointPos(motor_link_[j], q_joint[j]);
+  }
+  for (int k = 0; k < mb_->getNumLinks(); ++k) mb_->setJointVel(k, 0.0);
+  UpdateKinematics();
+  mb_->updateCollisionObjectWorldTransforms(w_->scratch_q, w_->scratch_m);
+}
+
+void SimulatedArm::Step() {
+  // Gravity feed-forward on the motor joints (as an arm controller's gravity compensation):
+  // the motors' constraint impulses then only correct residuals, which PGS resolves even for
+  // chains of light links on parallel axes. Statics are unchanged: motor joints are held at
+  // their targets, the passive joints (springs, free play) see gravity alone.
+  UpdateKinematics();
+  const int nl = mb_->getNumLinks();
+  const btVector3 g = w_->world.getGravity();
+  btScalar mass_beyond = 0;
+  btVector3 moment_beyond(0, 0, 0);
+  std::vector<btScalar>& tau = w_->tau_ff;
+  tau.assign(nl, 0);
+  for (int k = nl - 1; k >= 0; --k) {
+    const btMultibodyLink& link = mb_->getLink(k);
+    const btTransform& X = link.m_cachedWorldTransform;
+    mass_beyond += link.m_mass;
+    moment_beyond += link.m_mass * X.getOrigin();
+    const btVector3 axis = X.getBasis() * link.getAxisTop(0);
+    if (link.m_jointType == btMultibodyLink::ePrismatic) {
+      tau[k] = (X.getBasis() * link.getAxisBottom(0)).dot(mass_beyond * g);
+    } else {
+      const btVector3 pivot = X.getOrigin() - X.getBasis() * link.m_dVector;
+      tau[k] = axis.dot((moment_beyond - mass_beyond * pivot).cross(g));
+    }
+  }
+  for (int l : motor_link_) mb_->addJointTorque(l, -tau[l]);
+  for (const Spring& s : springs_) {
+    mb_->addJointTorque(s.link, -s.k * mb_->getJointPos(s.link) - s.c * mb_->getJointVel(s.link));
+  }
+  for (const FreeJoint& f : free_joints_) {
+    mb_->addJointTorque(f.link, -f.c * mb_->getJointVel(f.link));
+  }
+  w_->world.stepSimulation(w_->dt, 0, w_->dt);
+}
+
+Eigen::Isometry3d SimulatedArm::ToolPose() {
+  UpdateKinematics();
+  const btTransform X_world_C = tool_link_ < 0 ? mb_->getBaseWorldTransform()
+                                               : mb_->getLink(tool_link_).m_cachedWorldTransform;
+  return ToEigen(X_world_C) * X_C_tool_;
+}
+
+std::vector<Eigen::Isometry3d> SimulatedArm::BodyPoses() {
+  UpdateKinematics();
+  std::vector<Eigen::Isometry3d> X(body_link_.size());
+  X[0] = ToEigen(mb_->getBaseWorldTransform()) * X_C_body_[0];
+  for (size_t i = 1; i < body_link_.size(); ++i) {
+    X[i] = ToEigen(mb_->getLink(body_link_[i]).m_cachedWorldTransform) * X_C_body_[i];
+  }
+  return X;
+}
+
+double SimulatedArm::BacklashAngle(int joint) const {
+  const int l = free_link_.at(joint);
+  return l < 0 ? 0.0 : mb_->getJointPos(l);
+}
+
+Eigen::VectorXd SimulatedArm::SpringAngles() const {
+  Eigen::VectorXd a(springs_.size());
+  for (size_t i = 0; i < springs_.size(); ++i) a[i] = mb_->getJointPos(springs_[i].link);
+  return a;
+}
+
+}  // namespace twincal::twin

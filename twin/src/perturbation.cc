@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/twin/perturbation.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <stdexcept>
+
+#include "twincal/kinematics/error.h"
+
+namespace twincal::twin {
+namespace {
+
+/// Uniform in [-1, 1] from the raw 64-bit stream (same in every process and library).
+double UniformSigned(std::mt19937_64* rng) {
+  const double u = static_cast<double>((*rng)() >> 11) * 0x1.0p-53;  // [0, 1)
+  return 2.0 * u - 1.0;
+}
+
+}  // namespace
+
+Eigen::VectorXd ReadDhBoundsFile(const std::string& path, int n) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw kinematics::ModelError(path, 0, "geometric.bounds_file", "cannot open the file");
+  } catch (const YAML::ParserException& e) {
+    throw kinematics::ModelError(path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  }
+  const YAML::Node joints = root["joints"];
+  if (!joints || !joints.IsSequence() || static_cast<int>(joints.size()) != n) {
+    throw kinematics::ModelError(path, joints ? joints.Mark().line + 1 : 0, "joints",
+                                 "expected a list of " + std::to_string(n) + " joints");
+  }
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(4 * n);
+  for (int i = 0; i < n; ++i) {
+    const char* keys[3] = {"d", "a", "alpha"};
+    for (int k = 0; k < 3; ++k) {
+      const YAML::Node v = joints[i][keys[k]];
+      try {
+        b[4 * i + k] = v.as<double>();
+      } catch (const YAML::Exception&) {
+        throw kinematics::ModelError(path, joints[i].Mark().line + 1,
+                                     "joints[" + std::to_string(i) + "]." + keys[k],
+                                     "expected a number >= 0");
+      }
+      if (!(b[4 * i + k] >= 0)) {
+        throw kinematics::ModelError(path, v.Mark().line + 1,
+                                     "joints[" + std::to_string(i) + "]." + keys[k],
+                                     "expected a number >= 0");
+      }
+    }
+  }
+  return b;
+}
+
+kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
+                                       const GeometricPerturbation& p, std::mt19937_64* rng,
+                                       Eigen::VectorXd* applied) {
+  using P = GeometricPerturbation::Parameters;
+  kinematics::RobotModel actual = nominal;
+  if (applied) applied->resize(0);
+  if (p.parameters == P::kNone) return actual;
+  const bool dh = p.parameters == P::kDh;
+  if (dh && !nominal.dh()) {
+    throw std::invalid_argument(
+        "geometric.parameters: dh needs a robot with a DH table (load the .dh.yaml), got '" +
+        nominal.name() + "' without one");
+  }
+  const Eigen::VectorXd x0 = dh ? nominal.DhParameters() : nominal.OriginParameters();
+  const Eigen::Index size = x0.size();
+  Eigen::VectorXd delta;
+  if (p.delta.size() > 0) {
+    if (p.delta.size() != size) {
+      throw std::invalid_argument("geometric.delta: expected " + std::to_string(size) +
+                                  " values, got " + std::to_string(p.delta.size()));
+    }
+    delta = p.delta;
+  } else {
+    Eigen::VectorXd bounds = p.bounds;
+    if (bounds.size() == 0 && !p.bounds_file.empty()) {
+      if (!dh) throw std::invalid_argument("geometric.bounds_file: only for parameters: dh");
+      bounds = ReadDhBoundsFile(p.bounds_file, nominal.num_joints());
+    }
+    if (bounds.size() != size) {
+      throw std::invalid_argument("geometric.bounds: expected " + std::to_string(size) +
+                                  " values, got " + std::to_string(bounds.size()));
+    }
+    delta.resize(size);
+    for (Eigen::Index i = 0; i < size; ++i) delta[i] = bounds[i] * UniformSigned(rng);
+  }
+  if (dh) {
+    actual.SetDhParameters(x0 + delta);
+  } else {
+    actual.SetOriginParameters(x0 + delta);
+  }
+  if (applied) *applied = delta;
+  return actual;
+}
+
+Eigen::VectorXd ResolveEncoderOffsets(int n, const EncoderOffsets& e, std::mt19937_64* rng) {
+  if (e.values.size() > 0) {
+    if (e.values.size() != n) {
+      throw std::invalid_argument("encoder_offsets.values: expected " + std::to_string(n) +
+                                  " values, got " + std::to_string(e.values.size()));
+    }
+    return e.values;
+  }
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
+  if (e.bound > 0) {
+    for (int i = 0; i < n; ++i) v[i] = e.bound * UniformSigned(rng);
+  }
+  return v;
+}
+
+}  // namespace twincal::twin

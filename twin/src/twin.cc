@@ -1,0 +1,170 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/twin/twin.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "twincal/kinematics/pose.h"
+#include "twincal/twin/collision_shapes.h"
+#include "twincal/twin/multibody_builder.h"
+#include "twincal/twin/perturbation.h"
+
+namespace twincal::twin {
+namespace {
+
+/// SplitMix64 finaliser: independent streams from one seed.
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
+                   const std::vector<btCollisionShape*>& shapes) {
+  const int n = model.num_joints();
+  BuildSpec spec;
+  spec.bending_stiffness.assign(n + 1, 0.0);
+  spec.backlash.assign(n, JointBacklash{});
+  for (auto& b : spec.backlash) b.width = 0;
+  spec.payload = o.payload;
+  spec.simulation = o.simulation;
+  spec.body_shapes = shapes;
+  const auto& bodies = model.bodies();
+  const auto& joints = model.joints();
+  for (size_t e = 0; e < o.bending.size(); ++e) {
+    const LinkBending& b = o.bending[e];
+    bool found = false;
+    for (int i = 1; i <= n; ++i) {
+      if (b.link != "*" && b.link != bodies[i].name) continue;
+      found = true;
+      const Eigen::Vector3d p_end = i < n ? joints[i].origin_xyz : model.tool_xyz();
+      const double L = b.length > 0 ? b.length : p_end.norm();
+      double k = b.stiffness;
+      if (k == 0 && L > 0) k = 4.0 * b.youngs_modulus * b.second_moment / (3.0 * L);
+      spec.bending_stiffness[i] = k;
+    }
+    if (!found) {
+      throw std::invalid_argument("bending[" + std::to_string(e) + "].link: no moving link '" +
+                                  b.link + "' in robot '" + model.name() + "'");
+    }
+  }
+  for (size_t e = 0; e < o.backlash.size(); ++e) {
+    const JointBacklash& b = o.backlash[e];
+    bool found = false;
+    for (int j = 0; j < n; ++j) {
+      if (b.joint != "*" && b.joint != joints[j].name) continue;
+      if (b.joint == "*" && joints[j].type == kinematics::JointType::kPrismatic) continue;
+      found = true;
+      spec.backlash[j] = b;
+    }
+    if (!found) {
+      throw std::invalid_argument("backlash[" + std::to_string(e) + "].joint: no joint '" +
+                                  b.joint + "' in robot '" + model.name() + "'");
+    }
+  }
+  return spec;
+}
+
+}  // namespace
+
+Twin::Twin(const kinematics::RobotModel& nominal, const TwinOptions& options, std::uint64_t seed)
+    : nominal_(nominal), options_(options), noise_rng_(Mix(seed ^ 0x5e5e5e5eULL)) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument(error);
+  std::mt19937_64 draw_rng(Mix(seed));
+  actual_ = PerturbGeometry(nominal_, options.geometric, &draw_rng, &geometric_delta_);
+  encoder_offsets_ =
+      ResolveEncoderOffsets(nominal_.num_joints(), options.encoder_offsets, &draw_rng);
+  const int n = nominal_.num_joints();
+  joint_offsets_.resize(n);
+  for (int j = 0; j < n; ++j) joint_offsets_[j] = actual_.joints()[j].offset;
+  shapes_ = std::make_unique<BodyShapes>(actual_);
+  arm_ = std::make_unique<SimulatedArm>(actual_, MakeSpec(actual_, options_, shapes_->per_body()));
+  safety_ = std::make_unique<SafetyChecker>(actual_, shapes_->per_body(), options.environment);
+}
+
+Twin::~Twin() = default;
+
+double Twin::Gaussian() {
+  // Box-Muller on the raw 64-bit stream: identical in every process and standard library.
+  const double u1 = (static_cast<double>(noise_rng_() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
+  const double u2 = static_cast<double>(noise_rng_() >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
+  const int n = nominal_.num_joints();
+  if (q_cmd.size() != n) {
+    throw std::invalid_argument("Measure: expected " + std::to_string(n) + " joint values, got " +
+                                std::to_string(q_cmd.size()));
+  }
+  const std::string limits = nominal_.CheckLimits(q_cmd);
+  if (!limits.empty()) throw std::invalid_argument("Measure refused: " + limits);
+  const SimulationOptions& sim = options_.simulation;
+  arm_->Command(q_cmd + joint_offsets_ + encoder_offsets_);
+  Eigen::Isometry3d X_prev = arm_->ToolPose();
+  int below = 0, steps = 0;
+  double dp = 0, dr = 0;
+  while (below < sim.settle_steps) {
+    if (steps >= sim.max_steps) {
+      std::ostringstream os;
+      os << "the arm did not settle within " << sim.max_steps << " steps of " << sim.dt
+         << " s (last tool motion " << dp << " m and " << dr << " rad per step, thresholds "
+         << sim.settle_threshold << " m, " << sim.settle_threshold_rotation << " rad)";
+      throw TwinError(os.str());
+    }
+    arm_->Step();
+    ++steps;
+    const Eigen::Isometry3d X = arm_->ToolPose();
+    dp = (X.translation() - X_prev.translation()).norm();
+    dr = kinematics::RotationLog(X.linear() * X_prev.linear().transpose()).norm();
+    if (!std::isfinite(dp) || !std::isfinite(dr)) {
+      throw TwinError("the simulation diverged (non-finite tool pose) after " +
+                      std::to_string(steps) + " steps");
+    }
+    below = (dp < sim.settle_threshold && dr < sim.settle_threshold_rotation) ? below + 1 : 0;
+    X_prev = X;
+  }
+  Measurement m;
+  m.q_cmd = q_cmd;
+  m.settle_steps = steps;
+  m.X_base_tool_truth = X_prev;
+  const SensorOptions& s = options_.sensor;
+  m.X_tracker_marker_truth = s.X_tracker_base * X_prev * s.X_tool_marker;
+  m.position_only = s.kind == SensorOptions::Kind::kPosition;
+  Eigen::Isometry3d X_meas = m.X_tracker_marker_truth;
+  Eigen::Vector3d np, no;
+  for (int k = 0; k < 3; ++k) np[k] = Gaussian();
+  for (int k = 0; k < 3; ++k) no[k] = Gaussian();
+  X_meas.translation() += s.sigma_position * np;
+  if (m.position_only) {
+    X_meas.linear().setIdentity();
+  } else {
+    X_meas.linear() = kinematics::RotationExp(s.sigma_orientation * no) * X_meas.linear();
+  }
+  m.X_tracker_marker_measured = X_meas;
+  return m;
+}
+
+SafetyResult Twin::IsSafe(const Eigen::VectorXd& q_cmd) const {
+  if (q_cmd.size() != nominal_.num_joints()) {
+    throw std::invalid_argument("IsSafe: expected " + std::to_string(nominal_.num_joints()) +
+                                " joint values, got " + std::to_string(q_cmd.size()));
+  }
+  const std::string limits = nominal_.CheckLimits(q_cmd);
+  if (!limits.empty()) return {false, limits};
+  return safety_->Check(q_cmd + encoder_offsets_);
+}
+
+Eigen::Isometry3d Twin::RigidToolPose(const Eigen::VectorXd& q_cmd) const {
+  return actual_.ToolPose(q_cmd + encoder_offsets_);
+}
+
+double Twin::BacklashAngle(int joint) const { return arm_->BacklashAngle(joint); }
+
+std::vector<Eigen::Isometry3d> Twin::SettledBodyPoses() { return arm_->BodyPoses(); }
+
+int Twin::num_bullet_links() const { return arm_->num_bullet_links(); }
+
+}  // namespace twincal::twin
