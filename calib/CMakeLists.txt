@@ -16,6 +16,8 @@ twincal_add_library(calib
     src/strategy.cc
     src/calibrator.cc
     src/parametric_refresh.cc
+    src/measurement_csv.cc
+    src/corrected_model.cc
   PUBLIC_DEPS Eigen3::Eigen LBFGSpp::LBFGSpp Threads::Threads twincal::kinematics Ceres::ceres
               SuiteSparse::spqr
   PRIVATE_DEPS yaml-cpp::yaml-cpp)

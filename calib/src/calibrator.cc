@@ -113,6 +113,7 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   }
   for (const Measurement& m : measurements) residual_->Add(m);
   if (options_.model != ModelKind::kParametric) residual_->RefitHyperparameters();
+  residual_->Finalize();
 }
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
@@ -214,6 +215,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
     }
   }
   if (result.stop_reason.empty()) result.stop_reason = "budget reached";
+  residual_->Finalize();  // the batch state that SaveCorrectedModel writes
   Score(test_set, &result.final_errors);
   return result;
 }

@@ -112,6 +112,17 @@ std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
   return results;
 }
 
+FactorReport ResidualModel::SetKernels(std::vector<Kernel> kernels) {
+  if (kernels.size() != kernels_.size()) {
+    throw std::invalid_argument("ResidualModel::SetKernels: expected " +
+                                std::to_string(kernels_.size()) + " kernels, got " +
+                                std::to_string(kernels.size()));
+  }
+  kernels_ = std::move(kernels);
+  if (measurements_.empty()) return {};
+  return FitAll();
+}
+
 FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model) {
   base_model_ = std::move(base_model);
   if (measurements_.empty()) return {};

@@ -11,3 +11,5 @@ target_include_directories(calib_calibrator_test PRIVATE ${PROJECT_SOURCE_DIR}/t
 twincal_add_test(calib_identifiability_test SOURCES identifiability_test.cc LIBS twincal::calib
                  LABELS calib)
 target_include_directories(calib_identifiability_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_measurement_csv_test SOURCES measurement_csv_test.cc LIBS twincal::calib
+                 LABELS calib)

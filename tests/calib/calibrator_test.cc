@@ -8,6 +8,7 @@
 #include <random>
 
 #include "test_support.h"
+#include "twincal/calib/corrected_model.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::calib {
@@ -185,6 +186,28 @@ TEST(CalibratorTest, SameSeedSameResult) {
   const RunResult a = RunStrategy("gp-ucb", kSeed, 10);
   const RunResult b = RunStrategy("gp-ucb", kSeed, 10);
   EXPECT_EQ(a.curve.back().position_rms, b.curve.back().position_rms);
+}
+
+TEST(CalibratorTest, SavedModelPredictsAsTheCalibrator) {
+  constexpr double kSaveLoadTolerance = 1e-9;  // m and rad: refactorisation rounding
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  for (ModelKind kind : {ModelKind::kNonparametric, ModelKind::kHybrid}) {
+    PerturbedArm arm(PerturbedPlanar(nominal, kSeed));
+    CalibratorOptions o = SmallOptions(20, kSeed);
+    o.model = kind;
+    Calibrator calibrator(nominal, o);
+    auto strategy = MakeStrategy(StrategyOptions{});
+    const TestSet test = MakeTestSet(arm.truth(), 20, 3);
+    calibrator.Run(arm, *strategy, test);
+    const std::string path = std::string(TWINCAL_BINARY_DIR) + "/saved_model_" + ToString(kind) + ".yaml";
+    SaveCorrectedModel(calibrator, path);
+    const CorrectedModel loaded = CorrectedModel::Load(path);
+    for (const Eigen::VectorXd& q : test.q) {
+      EXPECT_TRUE(testing::PoseNear(loaded.Predict(q).X_meas_tool, calibrator.Predict(q).X_meas_tool,
+                                    kSaveLoadTolerance, kSaveLoadTolerance));
+    }
+  }
 }
 
 TEST(StrategyTest, UnknownNameIsRejected) {

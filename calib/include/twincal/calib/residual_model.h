@@ -71,6 +71,13 @@ class ResidualModel {
   /// Replaces the base model (hybrid refresh) and refits the GP targets to it.
   FactorReport SetBaseModel(kinematics::RobotModel base_model);
 
+  /// Refits every output on all data at the current hyperparameters (fresh normalisation):
+  /// the state that Save/Load reproduce exactly.
+  FactorReport Finalize() { return measurements_.empty() ? FactorReport{} : FitAll(); }
+  /// Kernel hyperparameters per output group; SetKernels refactorises.
+  const std::vector<Kernel>& kernels() const { return kernels_; }
+  FactorReport SetKernels(std::vector<Kernel> kernels);
+
   /// Corrected FK at q with the residual's standard deviation per output.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
 
