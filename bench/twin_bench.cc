@@ -60,14 +60,17 @@ void BM_MeasureWamBendingBacklash(benchmark::State& state) {
   twin::TwinOptions o;
   o.bending.push_back({"*", 0, 7e10, 1.7e-7, 0});
   o.backlash.push_back({"*", 2e-3, 0.05, 0.5});
-  o.simulation.max_steps = 2000;
+  o.simulation.settle_threshold = 1e-7;  // m per step, from the previous pose
   try {
     RunMeasure(state, "wam7", o);
   } catch (const std::exception& e) {
     state.SkipWithError(e.what());
   }
 }
-BENCHMARK(BM_MeasureWamBendingBacklash)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_MeasureWamBendingBacklash)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly();
 
 }  // namespace
 

@@ -1,5 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Distortions against closed forms, safety checks and error paths.
+#include <cstdio>
+#include <random>
+
 #include "test_support.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
@@ -10,6 +13,7 @@ namespace twincal::twin {
 namespace {
 
 using testing::DataPath;
+using testing::PoseNear;
 
 constexpr double kCantileverRelTol = 0.05;
 constexpr double kLinearityRelTol = 0.01;
@@ -93,6 +97,146 @@ TEST(SafetyTest, KeepOutBoxAndSelfCollision) {
   EXPECT_THAT(s.reason, ::testing::HasSubstr("self-collision"));
 }
 
+constexpr double kBacklashWidth = 2e-3;  // rad
+
+TEST(BacklashTest, RestsOnTheSideOfTheGravityTorque) {
+  // 2R in a vertical plane (gravity -y, axes z): the sign of each joint's gravity torque
+  // (everything beyond it) from the centres of mass: at q = 0 both links point along +x and
+  // gravity turns them negatively; q1 = 2 is beyond vertical (positive); q2 = 2.5 folds link 2
+  // back (positive on joint 2, joint 1 still negative).
+  const kinematics::RobotModel model = LoadArm("planar2r");
+  TwinOptions o;
+  o.simulation.gravity = Eigen::Vector3d(0, -9.81, 0);
+  o.backlash.push_back({"*", kBacklashWidth, 0.05, 0.5});
+  Twin twin(model, o, 1);
+  const double h = 0.5 * kBacklashWidth;
+  struct Case {
+    Eigen::Vector2d q;
+    double side1, side2;
+  };
+  for (const Case& c : {Case{{0.0, 0.0}, -1, -1}, Case{{2.0, 0.0}, 1, 1}, Case{{0.0, 2.5}, -1, 1},
+                        Case{{2.0, -2.5}, 1, -1}}) {
+    const Measurement m = twin.Measure(c.q);
+    EXPECT_EQ(twin.BacklashAngle(0), c.side1 * h) << c.q.transpose();
+    EXPECT_EQ(twin.BacklashAngle(1), c.side2 * h) << c.q.transpose();
+    const Eigen::Vector2d q_link = c.q + h * Eigen::Vector2d(c.side1, c.side2);
+    EXPECT_TRUE(PoseNear(m.X_base_tool_truth, twin.RigidToolPose(q_link), 1e-9, 1e-9));
+  }
+}
+
+TEST(BacklashTest, ZeroLoadSideFollowsTheApproachAndIsReproducible) {
+  // Default gravity -z, 2R axes along z: no load torque on either joint. The link trails the
+  // rotor: -b/2 after an increasing command, +b/2 after a decreasing one, unchanged when the
+  // command repeats (docs/twin_options.md).
+  const kinematics::RobotModel model = LoadArm("planar2r");
+  TwinOptions o;
+  o.backlash.push_back({"*", kBacklashWidth, 0.05, 0.5});
+  const double h = 0.5 * kBacklashWidth;
+  auto run = [&] {
+    Twin twin(model, o, 1);
+    std::vector<double> sides;
+    std::vector<Eigen::Matrix4d> poses;
+    for (const Eigen::Vector2d& q : {Eigen::Vector2d(0.3, -0.3), Eigen::Vector2d(0.5, -0.5),
+                                     Eigen::Vector2d(0.2, -0.1), Eigen::Vector2d(0.2, -0.1)}) {
+      poses.push_back(twin.Measure(q).X_base_tool_truth.matrix());
+      sides.push_back(twin.BacklashAngle(0) / h);
+      sides.push_back(twin.BacklashAngle(1) / h);
+    }
+    return std::make_pair(sides, poses);
+  };
+  const auto a = run();
+  EXPECT_THAT(a.first, ::testing::ElementsAre(-1, 1, -1, 1, 1, -1, 1, -1));
+  const auto b = run();
+  EXPECT_EQ(a.first, b.first);
+  for (size_t i = 0; i < a.second.size(); ++i) {
+    EXPECT_TRUE((a.second[i].array() == b.second[i].array()).all()) << i;
+  }
+}
+
+TwinOptions WamCombined() {
+  TwinOptions o;
+  o.bending.push_back({"*", 0, 7e10, 1.7e-7, 0});
+  o.backlash.push_back({"*", kBacklashWidth, 0.05, 0.5});
+  o.payload.mass = 1.0;
+  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.05);
+  o.encoder_offsets.bound = 0.005;
+  o.sensor.sigma_position = 2e-5;
+  o.sensor.sigma_orientation = 1e-5;
+  return o;
+}
+
+std::vector<Eigen::VectorXd> WamConfigurations(const kinematics::RobotModel& model, int count) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::VectorXd> qs(count, Eigen::VectorXd(model.num_joints()));
+  for (auto& q : qs) {
+    for (int i = 0; i < q.size(); ++i) {
+      const auto& j = model.joints()[i];
+      q[i] = 0.8 * (j.lower + (j.upper - j.lower) * u(rng));
+    }
+  }
+  return qs;
+}
+
+TEST(CombinedTest, WamSettlesWithPlausibleDistortion) {
+  const kinematics::RobotModel model = LoadArm("wam7");
+  Twin twin(model, WamCombined(), 5);
+  double max_dev = 0, sum_dev = 0;
+  for (const Eigen::VectorXd& q : WamConfigurations(model, 20)) {
+    const Measurement m = twin.Measure(q);
+    EXPECT_LT(m.settle_steps, twin.options().simulation.max_steps);
+    // Truth against the rigid FK of the actual geometry with the encoder offsets: the
+    // remainder is sag plus free play, millimetres on a 1 m arm.
+    const double dev =
+        (m.X_base_tool_truth.translation() - twin.RigidToolPose(q).translation()).norm();
+    EXPECT_GT(dev, 1e-5);
+    EXPECT_LT(dev, 2e-2);
+    max_dev = std::max(max_dev, dev);
+    sum_dev += dev;
+    for (int j = 0; j < 7; ++j) {
+      EXPECT_EQ(std::abs(twin.BacklashAngle(j)), 0.5 * kBacklashWidth);
+    }
+    // Noise: the measurement differs from the truth by a few sigma.
+    const double noise =
+        (m.X_tracker_marker_measured.translation() - m.X_tracker_marker_truth.translation()).norm();
+    EXPECT_GT(noise, 0);
+    EXPECT_LT(noise, 6 * 2e-5 * std::sqrt(3.0));
+  }
+  std::printf("WAM combined: mean |truth - rigid FK| %.3g m, max %.3g m\n", sum_dev / 20, max_dev);
+  // Bending alone moves the tool (sag) and the payload adds to it.
+  TwinOptions bend_only;
+  bend_only.bending = WamCombined().bending;
+  Twin b0(model, bend_only, 5);
+  bend_only.payload.mass = 2.0;
+  Twin b1(model, bend_only, 5);
+  const Eigen::VectorXd q = WamConfigurations(model, 1)[0];
+  const double sag0 =
+      (b0.Measure(q).X_base_tool_truth.translation() - b0.RigidToolPose(q).translation()).norm();
+  const double sag1 =
+      (b1.Measure(q).X_base_tool_truth.translation() - b1.RigidToolPose(q).translation()).norm();
+  EXPECT_GT(sag0, 1e-6);
+  EXPECT_GT(sag1, sag0);
+}
+
+TEST(CombinedTest, WamBendingBacklashBitIdentical) {
+  const kinematics::RobotModel model = LoadArm("wam7");
+  auto run = [&](std::uint64_t seed) {
+    Twin twin(model, WamCombined(), seed);
+    std::vector<Eigen::Matrix4d> out;
+    for (const Eigen::VectorXd& q : WamConfigurations(model, 8)) {
+      const Measurement m = twin.Measure(q);
+      out.push_back(m.X_tracker_marker_measured.matrix());
+      out.push_back(m.X_base_tool_truth.matrix());
+    }
+    return out;
+  };
+  const auto a = run(11), b = run(11), c = run(12);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_TRUE((a[i].array() == b[i].array()).all()) << i;
+  }
+  EXPECT_FALSE((a[1].array() == c[1].array()).all());
+}
+
 TEST(ErrorTest, MissingMeshNamesUriAndSearchPath) {
   const std::string urdf = R"(<robot name="r">
   <link name="base"/>
@@ -125,14 +269,14 @@ TEST(ErrorTest, MissingMeshNamesUriAndSearchPath) {
 TEST(ErrorTest, ArmThatDoesNotSettleRaises) {
   const kinematics::RobotModel model = LoadArm("planar2r");
   TwinOptions o = VerticalPlanarWithBending(7e10, 1e-7);
-  o.simulation.max_steps = 10;  // too few for the spring to settle
+  o.simulation.max_steps = 5;  // the first step moves (the sag): 5 quiet steps are impossible
   o.simulation.settle_steps = 5;
   Twin twin(model, o, 1);
   try {
     twin.Measure(Eigen::Vector2d(0, 0));
     FAIL() << "no exception";
   } catch (const TwinError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("did not settle within 10 steps"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("did not settle within 5 steps"));
   }
 }
 

@@ -4,12 +4,12 @@
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -28,6 +28,8 @@ constexpr double kHingeFraction = 1.0 / 3.0;
 constexpr double kOmegaDtMax = 0.4;  // stability bound of the explicit springs
 constexpr double kRotorMass = 0.1;   // kg, rotor link (at the pivot: no gravity torque)
 constexpr double kPseudoMassFraction = 1e-3;
+constexpr double kZeroLoadTorque = 1e-9;  // N m, free play: below this the load is "zero"
+constexpr int kMaxSideChanges = 2;        // per joint and Measure
 
 btVector3 ToBt(const Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vector3d ToEigen(const btVector3& v) { return Vector3d(v.x(), v.y(), v.z()); }
@@ -188,7 +190,7 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
       main.parent = motor_link_[i - 1];
       main.X_parentbody_J = Isometry3d::Identity();
       free_link_[i - 1] = static_cast<int>(defs.size());
-      free_joints_.push_back({free_link_[i - 1], bl.damping});
+      free_joints_.push_back({free_link_[i - 1], 0.5 * bl.width});
     } else {
       motor_link_[i - 1] = static_cast<int>(defs.size());
     }
@@ -337,13 +339,6 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
     w_->motors.push_back(motor.get());
     w_->world.addMultiBodyConstraint(motor.get());
     w_->constraints.push_back(std::move(motor));
-    if (free_link_[j] >= 0) {
-      const double h = 0.5 * spec.backlash[j].width;
-      auto limit =
-          std::make_unique<btMultiBodyJointLimitConstraint>(mb.get(), free_link_[j], -h, h);
-      w_->world.addMultiBodyConstraint(limit.get());
-      w_->constraints.push_back(std::move(limit));
-    }
   }
 
   // Springs: damping for the inertia about the hinge axis of the segments beyond the hinge
@@ -389,6 +384,15 @@ void SimulatedArm::UpdateKinematics() { mb_->forwardKinematics(w_->scratch_q, w_
 
 void SimulatedArm::Command(const Eigen::VectorXd& q_joint) {
   for (int j = 0; j < num_joints(); ++j) {
+    if (free_link_[j] >= 0) {
+      // The rotor drags the link: after a move the link trails on the far side of the play.
+      FreeJoint& f = *std::find_if(free_joints_.begin(), free_joints_.end(),
+                                   [&](const FreeJoint& x) { return x.link == free_link_[j]; });
+      const double q_old = mb_->getJointPos(motor_link_[j]);
+      if (q_joint[j] > q_old) f.approach = -1;
+      if (q_joint[j] < q_old) f.approach = 1;
+      f.flips = 0;
+    }
     w_->motors[j]->setPositionTarget(q_joint[j], 1.0);
     mb_->setJointPos(motor_link_[j], q_joint[j]);
   }
@@ -398,10 +402,16 @@ void SimulatedArm::Command(const Eigen::VectorXd& q_joint) {
 }
 
 void SimulatedArm::Step() {
-  // Gravity feed-forward on the motor joints (as an arm controller's gravity compensation):
-  // the motors' constraint impulses then only correct residuals, which PGS resolves even for
-  // chains of light links on parallel axes. Statics are unchanged: motor joints are held at
-  // their targets, the passive joints (springs, free play) see gravity alone.
+  // One quasi-static relaxation sweep (Jacobi) towards the static equilibrium under gravity:
+  // the motor joints are held at their targets; every passive joint takes the angle at which
+  // it carries the gravity torque of everything beyond it at the current configuration:
+  //   spring: k theta = tau;
+  //   free play: the link rests against the side tau pushes it to (+-b/2 with the sign of
+  //   tau); for |tau| <= kZeroLoadTorque, the trailing side of the joint's last move
+  //   (Command). A joint may change side at most kMaxSideChanges times per Measure (a load
+  //   that vanishes within the play), then it stays.
+  // The fixed point is the equilibrium the damped dynamics would reach; each sweep contracts
+  // the error by the ratio of the geometric (gravity) stiffness to the spring stiffness.
   UpdateKinematics();
   const int nl = mb_->getNumLinks();
   const btVector3 g = w_->world.getGravity();
@@ -422,14 +432,17 @@ void SimulatedArm::Step() {
       tau[k] = axis.dot((moment_beyond - mass_beyond * pivot).cross(g));
     }
   }
-  for (int l : motor_link_) mb_->addJointTorque(l, -tau[l]);
-  for (const Spring& s : springs_) {
-    mb_->addJointTorque(s.link, -s.k * mb_->getJointPos(s.link) - s.c * mb_->getJointVel(s.link));
+  for (const Spring& s : springs_) mb_->setJointPos(s.link, tau[s.link] / s.k);
+  for (FreeJoint& f : free_joints_) {
+    const double t = tau[f.link];
+    const int want = std::abs(t) <= kZeroLoadTorque ? f.approach : (t > 0 ? 1 : -1);
+    if (want != f.side && f.flips < kMaxSideChanges) {
+      f.side = want;
+      ++f.flips;
+    }
+    mb_->setJointPos(f.link, f.side * f.half_width);
   }
-  for (const FreeJoint& f : free_joints_) {
-    mb_->addJointTorque(f.link, -f.c * mb_->getJointVel(f.link));
-  }
-  w_->world.stepSimulation(w_->dt, 0, w_->dt);
+  UpdateKinematics();
 }
 
 Eigen::Isometry3d SimulatedArm::ToolPose() {

@@ -10,18 +10,18 @@
 // The world frame is the robot's base link frame.
 //
 // Per model joint i (Bullet links in chain order):
-//   - rigid: one revolute/prismatic link, driven by a PD motor (btMultiBodyJointMotor with
-//     kp = kd = erp = 1: the position error is removed in one step, the velocity held at 0);
-//   - backlash b: a motor-driven rotor at the pivot (reflected inertia), and the body free on
-//     it about the same axis within +-b/2 (btMultiBodyJointLimitConstraint), viscous damping
-//     between them;
+//   - rigid: one revolute/prismatic link held at its target (motor side);
+//   - backlash b: a rotor at the pivot (motor side, at the target) and the body on it about
+//     the same axis, its free-play angle set to +-b/2 by the load side (Step);
 //   - bending: the body is cut at a hinge one third along its beam (joint to next joint, or
 //     to the tool): proximal segment, a light link on a spring about bending axis e1, the
 //     distal segment on a spring about e2 (e1, e2 perpendicular to the beam). Masses are
-//     split by length (1/3, 2/3) keeping the body's centre of mass. Spring torques
-//     -k theta - c theta_dot are applied every step; the distal segment's inertia is raised
-//     so that sqrt(k / I) dt <= 0.4 (statics are unchanged), c gives the damping ratio for
-//     the inertia about the hinge of everything beyond it (at q = 0).
+//     split by length (1/3, 2/3) keeping the body's centre of mass.
+// Step() is one quasi-static relaxation sweep: springs take k theta = tau, free play rests on
+// the side of tau (tau: gravity torque about the joint axis of all links beyond it); see
+// docs/twin_options.md. (The explicit-spring dynamics with raised segment inertia and a
+// btMultiBodyJointLimitConstraint for the play did not settle on the WAM: limit-contact
+// jitter and stiff short links.) Inertias and damping are still computed for the links.
 // The payload point mass is added to the last segment of the last body.
 #pragma once
 
@@ -68,8 +68,10 @@ class SimulatedArm {
   /// Sets the motor targets (joint angles actually reached, rad or m, size n) and places the
   /// motor-side joints at them with zero velocity; springs and free-play joints keep their
   /// deflections (settling starts from the previous equilibrium), velocities are zeroed.
+  /// Records each backlash joint's move direction (the side at zero load).
   void Command(const Eigen::VectorXd& q_joint);
-  /// One step of dt with spring and damping torques.
+  /// One quasi-static relaxation sweep of the passive joints (springs, free play) towards
+  /// the static equilibrium under gravity at the current configuration.
   void Step();
   /// X_base_tool from Bullet's link world transforms (forward kinematics of the current
   /// multibody state).
@@ -88,7 +90,10 @@ class SimulatedArm {
   };
   struct FreeJoint {
     int link;
-    double c;
+    double half_width;  // b / 2
+    int side = -1;      // resting side, +1 or -1
+    int approach = -1;  // trailing side of the last move (-1: approached from below)
+    int flips = 0;      // side changes in this Measure
   };
   void UpdateKinematics();
 

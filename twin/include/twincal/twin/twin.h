@@ -4,10 +4,11 @@
 // measured part.
 //
 // Measure(q_cmd): the actual joint angles are q_cmd + joint offset + encoder offset; the
-// motors take them (PD, deadbeat), the arm settles under gravity (springs, free play), and the
+// motor-side joints take them, the passive joints (springs, free play) relax quasi-statically
+// to the equilibrium under gravity (docs/twin_options.md), and the
 // settled tool pose is read from Bullet's link world transforms (not from the kinematics
-// module's FK). Settling starts from the previous equilibrium (springs and free-play angles
-// keep their deflections), so backlash near zero load depends on the command history; the
+// module's FK). Settling starts from the previous equilibrium; backlash near zero load takes the
+// trailing side of each joint's last move, so it depends on the command history; the
 // same options, seed and command sequence give bit-identical results in any process.
 #pragma once
 
