@@ -8,6 +8,9 @@ twincal_add_test(calib_pool_posterior_test SOURCES pool_posterior_test.cc LIBS t
                  LABELS calib)
 twincal_add_test(calib_calibrator_test SOURCES calibrator_test.cc LIBS twincal::calib LABELS calib)
 target_include_directories(calib_calibrator_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_parametric_calibration_test SOURCES parametric_calibration_test.cc
+                 LIBS twincal::calib LABELS calib)
+target_include_directories(calib_parametric_calibration_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 twincal_add_test(calib_identifiability_test SOURCES identifiability_test.cc LIBS twincal::calib
                  LABELS calib)
 target_include_directories(calib_identifiability_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -54,8 +54,10 @@ struct CalibrationSummary {
   double rms_position = 0;  ///< m, RMS over measurements of the position error norm
   double rms_rotation = 0;  ///< rad, RMS over full-pose measurements of the rotation error
   double max_position = 0;  ///< m, largest position error norm
-  /// Rank analysis of the stacked Jacobian of the masked parameters at the initial point;
-  /// the unidentifiable ones were held at their initial values.
+  /// Rank analysis of the stacked identification Jacobian of the masked parameters at the
+  /// initial point (AnalyzeCalibrationIdentifiability: indices into the geometric vector for
+  /// the linearized calibration, into [geometry, X_meas_base, p_tool_marker, compliance] for
+  /// the nonlinear one); the unidentifiable ones were held at their initial values.
   IdentifiabilityReport identifiability;
   std::vector<std::string> estimated_names;
 
