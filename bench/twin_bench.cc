@@ -30,13 +30,16 @@ void RunMeasure(benchmark::State& state, const std::string& stem, const twin::Tw
     }
   }
   size_t k = 0;
-  long steps = 0;
+  long steps = 0, dynamic_steps = 0;
   for (auto _ : state) {
     const twin::Measurement m = tw.Measure(qs[k++ % qs.size()]);
     steps += m.settle_steps;
+    dynamic_steps += m.dynamic_steps;
     benchmark::DoNotOptimize(m.X_base_tool_truth);
   }
   state.counters["steps_per_measure"] = static_cast<double>(steps) / state.iterations();
+  state.counters["dynamic_steps_per_measure"] =
+      static_cast<double>(dynamic_steps) / state.iterations();
 }
 
 void BM_MeasureWamRigid(benchmark::State& state) { RunMeasure(state, "wam7", {}); }
@@ -68,6 +71,44 @@ void BM_MeasureWamBendingBacklash(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MeasureWamBendingBacklash)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly();
+
+// simulation.settle dynamic: the quasi-static solve, then Bullet dynamics until still.
+twin::TwinOptions Dynamic(twin::TwinOptions o) {
+  o.simulation.settle = twin::SimulationOptions::Settle::kDynamic;
+  return o;
+}
+
+void BM_MeasureWamRigidDynamic(benchmark::State& state) { RunMeasure(state, "wam7", Dynamic({})); }
+BENCHMARK(BM_MeasureWamRigidDynamic)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly();
+
+void BM_MeasurePlanarBendingDynamic(benchmark::State& state) {
+  twin::TwinOptions o;
+  o.simulation.gravity = Eigen::Vector3d(0, -9.81, 0);
+  o.bending.push_back({"*", 0, 7e10, 1e-7, 0});
+  RunMeasure(state, "planar2r", Dynamic(o));
+}
+BENCHMARK(BM_MeasurePlanarBendingDynamic)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly();
+
+void BM_MeasureWamBendingBacklashDynamic(benchmark::State& state) {
+  twin::TwinOptions o;
+  o.bending.push_back({"*", 0, 7e10, 1.7e-7, 0});
+  o.backlash.push_back({"*", 2e-3, 0.05, 0.5});
+  try {
+    RunMeasure(state, "wam7", Dynamic(o));
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+  }
+}
+BENCHMARK(BM_MeasureWamBendingBacklashDynamic)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly();

@@ -30,6 +30,9 @@ constexpr double kRotorMass = 0.1;   // kg, rotor link (at the pivot: no gravity
 constexpr double kPseudoMassFraction = 1e-3;
 constexpr double kZeroLoadTorque = 1e-9;  // N m, free play: below this the load is "zero"
 constexpr int kMaxSideChanges = 2;        // per joint and Measure
+// PGS stops before solver_iterations once the sum of squared impulse changes of an
+// iteration is below this ((N s)^2): the iteration count is a cap, not a cost.
+constexpr double kSolverResidual = 1e-26;
 
 btVector3 ToBt(const Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vector3d ToEigen(const btVector3& v) { return Vector3d(v.x(), v.y(), v.z()); }
@@ -112,10 +115,12 @@ struct SimulatedArm::World {
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
   std::vector<btMultiBodyJointMotor*> motors;
+  std::vector<btMultiBodyJointMotor*> free_motors;  // per free joint, holds the rest side
   btAlignedObjectArray<btQuaternion> scratch_q;
   btAlignedObjectArray<btVector3> scratch_m;
   std::vector<btScalar> tau_ff;
   double dt = 1e-3;
+  double kp = 1.0;  // motor position gain
 
   ~World() {
     for (auto& c : constraints) world.removeMultiBodyConstraint(c.get());
@@ -135,6 +140,7 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
   }
   const SimulationOptions& sim = spec.simulation;
   w_->dt = sim.dt;
+  w_->kp = sim.motor_position_gain;
   const auto& joints = model.joints();
   const auto& bodies = model.bodies();
 
@@ -190,7 +196,11 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
       main.parent = motor_link_[i - 1];
       main.X_parentbody_J = Isometry3d::Identity();
       free_link_[i - 1] = static_cast<int>(defs.size());
-      free_joints_.push_back({free_link_[i - 1], 0.5 * bl.width});
+      FreeJoint f;
+      f.link = free_link_[i - 1];
+      f.half_width = 0.5 * bl.width;
+      f.damping = bl.damping;
+      free_joints_.push_back(f);
     } else {
       motor_link_[i - 1] = static_cast<int>(defs.size());
     }
@@ -297,6 +307,7 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
   info.m_solverMode |= SOLVER_USE_ARTICULATED_WARMSTARTING;
   info.m_articulatedWarmstartingFactor = 1.0;
   info.m_numIterations = sim.solver_iterations;
+  info.m_leastSquaresResidualThreshold = kSolverResidual;
 
   // Colliders on every link (and the base), filtered out of all pairs: the dynamics has no
   // contacts; safety checks use their own collision world.
@@ -334,9 +345,18 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
     auto motor =
         std::make_unique<btMultiBodyJointMotor>(mb.get(), motor_link_[j], 0.0, max_impulse);
     motor->setErp(1.0);
+    motor->setPositionTarget(0.0, sim.motor_position_gain);
+    motor->setVelocityTarget(0.0, sim.motor_velocity_gain);
+    w_->motors.push_back(motor.get());
+    w_->world.addMultiBodyConstraint(motor.get());
+    w_->constraints.push_back(std::move(motor));
+  }
+  for (const FreeJoint& f : free_joints_) {
+    auto motor = std::make_unique<btMultiBodyJointMotor>(mb.get(), f.link, 0.0, max_impulse);
+    motor->setErp(1.0);
     motor->setPositionTarget(0.0, 1.0);
     motor->setVelocityTarget(0.0, 1.0);
-    w_->motors.push_back(motor.get());
+    w_->free_motors.push_back(motor.get());
     w_->world.addMultiBodyConstraint(motor.get());
     w_->constraints.push_back(std::move(motor));
   }
@@ -393,7 +413,7 @@ void SimulatedArm::Command(const Eigen::VectorXd& q_joint) {
       if (q_joint[j] < q_old) f.approach = 1;
       f.flips = 0;
     }
-    w_->motors[j]->setPositionTarget(q_joint[j], 1.0);
+    w_->motors[j]->setPositionTarget(q_joint[j], w_->kp);
     mb_->setJointPos(motor_link_[j], q_joint[j]);
   }
   for (int k = 0; k < mb_->getNumLinks(); ++k) mb_->setJointVel(k, 0.0);
@@ -443,6 +463,27 @@ void SimulatedArm::Step() {
     mb_->setJointPos(f.link, f.side * f.half_width);
   }
   UpdateKinematics();
+}
+
+void SimulatedArm::BeginDynamic() {
+  for (int k = 0; k < mb_->getNumLinks(); ++k) mb_->setJointVel(k, 0.0);
+  for (size_t i = 0; i < free_joints_.size(); ++i) {
+    w_->free_motors[i]->setPositionTarget(free_joints_[i].side * free_joints_[i].half_width, 1.0);
+  }
+  UpdateKinematics();
+  mb_->updateCollisionObjectWorldTransforms(w_->scratch_q, w_->scratch_m);
+}
+
+void SimulatedArm::DynamicStep() {
+  // Explicit spring-damper torques of the current state (cleared by Bullet after the step).
+  for (const Spring& sp : springs_) {
+    mb_->addJointTorque(sp.link,
+                        -sp.k * mb_->getJointPos(sp.link) - sp.c * mb_->getJointVel(sp.link));
+  }
+  for (const FreeJoint& f : free_joints_) {
+    mb_->addJointTorque(f.link, -f.damping * mb_->getJointVel(f.link));
+  }
+  w_->world.stepSimulation(w_->dt, 0, w_->dt);
 }
 
 Eigen::Isometry3d SimulatedArm::ToolPose() {

@@ -224,9 +224,20 @@ struct Reader {
     }
     if (const YAML::Node n = root["simulation"]) {
       CheckMap(n, "simulation",
-               {"dt", "gravity", "settle_threshold", "settle_threshold_rotation", "settle_steps",
-                "max_steps", "solver_iterations", "motor_max_torque", "bending_damping_ratio"});
+               {"settle", "dt", "gravity", "settle_threshold", "settle_threshold_rotation",
+                "settle_steps", "max_steps", "solver_iterations", "motor_max_torque",
+                "motor_position_gain", "motor_velocity_gain", "bending_damping_ratio"});
       SimulationOptions& s = o.simulation;
+      if (n["settle"]) {
+        const std::string m = String(n["settle"], "simulation.settle");
+        if (m == "static") {
+          s.settle = SimulationOptions::Settle::kStatic;
+        } else if (m == "dynamic") {
+          s.settle = SimulationOptions::Settle::kDynamic;
+        } else {
+          Throw(n["settle"], "simulation.settle", "expected static or dynamic, got '" + m + "'");
+        }
+      }
       if (n["dt"]) s.dt = Double(n["dt"], "simulation.dt");
       if (n["gravity"]) s.gravity = Vector3(n["gravity"], "simulation.gravity");
       if (n["settle_threshold"])
@@ -241,6 +252,12 @@ struct Reader {
         s.solver_iterations = Int(n["solver_iterations"], "simulation.solver_iterations");
       if (n["motor_max_torque"])
         s.motor_max_torque = Double(n["motor_max_torque"], "simulation.motor_max_torque");
+      if (n["motor_position_gain"]) {
+        s.motor_position_gain = Double(n["motor_position_gain"], "simulation.motor_position_gain");
+      }
+      if (n["motor_velocity_gain"]) {
+        s.motor_velocity_gain = Double(n["motor_velocity_gain"], "simulation.motor_velocity_gain");
+      }
       if (n["bending_damping_ratio"]) {
         s.bending_damping_ratio =
             Double(n["bending_damping_ratio"], "simulation.bending_damping_ratio");

@@ -126,9 +126,39 @@ Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
     below = (dp < sim.settle_threshold && dr < sim.settle_threshold_rotation) ? below + 1 : 0;
     X_prev = X;
   }
+  const int static_steps = steps;
+  if (sim.settle == SimulationOptions::Settle::kDynamic) {
+    // Cross-check by Bullet dynamics from the quasi-static equilibrium: PD motors, spring
+    // torques, free play held at its rest side; the same settle criterion, the same cap.
+    arm_->BeginDynamic();
+    below = 0;
+    while (below < sim.settle_steps) {
+      if (steps >= sim.max_steps) {
+        std::ostringstream os;
+        os << "the arm did not settle within " << sim.max_steps << " steps of " << sim.dt
+           << " s (dynamic settle: " << steps - static_steps << " dynamic steps after "
+           << static_steps << " quasi-static sweeps; last tool motion " << dp << " m and " << dr
+           << " rad per step, thresholds " << sim.settle_threshold << " m, "
+           << sim.settle_threshold_rotation << " rad)";
+        throw TwinError(os.str());
+      }
+      arm_->DynamicStep();
+      ++steps;
+      const Eigen::Isometry3d X = arm_->ToolPose();
+      dp = (X.translation() - X_prev.translation()).norm();
+      dr = kinematics::RotationLog(X.linear() * X_prev.linear().transpose()).norm();
+      if (!std::isfinite(dp) || !std::isfinite(dr)) {
+        throw TwinError("the dynamic settle diverged (non-finite tool pose) after " +
+                        std::to_string(steps - static_steps) + " dynamic steps");
+      }
+      below = (dp < sim.settle_threshold && dr < sim.settle_threshold_rotation) ? below + 1 : 0;
+      X_prev = X;
+    }
+  }
   Measurement m;
   m.q_cmd = q_cmd;
   m.settle_steps = steps;
+  m.dynamic_steps = steps - static_steps;
   m.X_base_tool_truth = X_prev;
   const SensorOptions& s = options_.sensor;
   m.X_tracker_marker_truth = s.X_tracker_base * X_prev * s.X_tool_marker;

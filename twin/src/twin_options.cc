@@ -114,6 +114,18 @@ bool TwinOptions::IsValid(std::string* error) const {
   if (!(s.motor_max_torque > 0)) {
     return Fail(error, "simulation.motor_max_torque", "a value > 0 (N m)", s.motor_max_torque);
   }
+  if (!(s.motor_position_gain > 0) || !(s.motor_position_gain <= 1)) {
+    return Fail(error, "simulation.motor_position_gain", "a value in (0, 1]",
+                s.motor_position_gain);
+  }
+  if (!(s.motor_velocity_gain > 0) || !(s.motor_velocity_gain <= 1)) {
+    return Fail(error, "simulation.motor_velocity_gain", "a value in (0, 1]",
+                s.motor_velocity_gain);
+  }
+  if (s.settle != SimulationOptions::Settle::kStatic &&
+      s.settle != SimulationOptions::Settle::kDynamic) {
+    return Fail(error, "simulation.settle", "static or dynamic", static_cast<int>(s.settle));
+  }
   if (!(s.bending_damping_ratio > 0) || !std::isfinite(s.bending_damping_ratio)) {
     return Fail(error, "simulation.bending_damping_ratio", "a value > 0", s.bending_damping_ratio);
   }

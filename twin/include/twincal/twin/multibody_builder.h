@@ -19,9 +19,11 @@
 //     split by length (1/3, 2/3) keeping the body's centre of mass.
 // Step() is one quasi-static relaxation sweep: springs take k theta = tau, free play rests on
 // the side of tau (tau: gravity torque about the joint axis of all links beyond it); see
-// docs/twin_options.md. (The explicit-spring dynamics with raised segment inertia and a
-// btMultiBodyJointLimitConstraint for the play did not settle on the WAM: limit-contact
-// jitter and stiff short links.) Inertias and damping are still computed for the links.
+// docs/twin_options.md. DynamicStep() is one Bullet step (stepSimulation(dt, 0)) from there:
+// PD joint motors (btMultiBodyJointMotor) on the motor-side joints, explicit spring and
+// damping torques on the bending joints (segment inertia raised for omega dt < 0.4), and each
+// free-play joint held by a motor at the side the static solve chose (a limit contact at
+// +-b/2 jittered on the WAM), with the rotor-link damping as a joint torque.
 // The payload point mass is added to the last segment of the last body.
 #pragma once
 
@@ -73,6 +75,12 @@ class SimulatedArm {
   /// One quasi-static relaxation sweep of the passive joints (springs, free play) towards
   /// the static equilibrium under gravity at the current configuration.
   void Step();
+  /// Prepares the dynamic settle from the current (quasi-static) state: zero velocities, the
+  /// free-play motors targeted at the resting side of each joint.
+  void BeginDynamic();
+  /// One dynamic step of dt (stepSimulation(dt, 0)) with the spring and damping torques of
+  /// the current state applied.
+  void DynamicStep();
   /// X_base_tool from Bullet's link world transforms (forward kinematics of the current
   /// multibody state).
   Eigen::Isometry3d ToolPose();
@@ -90,10 +98,11 @@ class SimulatedArm {
   };
   struct FreeJoint {
     int link;
-    double half_width;  // b / 2
-    int side = -1;      // resting side, +1 or -1
-    int approach = -1;  // trailing side of the last move (-1: approached from below)
-    int flips = 0;      // side changes in this Measure
+    double half_width;   // b / 2
+    int side = -1;       // resting side, +1 or -1
+    int approach = -1;   // trailing side of the last move (-1: approached from below)
+    int flips = 0;       // side changes in this Measure
+    double damping = 0;  // rotor-link viscous damping (N m s/rad), dynamic settle
   };
   void UpdateKinematics();
 

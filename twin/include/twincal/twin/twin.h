@@ -7,9 +7,11 @@
 // motor-side joints take them, the passive joints (springs, free play) relax quasi-statically
 // to the equilibrium under gravity (docs/twin_options.md), and the
 // settled tool pose is read from Bullet's link world transforms (not from the kinematics
-// module's FK). Settling starts from the previous equilibrium; backlash near zero load takes the
-// trailing side of each joint's last move, so it depends on the command history; the
-// same options, seed and command sequence give bit-identical results in any process.
+// module's FK). With simulation.settle dynamic, Bullet dynamics (PD joint motors, spring
+// torques) is then stepped from that equilibrium until the tool is still (a cross-check). Settling
+// starts from the previous equilibrium; backlash near zero load takes the trailing side of each
+// joint's last move, so it depends on the command history; the same options, seed and command
+// sequence give bit-identical results in any process.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -46,7 +48,8 @@ struct Measurement {
   Eigen::Isometry3d X_base_tool_truth = Eigen::Isometry3d::Identity();
   /// Truth of what the sensor sees (noise-free X_tracker_marker).
   Eigen::Isometry3d X_tracker_marker_truth = Eigen::Isometry3d::Identity();
-  int settle_steps = 0;  ///< simulation steps taken to settle
+  int settle_steps = 0;   ///< simulation steps taken to settle (sweeps plus dynamic steps)
+  int dynamic_steps = 0;  ///< of which Bullet dynamic steps (simulation.settle dynamic)
 };
 
 class Twin {

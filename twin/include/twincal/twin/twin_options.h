@@ -95,15 +95,25 @@ struct EnvironmentOptions {
 };
 
 struct SimulationOptions {
+  /// How Measure settles (docs/twin_options.md): kStatic, the quasi-static fixed point only;
+  /// kDynamic, the quasi-static fixed point, then Bullet dynamics (PD joint motors, spring
+  /// torques, free play held at its rest side) stepped until the settle criterion holds.
+  enum class Settle { kStatic, kDynamic };
+  Settle settle = Settle::kStatic;
   double dt = 1e-3;                                        ///< s, fixed step
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
   double settle_threshold = 1e-7;           ///< m per step of tool (marker origin) motion
   double settle_threshold_rotation = 1e-7;  ///< rad per step of tool rotation
   int settle_steps = 5;                     ///< consecutive steps below the thresholds
-  int max_steps = 20000;                    ///< step cap per Measure
-  int solver_iterations = 50;               ///< PGS iterations
-  double motor_max_torque = 1000.0;         ///< N m (or N): the motor impulse cap is this times dt
-  double bending_damping_ratio = 1.0;       ///< of the bending springs
+  int max_steps = 20000;  ///< step cap per Measure (static sweeps plus dynamic steps)
+  /// PGS iteration cap per dynamic step (it stops early once converged)
+  int solver_iterations = 1000;
+  double motor_max_torque = 1000.0;  ///< N m (or N): the motor impulse cap is this times dt
+  /// Bullet joint-motor gains (dimensionless, (0, 1]): the fraction of the position error and
+  /// of the velocity error the motor constraint removes per step (kDynamic only).
+  double motor_position_gain = 1.0;
+  double motor_velocity_gain = 1.0;
+  double bending_damping_ratio = 1.0;  ///< of the bending springs
 };
 
 struct TwinOptions {
