@@ -456,6 +456,7 @@ def write_dh_yaml(arm, root):
         "tool_link: tool",
         "base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}",
         "tool: {xyz: [0, 0, 0], rpy: [0, 0, 0]}",
+        "geometry: %s.urdf   # collision and visual shapes (the radius cylinders are a fallback)" % name,
         "joints:",
     ]
     for j, (d, a, alpha) in enumerate(arm["rows"]):

@@ -2,3 +2,4 @@
 add_subdirectory(kinematics)
 add_subdirectory(twin)
 add_subdirectory(calib)
+add_subdirectory(app)

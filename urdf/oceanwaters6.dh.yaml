@@ -10,6 +10,7 @@ base_link: base
 tool_link: tool
 base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
 tool: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
+geometry: oceanwaters6.urdf   # collision and visual shapes (the radius cylinders are a fallback)
 joints:
   - name: j1
     type: revolute

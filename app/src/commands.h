@@ -15,5 +15,12 @@ constexpr int kExitBadInput = 2;
 using CommandRunner = std::function<int()>;
 
 CommandRunner RegisterFk(CLI::App* app);
+CommandRunner RegisterMeasure(CLI::App* app);
+CommandRunner RegisterRun(CLI::App* app);
+CommandRunner RegisterValidate(CLI::App* app);
+CommandRunner RegisterSweep(CLI::App* app);
+CommandRunner RegisterReport(CLI::App* app);
+CommandRunner RegisterCalibrate(CLI::App* app);
+CommandRunner RegisterPredict(CLI::App* app);
 
 }  // namespace twincal::app

@@ -19,6 +19,13 @@ int main(int argc, char** argv) {
     runners[app.get_subcommands({}).at(before)] = std::move(r);
   };
   add(&RegisterFk);
+  add(&RegisterMeasure);
+  add(&RegisterRun);
+  add(&RegisterValidate);
+  add(&RegisterSweep);
+  add(&RegisterReport);
+  add(&RegisterCalibrate);
+  add(&RegisterPredict);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

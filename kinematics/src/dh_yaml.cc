@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -16,7 +17,8 @@ namespace {
 
 class DhParser {
  public:
-  explicit DhParser(std::string source) : source_(std::move(source)) {}
+  DhParser(std::string source, LoadOptions options)
+      : source_(std::move(source)), options_(std::move(options)) {}
 
   RobotModel Parse(const std::string& text) {
     YAML::Node root;
@@ -26,7 +28,8 @@ class DhParser {
       throw ModelError(source_, e.mark.line + 1, "", "malformed YAML: " + e.msg);
     }
     if (!root.IsMap()) throw ModelError(source_, 1, "", "expected a mapping at the top level");
-    CheckKeys(root, "", {"name", "convention", "base_link", "tool_link", "base", "tool", "joints"});
+    CheckKeys(root, "",
+              {"name", "convention", "base_link", "tool_link", "base", "tool", "geometry", "joints"});
     const std::string name = String(root, "name", "", true);
     if (root["convention"]) {
       const std::string c = String(root, "convention", "", true);
@@ -114,6 +117,7 @@ class DhParser {
       }
       table.rows.push_back(r);
     }
+    if (root["geometry"]) CopyGeometry(root["geometry"], &bodies);
     return RobotModel::FromDh(name, std::move(table), std::move(bodies));
   }
 
@@ -217,14 +221,49 @@ class DhParser {
     body->visuals.push_back(g);
   }
 
+  // `geometry: FILE.urdf`: the collision and visual shapes of an equivalent URDF (bodies of
+  // the same names, whose frames are the DH body frames) replace the radius cylinders.
+  void CopyGeometry(const YAML::Node& node, std::vector<Body>* bodies) const {
+    if (!node.IsScalar() || node.Scalar().empty()) {
+      throw Error(node, "geometry", "expected the path of a URDF file");
+    }
+    std::filesystem::path path(node.Scalar());
+    if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
+    LoadOptions o = options_;
+    o.base_link = (*bodies)[0].name;
+    o.tool_link.clear();
+    RobotModel urdf = [&] {
+      try {
+        return LoadUrdfFile(path.string(), o);
+      } catch (const ModelError& e) {
+        throw Error(node, "geometry", e.what());
+      }
+    }();
+    if (urdf.bodies().size() != bodies->size()) {
+      throw Error(node, "geometry",
+                  "expected a URDF with " + std::to_string(bodies->size() - 1) +
+                      " movable joints, got " + std::to_string(urdf.num_joints()));
+    }
+    for (size_t i = 0; i < bodies->size(); ++i) {
+      if (urdf.bodies()[i].name != (*bodies)[i].name) {
+        throw Error(node, "geometry",
+                    "body " + std::to_string(i) + " is named '" + urdf.bodies()[i].name +
+                        "' in the URDF and '" + (*bodies)[i].name + "' here");
+      }
+      (*bodies)[i].collisions = urdf.bodies()[i].collisions;
+      (*bodies)[i].visuals = urdf.bodies()[i].visuals;
+    }
+  }
+
   std::string source_;
+  LoadOptions options_;
 };
 
 }  // namespace
 
-RobotModel LoadDhYamlString(const std::string& yaml, const LoadOptions& /*options*/,
+RobotModel LoadDhYamlString(const std::string& yaml, const LoadOptions& options,
                             const std::string& source_name) {
-  return DhParser(source_name).Parse(yaml);
+  return DhParser(source_name, options).Parse(yaml);
 }
 
 RobotModel LoadDhYamlFile(const std::string& path, const LoadOptions& options) {

@@ -9,6 +9,8 @@
 //   tool_link: tool            # optional, default "tool"
 //   base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # optional X_base_frame0 (m, rad)
 //   tool: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # optional X_framen_tool (m, rad)
+//   geometry: wam7.urdf        # optional: collision/visual shapes of an equivalent URDF
+//                              # (same body names), relative to this file
 //   joints:                    # one entry per joint, base to tool
 //     - name: j1               # required, unique
 //       type: revolute         # revolute | prismatic | continuous

@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: MIT
+// twincal calibrate: offline calibration of a robot from a recorded measurement CSV.
+// twincal predict: the corrected pose of a saved model at given joint values.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "q_parse.h"
+#include "twincal/calib/calibrator.h"
+#include "twincal/calib/corrected_model.h"
+#include "twincal/calib/measurement_csv.h"
+#include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/robot_io.h"
+
+namespace twincal::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+// RMS over the measurements of the position (m) and rotation (rad) fit residuals.
+std::pair<double, double> FitRms(const calib::Calibrator& c,
+                                 const std::vector<calib::Measurement>& ms) {
+  double sp = 0, sr = 0;
+  int nr = 0;
+  for (const calib::Measurement& m : ms) {
+    const kinematics::Vector6d e = kinematics::PoseError(m.X_meas_tool, c.Predict(m.q).X_meas_tool);
+    sp += e.head<3>().squaredNorm();
+    if (!m.position_only) {
+      sr += e.tail<3>().squaredNorm();
+      ++nr;
+    }
+  }
+  return {std::sqrt(sp / std::max<size_t>(ms.size(), 1)), nr ? std::sqrt(sr / nr) : 0.0};
+}
+
+}  // namespace
+
+CommandRunner RegisterCalibrate(CLI::App* app) {
+  struct Options {
+    std::string robot, base, tool, package_path, data, model = "hybrid", out = "calibration";
+    std::string outputs;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app->add_subcommand(
+      "calibrate", "Calibrate a robot offline from recorded measurements (CSV); writes the model");
+  cmd->add_option("--robot", opt->robot, "Robot file: URDF (.urdf) or DH YAML (.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--base", opt->base, "Base link (default: the URDF root)");
+  cmd->add_option("--tool", opt->tool, "Tool link (default: the single leaf)");
+  cmd->add_option("--package-path", opt->package_path, "Colon-separated package folders");
+  cmd->add_option("--data", opt->data, "Measurement CSV (docs/calibration.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--model", opt->model, "parametric | nonparametric | hybrid")
+      ->check(CLI::IsMember({"parametric", "nonparametric", "hybrid"}));
+  cmd->add_option("--outputs", opt->outputs,
+                  "Residual outputs: position-rotation | position-quaternion | position "
+                  "(default: position for a position-only log, else position-rotation)")
+      ->check(CLI::IsMember({"position-rotation", "position-quaternion", "position"}));
+  cmd->add_option("--out", opt->out, "Output folder (created)");
+  return [opt]() {
+    kinematics::LoadOptions lo;
+    lo.base_link = opt->base;
+    lo.tool_link = opt->tool;
+    lo.package_path = SplitPath(opt->package_path);
+    const kinematics::RobotModel robot = kinematics::LoadRobot(opt->robot, lo);
+    const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
+    if (measurements.empty()) {
+      std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
+      return kExitBadInput;
+    }
+    for (size_t i = 0; i < measurements.size(); ++i) {
+      if (const std::string e = robot.CheckLimits(measurements[i].q); !e.empty()) {
+        std::cerr << "twincal: error: " << opt->data << ": row " << i + 1 << ": " << e << "\n";
+        return kExitBadInput;
+      }
+    }
+    calib::CalibratorOptions co;
+    co.model = opt->model == "parametric"      ? calib::ModelKind::kParametric
+               : opt->model == "nonparametric" ? calib::ModelKind::kNonparametric
+                                               : calib::ModelKind::kHybrid;
+    const bool position_only = measurements.front().position_only;
+    std::string outputs = opt->outputs.empty()
+                              ? (position_only ? "position" : "position-rotation")
+                              : opt->outputs;
+    if (position_only && outputs != "position") {
+      std::cerr << "twincal: error: --outputs " << outputs
+                << ": the log is position-only; use --outputs position\n";
+      return kExitBadInput;
+    }
+    co.residual.outputs = outputs == "position"              ? calib::ResidualOutputs::kPosition
+                          : outputs == "position-quaternion" ? calib::ResidualOutputs::kPositionQuaternion
+                                                             : calib::ResidualOutputs::kPositionRotation;
+    co.budget = static_cast<int>(measurements.size());
+    calib::Calibrator calibrator(robot, co);
+    calibrator.FitOffline(measurements);
+    fs::create_directories(opt->out);
+    const std::string model_path = (fs::path(opt->out) / "model.yaml").string();
+    calib::SaveCorrectedModel(calibrator, model_path);
+    nlohmann::json j;
+    const auto [rms_p, rms_r] = FitRms(calibrator, measurements);
+    j["measurements"] = measurements.size();
+    j["model"] = opt->model;
+    j["fit_rms_position_m"] = rms_p;
+    j["fit_rms_rotation_rad"] = rms_r;
+    j["model_file"] = model_path;
+    if (co.model != calib::ModelKind::kNonparametric) {
+      const std::string urdf = (fs::path(opt->out) / "corrected.urdf").string();
+      calib::WriteCalibratedUrdf(calibrator.parametric(), urdf);
+      j["corrected_urdf"] = urdf;
+    }
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  };
+}
+
+CommandRunner RegisterPredict(CLI::App* app) {
+  struct Options {
+    std::string model, q;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app->add_subcommand(
+      "predict", "Corrected tool pose of a calibrated model (model.yaml) as JSON lines");
+  cmd->add_option("--model", opt->model, "Model file written by run or calibrate")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--q", opt->q, "Joint values \"q1 q2 ...\", or - for one per line on stdin")
+      ->required();
+  return [opt]() {
+    const calib::CorrectedModel model = calib::CorrectedModel::Load(opt->model);
+    return ForEachConfiguration(opt->q, model.base_model(), "--q", [&](const Eigen::VectorXd& q) {
+      const calib::CorrectedPose p = model.Predict(q);
+      const auto pv = kinematics::ToPoseVector(p.X_meas_tool);
+      nlohmann::json j;
+      j["q"] = std::vector<double>(q.data(), q.data() + q.size());
+      j["position"] = {pv.position.x(), pv.position.y(), pv.position.z()};
+      j["quaternion_wxyz"] = {pv.quaternion_wxyz[0], pv.quaternion_wxyz[1],
+                              pv.quaternion_wxyz[2], pv.quaternion_wxyz[3]};
+      j["residual_stddev"] = std::vector<double>(p.stddev.data(), p.stddev.data() + p.stddev.size());
+      std::cout << j.dump() << "\n";
+    });
+  };
+}
+
+}  // namespace twincal::app

@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: MIT
+#include "results.h"
+
+#include "twincal/calib/corrected_model.h"
+#include "twincal/calib/parametric_calibration.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "twincal/kinematics/robot_io.h"
+#include "version.h"
+
+namespace twincal::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+json MetricsJson(const calib::Metrics& m) {
+  return {{"num_measurements", m.num_measurements},
+          {"position_rms", m.position_rms},
+          {"position_median", m.position_median},
+          {"position_max", m.position_max},
+          {"rotation_rms", m.rotation_rms},
+          {"rotation_median", m.rotation_median},
+          {"rotation_max", m.rotation_max},
+          {"paper_norm", m.paper_norm},
+          {"seconds", m.seconds}};
+}
+
+std::ofstream OpenOut(const fs::path& p) {
+  std::ofstream f(p);
+  if (!f) throw std::runtime_error(p.string() + ": cannot write");
+  f.precision(17);
+  return f;
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+void WriteResults(const std::string& dir_name, const RunRecord& r) {
+  const fs::path dir(dir_name);
+  const Scenario& s = *r.scenario;
+  const calib::RunResult& res = *r.result;
+
+  json j;
+  j["twincal_version"] = kTwincalVersion;
+  j["scenario"] = {{"name", s.name},
+                   {"file", s.path},
+                   {"text", s.text},
+                   {"hash", HashHex(s.text)},
+                   {"simulator", s.simulator},
+                   {"robot", s.robot_file},
+                   {"model", calib::ToString(s.calibrator.model)},
+                   {"outputs", calib::ToString(s.calibrator.residual.outputs)},
+                   {"strategy", s.strategy.name},
+                   {"budget", s.calibrator.budget},
+                   {"batch_size", s.calibrator.batch_size}};
+  j["seeds"] = {{"seed", s.seed},
+                {"distortions", s.DistortionSeed()},
+                {"sensor", s.SensorSeed()},
+                {"pool", s.PoolSeed()},
+                {"test_set", s.TestSetSeed()},
+                {"strategy", s.StrategySeed()},
+                {"hyperparameters", s.HyperparameterSeed()}};
+  j["source"] = r.source_description;
+  j["journal"] = {{"identity", r.journal_hash}, {"replayed", r.replayed}};
+  j["test_set"] = {{"size", r.holdout->set.q.size()},
+                   {"random", r.holdout->line_begin},
+                   {"line_points", r.holdout->line_count}};
+  j["pool"] = {{"size", res.pool_size}, {"rejected_unsafe", res.pool_rejected_unsafe}};
+  j["initial"] = MetricsJson(res.initial);
+  json curve = json::array();
+  for (const auto& m : res.curve) curve.push_back(MetricsJson(m));
+  j["curve"] = curve;
+  j["final"] = res.curve.empty() ? MetricsJson(res.initial) : MetricsJson(res.curve.back());
+  j["stop_reason"] = res.stop_reason;
+  j["measurements"] = res.measurements.size();
+  j["timings"] = {{"setup_seconds", r.setup_seconds},
+                  {"run_seconds", r.run_seconds},
+                  {"total_seconds", r.total_seconds}};
+  {
+    auto f = OpenOut(dir / "results.json");
+    f << j.dump(2) << "\n";
+  }
+  {
+    auto f = OpenOut(dir / "curve.csv");
+    f << "num_measurements,position_rms_m,position_median_m,position_max_m,rotation_rms_rad,"
+         "rotation_median_rad,rotation_max_rad,paper_norm,seconds\n";
+    auto row = [&](const calib::Metrics& m) {
+      f << m.num_measurements << ',' << m.position_rms << ',' << m.position_median << ','
+        << m.position_max << ',' << m.rotation_rms << ',' << m.rotation_median << ','
+        << m.rotation_max << ',' << m.paper_norm << ',' << m.seconds << '\n';
+    };
+    row(res.initial);
+    for (const auto& m : res.curve) row(m);
+  }
+  const auto& fe = res.final_errors;
+  {
+    auto f = OpenOut(dir / "errors.csv");
+    f << "index,kind,ex_m,ey_m,ez_m,position_error_m,rotation_error_rad";
+    const int n = r.holdout->set.q.empty() ? 0 : static_cast<int>(r.holdout->set.q[0].size());
+    for (int k = 0; k < n; ++k) f << ",q" << (k + 1);
+    f << '\n';
+    for (size_t i = 0; i < fe.position_error.size(); ++i) {
+      const auto& e = fe.position_error[i];
+      const bool line = static_cast<int>(i) >= r.holdout->line_begin;
+      f << i << ',' << (line ? "line" : "random") << ',' << e.x() << ',' << e.y() << ',' << e.z()
+        << ',' << e.norm() << ',' << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0);
+      for (int k = 0; k < n; ++k) f << ',' << r.holdout->set.q[i][k];
+      f << '\n';
+    }
+  }
+  if (r.holdout->line_count > 0) {
+    auto f = OpenOut(dir / "line.csv");
+    f << "s_m,target_x_m,target_y_m,target_z_m,position_error_m,rotation_error_rad\n";
+    for (int k = 0; k < r.holdout->line_count; ++k) {
+      const size_t i = r.holdout->line_begin + k;
+      if (i >= fe.position_error.size()) break;
+      const auto& t = r.holdout->line_target[k];
+      f << r.holdout->line_s[k] << ',' << t.x() << ',' << t.y() << ',' << t.z() << ','
+        << fe.position_error[i].norm() << ','
+        << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0) << '\n';
+    }
+  }
+  if (r.calibrator) calib::SaveCorrectedModel(*r.calibrator, (dir / "model.yaml").string());
+  if (s.calibrator.model != calib::ModelKind::kNonparametric && r.calibrator) {
+    auto f = OpenOut(dir / "corrected.urdf");
+    f << calib::ExportCalibratedUrdf(r.calibrator->parametric());
+  }
+}
+
+std::string PlotScriptPath() {
+  if (const char* env = std::getenv("TWINCAL_PLOT_SCRIPT")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<fs::path> candidates;
+#ifdef TWINCAL_SOURCE_DIR
+  candidates.push_back(fs::path(TWINCAL_SOURCE_DIR) / "scripts/plot_results.py");
+#endif
+  if (!ec) {
+    candidates.push_back(exe.parent_path() / "../../scripts/plot_results.py");
+    candidates.push_back(exe.parent_path() / "../share/twincal/plot_results.py");
+  }
+  for (const auto& c : candidates)
+    if (fs::exists(c)) return fs::weakly_canonical(c).string();
+  return "";
+}
+
+bool DrawPlots(const std::string& dir, std::string* message) {
+  const std::string script = PlotScriptPath();
+  if (script.empty()) {
+    if (message) *message = "scripts/plot_results.py not found: no plots";
+    return false;
+  }
+  // The first interpreter that has matplotlib: $TWINCAL_PYTHON, python3 on the PATH (may be
+  // a virtualenv or pyenv without it), then Debian's /usr/bin/python3 (python3-matplotlib).
+  std::vector<std::string> interpreters;
+  if (const char* env = std::getenv("TWINCAL_PYTHON")) interpreters.push_back(env);
+  interpreters.push_back("python3");
+  interpreters.push_back("/usr/bin/python3");
+  std::string python;
+  for (const auto& py : interpreters) {
+    if (std::system((ShellQuote(py) + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) == 0) {
+      python = py;
+      break;
+    }
+  }
+  if (python.empty()) {
+    if (message) *message = "python3 with matplotlib not available: no plots";
+    return false;
+  }
+  const std::string cmd =
+      ShellQuote(python) + " " + ShellQuote(script) + " " + ShellQuote(dir) + " 2>&1";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  if (p) {
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+  }
+  const int rc = p ? pclose(p) : -1;
+  if (message) *message = out;
+  return rc == 0;
+}
+
+}  // namespace twincal::app

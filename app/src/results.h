@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: MIT
+// What a run leaves in its directory: results.json, curve.csv (hold-out error against the
+// number of measurements), line.csv (error along the test line), errors.csv (per test
+// point), the corrected URDF when the model has a parametric part, and PNG plots.
+#pragma once
+
+#include <string>
+
+#include "scenario.h"
+#include "test_set.h"
+#include "twincal/calib/calibrator.h"
+
+namespace twincal::app {
+
+struct RunRecord {
+  const Scenario* scenario = nullptr;
+  const HoldOutSet* holdout = nullptr;
+  const calib::RunResult* result = nullptr;
+  const calib::Calibrator* calibrator = nullptr;
+  std::string source_description;
+  std::string journal_hash;  ///< identity key of the journal
+  int replayed = 0;          ///< measurements taken from the journal (resumed run)
+  double setup_seconds = 0, run_seconds = 0, total_seconds = 0;
+};
+
+/// Writes the result files into dir (which exists). Throws std::runtime_error on I/O errors.
+void WriteResults(const std::string& dir, const RunRecord& record);
+
+/// The plotting script (scripts/plot_results.py), or "" when it cannot be found.
+std::string PlotScriptPath();
+/// Runs the plotting script on a run or sweep directory. Returns false (and *message) when
+/// python3, matplotlib or the script is missing or it fails.
+bool DrawPlots(const std::string& dir, std::string* message);
+
+}  // namespace twincal::app

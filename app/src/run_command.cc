@@ -1,0 +1,211 @@
+// SPDX-License-Identifier: MIT
+// twincal run: a twin-in-the-loop calibration from a scenario file, journaled and resumable.
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "commands.h"
+#include "journal.h"
+#include "progress.h"
+#include "results.h"
+#include "run_options.h"
+#include "scenario.h"
+#include "sim_source.h"
+#include "test_set.h"
+#include "twincal/calib/calibrator.h"
+#include "twincal/calib/strategy.h"
+
+namespace twincal::app {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string Timestamp() {
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&now));
+  return buf;
+}
+
+}  // namespace
+
+void ApplyOverrides(const RunOverrides& o, Scenario* s) {
+  if (o.budget > 0) s->calibrator.budget = o.budget;
+  if (o.seed > 0) s->seed = o.seed;
+  if (!o.strategy.empty()) {
+    const auto& names = calib::StrategyNames();
+    if (std::find(names.begin(), names.end(), o.strategy) == names.end())
+      throw std::invalid_argument("--strategy: unknown strategy '" + o.strategy + "'");
+    s->strategy.name = o.strategy;
+  }
+  if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
+  if (o.test_size > 0) s->test_set.random_size = o.test_size;
+  s->ApplySeeds();
+}
+
+int RunScenario(const RunRequest& req) {
+  const auto t0 = Clock::now();
+  std::string run_dir;
+  const bool resume = !req.resume.empty();
+  RunOverrides overrides = req.overrides;
+  std::optional<Scenario> loaded;
+  if (resume) {
+    run_dir = req.resume;
+    if (!fs::is_directory(run_dir))
+      throw std::invalid_argument("--resume: " + run_dir + " is not a run directory");
+    // The journal is checked (read-only) before anything else: a corrupt or foreign one is
+    // refused untouched.
+    const JournalContents c = Journal::Inspect((fs::path(run_dir) / Journal::kFileName).string());
+    // Overrides not repeated on the command line come from the journal's header, so that
+    // `run --resume DIR` alone continues the run as it was started.
+    if (overrides.budget <= 0) overrides.budget = c.identity.budget;
+    if (overrides.seed == 0) overrides.seed = c.identity.seed;
+    if (overrides.strategy.empty()) overrides.strategy = c.identity.strategy;
+    if (overrides.pool_size <= 0) overrides.pool_size = c.identity.pool_size;
+    if (overrides.test_size <= 0) overrides.test_size = c.identity.test_size;
+    if (req.scenario.empty()) {
+      // The scenario text as journaled, its relative paths resolved as at the start.
+      const fs::path original(c.scenario_path);
+      Scenario s0 = LoadScenarioString(c.scenario_text, original.filename().string(),
+                                       original.parent_path().string());
+      s0.path = c.scenario_path;
+      loaded = std::move(s0);
+    }
+  } else if (req.scenario.empty()) {
+    throw std::invalid_argument("run: give SCENARIO or --resume RUN_DIR");
+  }
+  if (!loaded) loaded = LoadScenario(req.scenario);
+  Scenario s = std::move(*loaded);
+  ApplyOverrides(overrides, &s);
+
+  JournalIdentity identity;
+  identity.scenario_hash = HashHex(s.text);
+  identity.seed = s.seed;
+  identity.budget = s.calibrator.budget;
+  identity.strategy = s.strategy.name;
+  identity.pool_size = s.calibrator.pool.size;
+  identity.test_size = s.test_set.random_size;
+
+  if (!resume) {
+    run_dir = !req.out.empty() ? req.out
+                               : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
+                                                      std::to_string(s.seed) + "-" + Timestamp()))
+                                     .string();
+    fs::create_directories(run_dir);
+  }
+  const std::string journal_path = (fs::path(run_dir) / Journal::kFileName).string();
+
+  std::vector<calib::Measurement> recorded;
+  std::optional<Journal> journal;
+  if (resume) {
+    journal.emplace(Journal::Resume(journal_path, identity, &recorded));
+  } else {
+    journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
+    std::ofstream(fs::path(run_dir) / "scenario.yaml") << s.text;
+  }
+
+  Progress progress(Progress::DetectMode(stderr, req.quiet), s.calibrator.budget);
+  if (resume)
+    progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.size()) +
+                  " journaled measurements");
+
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  std::unique_ptr<SimulatedSource> source = MakeSource(s, nominal);
+  const HoldOutSet holdout = BuildHoldOutSet(s, nominal, *source);
+  {
+    std::vector<Eigen::VectorXd> q_done;
+    for (const auto& m : recorded) q_done.push_back(m.q);
+    source->Replay(q_done);
+  }
+
+  calib::Calibrator calibrator(nominal, s.calibrator);
+  std::unique_ptr<calib::Strategy> strategy = calib::MakeStrategy(s.strategy);
+  const double setup_seconds = Since(t0);
+
+  const auto t_run = Clock::now();
+  calib::RunResult result = calibrator.Run(
+      *source, *strategy, holdout.set,
+      [&](int index, const calib::Measurement& m) { journal->Append(index, m); },
+      [&](const calib::Metrics& m) { progress.Update(m); }, recorded);
+  progress.Finish();
+  const double run_seconds = Since(t_run);
+
+  RunRecord record;
+  record.scenario = &s;
+  record.holdout = &holdout;
+  record.result = &result;
+  record.calibrator = &calibrator;
+  record.source_description = source->Describe();
+  record.journal_hash = identity.Key();
+  record.replayed = static_cast<int>(recorded.size());
+  record.setup_seconds = setup_seconds;
+  record.run_seconds = run_seconds;
+  record.total_seconds = Since(t0);
+  WriteResults(run_dir, record);
+
+  const calib::Metrics& fin = result.curve.empty() ? result.initial : result.curve.back();
+  if (!req.quiet) {
+    std::printf("%s: %s, %d measurements (%s)\n", s.name.c_str(), s.strategy.name.c_str(),
+                fin.num_measurements, result.stop_reason.c_str());
+    std::printf(
+        "  hold-out position RMS %.6g mm -> %.6g mm, rotation RMS %.6g mrad -> %.6g "
+        "mrad (%zu test poses)\n",
+        result.initial.position_rms * 1e3, fin.position_rms * 1e3,
+        result.initial.rotation_rms * 1e3, fin.rotation_rms * 1e3, holdout.set.q.size());
+    std::printf("  results: %s\n", (fs::path(run_dir) / "results.json").string().c_str());
+  }
+  if (!req.no_plots) {
+    std::string msg;
+    if (DrawPlots(run_dir, &msg)) {
+      if (!req.quiet) std::printf("  plots:   %s/*.png\n", run_dir.c_str());
+    } else if (!req.quiet) {
+      std::printf("  plots:   none (%s)\n", msg.c_str());
+    }
+  }
+  std::fflush(stdout);
+  return kExitOk;
+}
+
+CommandRunner RegisterRun(CLI::App* app) {
+  auto req = std::make_shared<RunRequest>();
+  CLI::App* cmd = app->add_subcommand(
+      "run",
+      "Calibrate the scenario's simulated arm with the twin in the loop: measurements are "
+      "journaled (RUN_DIR/journal.sqlite) before use; results.json, curve.csv, line.csv, "
+      "errors.csv and plots go to the run directory");
+  cmd->add_option("scenario", req->scenario, "Scenario YAML file (docs/scenarios.md)");
+  cmd->add_option("--out", req->out,
+                  "Run directory to create (default runs/NAME-STRATEGY-seedN-TIMESTAMP)");
+  cmd->add_option("--resume", req->resume,
+                  "Continue the interrupted run in RUN_DIR from its journal (SCENARIO optional: "
+                  "the journaled scenario text is used)");
+  cmd->add_flag("--quiet,-q", req->quiet, "No progress and no summary");
+  cmd->add_option("--budget", req->overrides.budget,
+                  "Override the scenario's budget (measurements)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--strategy", req->overrides.strategy,
+                  "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb");
+  cmd->add_option("--pool-size", req->overrides.pool_size,
+                  "Override calibrator.pool.size (candidates)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--test-size", req->overrides.test_size,
+                  "Override test_set.size (random hold-out configurations)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots");
+  cmd->get_option("--resume")->excludes("--out");
+  return [req]() { return RunScenario(*req); };
+}
+
+}  // namespace twincal::app

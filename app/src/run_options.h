@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: MIT
+// What `twincal run` is asked to do; shared by run and sweep.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "scenario.h"
+
+namespace twincal::app {
+
+/// Command-line overrides of scenario fields (0 / empty: keep the scenario's value).
+struct RunOverrides {
+  int budget = 0;
+  std::uint64_t seed = 0;
+  std::string strategy;
+  int pool_size = 0;  ///< candidate pool size
+  int test_size = 0;  ///< random hold-out configurations
+};
+
+struct RunRequest {
+  std::string scenario;  ///< may be empty with resume
+  std::string out;
+  std::string resume;
+  bool quiet = false;
+  bool no_plots = false;
+  RunOverrides overrides;
+};
+
+/// Applies overrides and re-derives the seeds. Throws std::invalid_argument on a bad value.
+void ApplyOverrides(const RunOverrides& overrides, Scenario* scenario);
+
+/// Runs (or resumes) one scenario; returns the exit code.
+int RunScenario(const RunRequest& request);
+
+}  // namespace twincal::app

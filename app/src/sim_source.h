@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: MIT
+// The simulated arm behind a run, as the calibrator sees it (calib::MeasurementSource: only
+// what the sensor reports) plus the truth, which only the hold-out test set may use.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scenario.h"
+#include "twincal/calib/measurement_source.h"
+#include "twincal/kinematics/robot_model.h"
+
+namespace twincal::app {
+
+class SimulatedSource : public calib::MeasurementSource {
+ public:
+  /// Noise-free pose of the tracked marker in the measurement frame at command q: the
+  /// hold-out truth. Never handed to the calibrator.
+  virtual Eigen::Isometry3d TruePose(const Eigen::VectorXd& q) = 0;
+  /// A resumed run: brings the simulator to the state it had after measuring `q_done` (the
+  /// journaled commands, in order) without reporting anything, so that the measurements that
+  /// follow equal those of an uninterrupted run (noise streams, settle history).
+  virtual void Replay(const std::vector<Eigen::VectorXd>& q_done) = 0;
+  /// A one-line description (simulator, distortions), for results.json.
+  virtual std::string Describe() const = 0;
+};
+
+/// The kinematic simulator: FK of the nominal model with the scenario's geometric errors and
+/// encoder offsets, seen through the sensor (frames, Gaussian noise drawn per measurement
+/// index from the sensor seed). Safety: every frame origin, and points along the segments
+/// between them, above the ground plane and outside the keep-out boxes.
+std::unique_ptr<SimulatedSource> MakeKinematicSource(const Scenario& scenario,
+                                                     const kinematics::RobotModel& nominal);
+
+/// The Bullet twin (twin/) behind the same interface. Throws std::runtime_error when this
+/// build has no twin.
+std::unique_ptr<SimulatedSource> MakeTwinSource(const Scenario& scenario,
+                                                const kinematics::RobotModel& nominal);
+
+/// The simulator the scenario names.
+std::unique_ptr<SimulatedSource> MakeSource(const Scenario& scenario,
+                                            const kinematics::RobotModel& nominal);
+
+/// Gaussian sensor noise for measurement `index`: a rotation-vector and position draw from
+/// a generator seeded by (seed, index), applied as X_noisy = Exp(dr) X with p += dp.
+Eigen::Isometry3d AddSensorNoise(const Eigen::Isometry3d& X, const SensorSpec& sensor,
+                                 std::uint64_t seed, int index);
+
+}  // namespace twincal::app

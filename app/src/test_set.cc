@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: MIT
+#include "test_set.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "twincal/calib/candidate_pool.h"
+
+namespace twincal::app {
+
+bool SolvePositionIk(const kinematics::RobotModel& model, const Eigen::Vector3d& p_target,
+                     Eigen::VectorXd* q, double tolerance, int max_iterations) {
+  const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+  constexpr double kDamping = 1e-3;
+  for (int it = 0; it < max_iterations; ++it) {
+    const Eigen::Vector3d e = p_target - model.ToolPose(*q).translation();
+    if (e.norm() < tolerance) return true;
+    const Eigen::MatrixXd J = model.GeometricJacobian(*q).topRows<3>();
+    const Eigen::Matrix3d A = J * J.transpose() + kDamping * kDamping * Eigen::Matrix3d::Identity();
+    Eigen::VectorXd dq = J.transpose() * A.ldlt().solve(e);
+    const double step = dq.cwiseAbs().maxCoeff();
+    if (step > 0.2) dq *= 0.2 / step;
+    *q = (*q + dq).cwiseMax(lo).cwiseMin(hi);
+  }
+  return (p_target - model.ToolPose(*q).translation()).norm() < tolerance;
+}
+
+HoldOutSet BuildHoldOutSet(const Scenario& s, const kinematics::RobotModel& nominal,
+                           SimulatedSource& source) {
+  HoldOutSet out;
+  const int n = nominal.num_joints();
+  if (s.test_set.random_size > 0) {
+    const Eigen::MatrixXd box = calib::PoolBox(nominal, s.calibrator.pool.range_fraction);
+    const int want = s.test_set.random_size;
+    int drawn = 0;
+    for (int batch = 0; static_cast<int>(out.set.q.size()) < want && batch < 20; ++batch) {
+      const int count = 2 * want;
+      const Eigen::MatrixXd u = calib::HaltonPoints(n, count, s.TestSetSeed(), 20 + drawn);
+      drawn += count;
+      for (int j = 0; j < count && static_cast<int>(out.set.q.size()) < want; ++j) {
+        Eigen::VectorXd q = box.col(0) + (box.col(1) - box.col(0)).cwiseProduct(u.col(j));
+        if (!source.IsSafe(q, nullptr)) continue;
+        out.set.q.push_back(q);
+      }
+    }
+    if (static_cast<int>(out.set.q.size()) < want)
+      throw std::runtime_error(s.path + ": test_set.size: only " +
+                               std::to_string(out.set.q.size()) + " of " + std::to_string(want) +
+                               " random test configurations are safe");
+  }
+  out.line_begin = static_cast<int>(out.set.q.size());
+  if (s.test_set.line.enabled) {
+    const auto& l = s.test_set.line;
+    Eigen::VectorXd q(n);
+    if (!l.center_q.empty()) {
+      q = Eigen::Map<const Eigen::VectorXd>(l.center_q.data(), n);
+    } else {
+      const Eigen::MatrixXd box = calib::PoolBox(nominal, 1.0);
+      q = 0.5 * (box.col(0) + box.col(1));
+    }
+    const Eigen::Vector3d p_center = nominal.ToolPose(q).translation();
+    for (int k = 0; k < l.points; ++k) {
+      const double sk = -0.5 * l.length + l.length * k / (l.points - 1);
+      const Eigen::Vector3d target = p_center + sk * l.direction;
+      if (!SolvePositionIk(nominal, target, &q)) {
+        std::ostringstream os;
+        os << s.path << ": test_set.line: point " << k << " (tool at [" << target.transpose()
+           << "] m) is out of reach of the nominal arm from center_q; shorten the line or "
+              "move center_q";
+        throw std::runtime_error(os.str());
+      }
+      std::string why;
+      if (!source.IsSafe(q, &why))
+        throw std::runtime_error(s.path + ": test_set.line: point " + std::to_string(k) +
+                                 " is unsafe: " + why);
+      out.set.q.push_back(q);
+      out.line_s.push_back(sk);
+      out.line_target.push_back(target);
+    }
+    out.line_count = l.points;
+  }
+  for (const auto& q : out.set.q) out.set.X_meas_tool_true.push_back(source.TruePose(q));
+  return out;
+}
+
+}  // namespace twincal::app

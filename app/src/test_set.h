@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// The hold-out test set of a run: random safe configurations and the paper's line along x,
+// scored against the simulator's truth (never shown to the calibrator).
+#pragma once
+
+#include <vector>
+
+#include "scenario.h"
+#include "sim_source.h"
+#include "twincal/calib/calibrator.h"
+
+namespace twincal::app {
+
+struct HoldOutSet {
+  calib::TestSet set;
+  int line_begin = 0;          ///< index of the first line point in set
+  int line_count = 0;          ///< 0 without a line
+  std::vector<double> line_s;  ///< signed distance of each line point from the centre (m)
+  std::vector<Eigen::Vector3d> line_target;  ///< nominal tool position asked of the IK (m)
+};
+
+/// Builds the test set: test_set.size Halton configurations (seeded by TestSetSeed, inside
+/// the pool box, safe), then the line. Throws std::runtime_error when the line cannot be
+/// followed (IK does not converge, a point is unsafe or out of the limits).
+HoldOutSet BuildHoldOutSet(const Scenario& scenario, const kinematics::RobotModel& nominal,
+                           SimulatedSource& source);
+
+/// Position-only damped least-squares IK on `model` from q0; returns false when the
+/// residual stays above tolerance (m) after max_iterations. q stays inside the limits.
+bool SolvePositionIk(const kinematics::RobotModel& model, const Eigen::Vector3d& p_target,
+                     Eigen::VectorXd* q, double tolerance = 1e-10, int max_iterations = 200);
+
+}  // namespace twincal::app

@@ -1,0 +1,26 @@
+# The paper's OceanWATERS lander arm (6 DOF) with its Table I DH bounds, 600 measurements.
+name: oceanwaters6
+description: "OceanWATERS arm, Table I geometric errors, pose sensor, GP-UCB, 600 measurements"
+robot:
+  file: ../urdf/oceanwaters6.dh.yaml
+simulator: bullet
+distortions:
+  geometric:
+    bounds: ../urdf/oceanwaters6.bounds.yaml
+sensor:
+  type: pose
+  position_noise: 1.0e-5
+  rotation_noise: 1.0e-5
+calibrator:
+  model: nonparametric
+  outputs: position-rotation
+  refit_every: 10
+  refit_until: 300
+  pool: {size: 20000, range_fraction: 0.8}
+strategy:
+  name: gp-ucb
+budget: 600
+test_set:
+  size: 500
+  line: {points: 50, length: 0.4, center_q: [0.05, 0.67, 0.14, -0.26, 1.35, -2.4]}
+seed: 1

@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: MIT
+#include "journal.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include "test_support.h"
+
+namespace twincal::app {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::path(TWINCAL_BINARY_DIR) / "tests/app/tmp" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+JournalIdentity Id() {
+  JournalIdentity id;
+  id.scenario_hash = "0123456789abcdef";
+  id.seed = 3;
+  id.budget = 10;
+  id.strategy = "gp-ucb";
+  return id;
+}
+
+calib::Measurement M(int k) {
+  calib::Measurement m;
+  m.q = Eigen::Vector3d(0.1 * k, 1.0 / 3.0, -k * M_PI);
+  m.X_meas_tool = Eigen::AngleAxisd(0.3 + k, Eigen::Vector3d(1, 2, 3).normalized()) *
+                  Eigen::Translation3d(1e-7 * k, 2.0 / 7.0, 3.0);
+  m.sigma_position = 1e-5;
+  m.position_only = k % 2;
+  return m;
+}
+
+std::string Bytes(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+TEST(JournalTest, RoundTripIsBitwise) {
+  const fs::path path = TempDir("roundtrip") / Journal::kFileName;
+  {
+    Journal j = Journal::Create(path.string(), Id(), "t", "name: t\n");
+    for (int k = 0; k < 5; ++k) j.Append(k, M(k));
+  }
+  std::vector<calib::Measurement> got;
+  Journal j = Journal::Resume(path.string(), Id(), &got);
+  ASSERT_EQ(got.size(), 5u);
+  EXPECT_EQ(j.size(), 5);
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(got[k].q, M(k).q);
+    EXPECT_EQ(got[k].X_meas_tool.matrix(), M(k).X_meas_tool.matrix());
+    EXPECT_EQ(got[k].position_only, M(k).position_only);
+    EXPECT_EQ(got[k].sigma_position, M(k).sigma_position);
+  }
+  j.Append(5, M(5));
+  EXPECT_EQ(Journal::Inspect(path.string()).measurements.size(), 6u);
+  EXPECT_EQ(Journal::Inspect(path.string()).scenario_text, "name: t\n");
+}
+
+TEST(JournalTest, CreateRefusesExistingFile) {
+  const fs::path path = TempDir("exists") / Journal::kFileName;
+  std::ofstream(path) << "something";
+  try {
+    Journal::Create(path.string(), Id(), "t", "");
+    FAIL() << "expected JournalError";
+  } catch (const JournalError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("a journal already exists"));
+  }
+  EXPECT_EQ(Bytes(path), "something");
+}
+
+TEST(JournalTest, CorruptJournalRefusedAndUntouched) {
+  const fs::path path = TempDir("corrupt") / Journal::kFileName;
+  std::ofstream(path, std::ios::binary) << std::string(4096, '\x5a');
+  const std::string before = Bytes(path);
+  try {
+    std::vector<calib::Measurement> got;
+    Journal::Resume(path.string(), Id(), &got);
+    FAIL() << "expected JournalError";
+  } catch (const JournalError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("corrupt or foreign journal"));
+    EXPECT_THAT(e.what(), HasSubstr("left untouched"));
+  }
+  EXPECT_EQ(Bytes(path), before);
+}
+
+TEST(JournalTest, TruncatedJournalRefused) {
+  const fs::path dir = TempDir("truncated");
+  const fs::path path = dir / Journal::kFileName;
+  {
+    Journal j = Journal::Create(path.string(), Id(), "t", std::string(20000, 'x'));
+    for (int k = 0; k < 50; ++k) j.Append(k, M(k));
+  }
+  // Checkpointed into the main file; now cut it in half.
+  fs::remove(dir / "journal.sqlite-wal");
+  fs::remove(dir / "journal.sqlite-shm");
+  fs::resize_file(path, fs::file_size(path) / 2);
+  const std::string before = Bytes(path);
+  EXPECT_THROW(Journal::Inspect(path.string()), JournalError);
+  EXPECT_EQ(Bytes(path), before);
+}
+
+TEST(JournalTest, ForeignJournalRefused) {
+  const fs::path path = TempDir("foreign") / Journal::kFileName;
+  { Journal j = Journal::Create(path.string(), Id(), "t", ""); }
+  JournalIdentity other = Id();
+  other.seed = 4;
+  try {
+    Journal::Resume(path.string(), other, nullptr);
+    FAIL() << "expected JournalError";
+  } catch (const JournalError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("belongs to another run"));
+    EXPECT_THAT(e.what(), HasSubstr("seed 3"));
+  }
+}
+
+}  // namespace
+}  // namespace twincal::app

@@ -1,0 +1,274 @@
+// SPDX-License-Identifier: MIT
+// End-to-end tests of the twincal executable: shipped scenarios with a reduced budget, resume
+// after kill -9, corrupt and foreign journals refused.
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "test_support.h"
+
+namespace twincal::app {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::path(TWINCAL_BINARY_DIR) / "tests/app/tmp" / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+std::string Scenario(const std::string& name) {
+  return std::string(TWINCAL_SOURCE_DIR) + "/scenarios/" + name + ".yaml";
+}
+
+struct Output {
+  int code = -1;
+  std::string text;
+};
+
+// Runs twincal with args (a shell-quoted string), stdout and stderr together.
+Output Twincal(const std::string& args) {
+  const std::string cmd = std::string(TWINCAL_EXE) + " " + args + " 2>&1";
+  Output out;
+  std::FILE* p = popen(cmd.c_str(), "r");
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) out.text += buf;
+  const int status = pclose(p);
+  out.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+nlohmann::json Results(const fs::path& dir) {
+  std::ifstream in(dir / "results.json");
+  return nlohmann::json::parse(in);
+}
+
+// Final metrics without wall-clock times.
+nlohmann::json FinalMetrics(const nlohmann::json& r) {
+  nlohmann::json f = r["final"];
+  f.erase("seconds");
+  return f;
+}
+
+int JournalRows(const fs::path& path) {
+  sqlite3* db = nullptr;
+  int rows = -1;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(db, 200);
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db, "SELECT COUNT(*) FROM measurements", -1, &st, nullptr) ==
+            SQLITE_OK &&
+        sqlite3_step(st) == SQLITE_ROW)
+      rows = sqlite3_column_int(st, 0);
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(db);
+  return rows;
+}
+
+std::string Bytes(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// The small flags every end-to-end run uses.
+const std::string kSmall = " --quiet --no-plots --pool-size 300 --test-size 20";
+
+class ShippedScenarioTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedScenarioTest, RunsWithReducedBudget) {
+  const fs::path dir = TempDir("scenario-" + GetParam());
+  const Output o =
+      Twincal("run " + Scenario(GetParam()) + " --out " + dir.string() + " --budget 4" + kSmall);
+  if (o.code == 1 && o.text.find("has no Bullet twin") != std::string::npos)
+    GTEST_SKIP() << "this build has no Bullet twin";
+  ASSERT_EQ(o.code, 0) << o.text;
+  const nlohmann::json r = Results(dir);
+  EXPECT_EQ(r["final"]["num_measurements"], 4);
+  EXPECT_EQ(JournalRows(dir / "journal.sqlite"), 4);
+  EXPECT_TRUE(fs::exists(dir / "curve.csv"));
+  EXPECT_TRUE(fs::exists(dir / "errors.csv"));
+  EXPECT_TRUE(fs::exists(dir / "scenario.yaml"));
+  EXPECT_GT(r["initial"]["position_rms"].get<double>(), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, ShippedScenarioTest,
+                         ::testing::Values("planar2r", "wam7", "oceanwaters6", "lander_tracker",
+                                           "lander_ground", "lander_bending", "lander_backlash",
+                                           "lander_payload"));
+
+TEST(RunTest, ResumeAfterKillMatchesUninterruptedRun) {
+  constexpr int kBudget = 24;
+  const std::string flags = " --budget " + std::to_string(kBudget) + kSmall;
+  const fs::path full = TempDir("resume-full");
+  ASSERT_EQ(Twincal("run " + Scenario("planar2r") + " --out " + full.string() + flags).code, 0);
+
+  const fs::path dir = TempDir("resume-killed");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string out = dir.string(), sc = Scenario("planar2r");
+    execl(TWINCAL_EXE, "twincal", "run", sc.c_str(), "--out", out.c_str(), "--budget",
+          std::to_string(kBudget).c_str(), "--quiet", "--no-plots", "--pool-size", "300",
+          "--test-size", "20", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill it once the journal has some rows but before the end.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  int rows = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(dir / "journal.sqlite")) rows = JournalRows(dir / "journal.sqlite");
+    if (rows >= 6) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status))
+      << "the run ended before it could be killed (rows " << rows << ")";
+  rows = JournalRows(dir / "journal.sqlite");
+  ASSERT_GT(rows, 0);
+  ASSERT_LT(rows, kBudget);
+  EXPECT_FALSE(fs::exists(dir / "results.json"));
+
+  const Output o = Twincal("run --resume " + dir.string() + " --quiet --no-plots");
+  ASSERT_EQ(o.code, 0) << o.text;
+  const nlohmann::json a = Results(full), b = Results(dir);
+  EXPECT_GT(b["journal"]["replayed"].get<int>(), 0);
+  EXPECT_EQ(FinalMetrics(a), FinalMetrics(b))
+      << "uninterrupted: " << a["final"].dump() << "\nresumed: " << b["final"].dump();
+  ASSERT_EQ(a["curve"].size(), b["curve"].size());
+  for (size_t i = 0; i < a["curve"].size(); ++i) {
+    EXPECT_EQ(a["curve"][i]["position_rms"], b["curve"][i]["position_rms"]) << i;
+  }
+  EXPECT_EQ(Bytes(full / "errors.csv"), Bytes(dir / "errors.csv"));
+}
+
+TEST(RunTest, CorruptJournalIsRefusedAndNotOverwritten) {
+  const fs::path dir = TempDir("corrupt");
+  fs::create_directories(dir);
+  fs::copy_file(Scenario("planar2r"), dir / "scenario.yaml");
+  std::ofstream(dir / "journal.sqlite", std::ios::binary) << std::string(8192, '\x13');
+  const std::string before = Bytes(dir / "journal.sqlite");
+  const Output o = Twincal("run --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(o.code, 2) << o.text;
+  EXPECT_THAT(o.text, HasSubstr("corrupt or foreign journal"));
+  EXPECT_THAT(o.text, HasSubstr("left untouched"));
+  EXPECT_EQ(Bytes(dir / "journal.sqlite"), before);
+}
+
+TEST(RunTest, JournalOfAnotherScenarioIsRefused) {
+  const fs::path dir = TempDir("foreign");
+  ASSERT_EQ(
+      Twincal("run " + Scenario("planar2r") + " --out " + dir.string() + " --budget 2" + kSmall)
+          .code,
+      0);
+  const std::string before = Bytes(dir / "journal.sqlite");
+  const Output o =
+      Twincal("run " + Scenario("lander_tracker") + " --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(o.code, 2) << o.text;
+  EXPECT_THAT(o.text, HasSubstr("belongs to another run"));
+  EXPECT_EQ(Bytes(dir / "journal.sqlite"), before);
+}
+
+TEST(RunTest, NewRunRefusesExistingJournal) {
+  const fs::path dir = TempDir("exists");
+  ASSERT_EQ(
+      Twincal("run " + Scenario("planar2r") + " --out " + dir.string() + " --budget 2" + kSmall)
+          .code,
+      0);
+  const Output o = Twincal("run " + Scenario("planar2r") + " --out " + dir.string() + kSmall);
+  EXPECT_EQ(o.code, 2) << o.text;
+  EXPECT_THAT(o.text, HasSubstr("a journal already exists"));
+}
+
+TEST(RunTest, ValidateReportsProblemsWithExitCode2) {
+  const fs::path dir = TempDir("validate");
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "name: x\nrobot: {file: nope.urdf}\nbudget: abc\n";
+  const Output o = Twincal("validate " + (dir / "bad.yaml").string());
+  EXPECT_EQ(o.code, 2);
+  EXPECT_THAT(o.text, HasSubstr("bad.yaml:2: robot.file: no such file"));
+  EXPECT_THAT(o.text, HasSubstr("bad.yaml:3: budget: expected a positive number of "
+                                "measurements, got \"abc\""));
+  EXPECT_EQ(Twincal("validate " + Scenario("planar2r")).code, 0);
+}
+
+TEST(RunTest, SweepAndReport) {
+  const fs::path dir = TempDir("sweep");
+  const Output o = Twincal("sweep " + Scenario("planar2r") +
+                           " --strategies gp-ucb,random "
+                           "--seeds 2 --jobs 2 --budget 3 --no-plots --quiet --out " +
+                           dir.string());
+  ASSERT_EQ(o.code, 0) << o.text;
+  std::ifstream in(dir / "sweep.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  EXPECT_EQ(s["strategies"]["gp-ucb"]["runs_ok"], 2);
+  EXPECT_EQ(s["strategies"]["random"]["runs_ok"], 2);
+  const Output r = Twincal("report " + dir.string() + " --no-plots");
+  EXPECT_EQ(r.code, 0) << r.text;
+  EXPECT_THAT(r.text, HasSubstr("gp-ucb"));
+}
+
+
+// A 2R log whose true arm has a1 = 1.05 m, a2 = 0.97 m and a joint-2 offset of 0.01 rad.
+std::string PlanarLog(int rows) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "q1,q2,x,y,z,qw,qx,qy,qz\n";
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (int k = 0; k < rows; ++k) {
+    const double q1 = u(rng), q2 = u(rng), t2 = q1 + q2 + 0.01;
+    const double x = 1.05 * std::cos(q1) + 0.97 * std::cos(t2);
+    const double y = 1.05 * std::sin(q1) + 0.97 * std::sin(t2);
+    os << q1 << "," << q2 << "," << x << "," << y << ",0," << std::cos(t2 / 2) << ",0,0,"
+       << std::sin(t2 / 2) << "\n";
+  }
+  return os.str();
+}
+
+TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
+  constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
+  const fs::path dir = TempDir("calibrate");
+  fs::create_directories(dir);
+  std::ofstream(dir / "log.csv") << PlanarLog(40);
+  const std::string robot = std::string(TWINCAL_SOURCE_DIR) + "/urdf/planar2r.dh.yaml";
+  const Output out = Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
+                             " --model hybrid --out " + (dir / "cal").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  const nlohmann::json j = nlohmann::json::parse(out.text);
+  EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
+  EXPECT_TRUE(fs::exists(dir / "cal/corrected.urdf"));
+  const Output pred = Twincal("predict --model " + (dir / "cal/model.yaml").string() +
+                              " --q \"0.5 0.5\"");
+  ASSERT_EQ(pred.code, 0) << pred.text;
+  const nlohmann::json p = nlohmann::json::parse(pred.text);
+  const double x = 1.05 * std::cos(0.5) + 0.97 * std::cos(1.01);
+  EXPECT_NEAR(p["position"][0].get<double>(), x, 1e-4);
+}
+
+TEST(CalibrateCommandTest, BadLogIsRefusedWithItsLine) {
+  const fs::path dir = TempDir("calibrate_bad");
+  fs::create_directories(dir);
+  std::ofstream(dir / "log.csv") << PlanarLog(3) << "0.1,0.2,abc,0,0,1,0,0,0\n";
+  const Output out = Twincal("calibrate --robot " + std::string(TWINCAL_SOURCE_DIR) +
+                             "/urdf/planar2r.dh.yaml --data " + (dir / "log.csv").string());
+  EXPECT_EQ(out.code, 2);
+  EXPECT_THAT(out.text, HasSubstr("log.csv:5: column 'x': expected a finite number, got \"abc\""));
+}
+
+}  // namespace
+}  // namespace twincal::app

@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: MIT
+#include "scenario.h"
+
+#include <filesystem>
+
+#include "test_support.h"
+
+namespace twincal::app {
+namespace {
+
+using ::testing::Contains;
+using ::testing::HasSubstr;
+
+const std::string kUrdfDir = std::string(TWINCAL_SOURCE_DIR) + "/urdf";
+
+// A valid 2R scenario; tests append or replace lines.
+std::string Base() {
+  return "name: t\n"                            // 1
+         "robot:\n"                             // 2
+         "  file: planar2r.dh.yaml\n"           // 3
+         "simulator: kinematic\n"               // 4
+         "budget: 10\n"                         // 5
+         "test_set: {size: 5, line: false}\n";  // 6
+}
+
+std::vector<std::string> Problems(const std::string& text) {
+  try {
+    LoadScenarioString(text, "s.yaml", kUrdfDir);
+  } catch (const ScenarioError& e) {
+    return e.problems();
+  }
+  return {};
+}
+
+TEST(ScenarioTest, MinimalScenarioIsValidWithDefaults) {
+  const Scenario s = LoadScenarioString(Base(), "s.yaml", kUrdfDir);
+  EXPECT_EQ(s.name, "t");
+  EXPECT_EQ(s.calibrator.budget, 10);
+  EXPECT_EQ(s.simulator, "kinematic");
+  EXPECT_EQ(s.strategy.name, "gp-ucb");
+  EXPECT_EQ(s.robot_file, kUrdfDir + "/planar2r.dh.yaml");
+  EXPECT_FALSE(s.test_set.line.enabled);
+  EXPECT_EQ(s.calibrator.pool.seed, s.PoolSeed());
+}
+
+TEST(ScenarioTest, EveryShippedScenarioValidates) {
+  int count = 0;
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(TWINCAL_SOURCE_DIR) + "/scenarios")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().string());
+    EXPECT_NO_THROW(LoadScenario(e.path().string())) << e.path();
+    ++count;
+  }
+  EXPECT_GE(count, 8);
+}
+
+TEST(ScenarioTest, BadBacklashAngleNamesLineAndField) {
+  const auto p = Problems(Base() +
+                          "distortions:\n"                // 7
+                          "  backlash:\n"                 // 8
+                          "    joints: [0.001, abc]\n");  // 9
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0],
+            "s.yaml:9: distortions.backlash.joints[1]: expected a non-negative angle in "
+            "rad, got \"abc\"");
+}
+
+TEST(ScenarioTest, UnknownKeySuggestsNearMiss) {
+  const auto p = Problems(Base() + "budjet: 3\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0], "s.yaml:7: budjet: unknown key 'budjet' (did you mean 'budget'?)");
+}
+
+TEST(ScenarioTest, UnknownNestedKeyAndFarMissHasNoSuggestion) {
+  const auto p = Problems(Base() + "sensor:\n  typ: pose\n  colour: red\n");
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0], "s.yaml:8: sensor.typ: unknown key 'typ' (did you mean 'type'?)");
+  EXPECT_EQ(p[1], "s.yaml:9: sensor.colour: unknown key 'colour'");
+}
+
+TEST(ScenarioTest, ReportsEveryProblemAtOnce) {
+  const std::string text =
+      "name: t\n"                              // 1
+      "robot:\n"                               // 2
+      "  file: planar2r.dh.yaml\n"             // 3
+      "simulator: kinematic\n"                 // 4
+      "budget: -3\n"                           // 5
+      "strategy:\n"                            // 6
+      "  name: gp-ubc\n"                       // 7
+      "  beta: {delta: 2}\n"                   // 8
+      "calibrator:\n"                          // 9
+      "  model: semiparametric\n"              // 10
+      "  pool: {size: 0}\n"                    // 11
+      "sensor: {position_noise: -1}\n"         // 12
+      "distortions:\n"                         // 13
+      "  encoder_offsets: [0.1, 0.2, 0.3]\n";  // 14
+  const auto p = Problems(text);
+  EXPECT_THAT(p, Contains("s.yaml:5: budget: expected a positive number of measurements, got "
+                          "\"-3\""));
+  EXPECT_THAT(p, Contains("s.yaml:7: strategy.name: expected one of gp-ucb, ei, random, "
+                          "d-optimal, batch-ucb, got \"gp-ubc\" (did you mean 'gp-ucb'?)"));
+  EXPECT_THAT(p, Contains("s.yaml:8: strategy.beta.delta: expected a probability in (0, 1), "
+                          "got \"2\""));
+  EXPECT_THAT(p, Contains("s.yaml:10: calibrator.model: expected one of nonparametric, hybrid, "
+                          "parametric, got \"semiparametric\""));
+  EXPECT_THAT(p, Contains("s.yaml:11: calibrator.pool.size: expected a positive number of "
+                          "candidates, got \"0\""));
+  EXPECT_THAT(p, Contains("s.yaml:12: sensor.position_noise: expected a non-negative standard "
+                          "deviation in m, got \"-1\""));
+  EXPECT_THAT(p, Contains("s.yaml:14: distortions.encoder_offsets: expected 2 values (one per "
+                          "joint of planar2r), got 3"));
+  EXPECT_EQ(p.size(), 7u);
+}
+
+TEST(ScenarioTest, MissingRequiredFields) {
+  const auto p = Problems("description: x\n");
+  EXPECT_THAT(p, Contains("s.yaml:1: name: required (a short name for the scenario)"));
+  EXPECT_THAT(p, Contains("s.yaml:1: budget: required (the number of measurements)"));
+  EXPECT_THAT(p, Contains("s.yaml:1: robot: required (robot.file: a URDF or DH YAML file)"));
+}
+
+TEST(ScenarioTest, MissingRobotFile) {
+  std::string text = Base();
+  text.replace(text.find("planar2r.dh.yaml"), 16, "nope.urdf");
+  const auto p = Problems(text);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0], "s.yaml:3: robot.file: no such file: " + kUrdfDir + "/nope.urdf");
+}
+
+TEST(ScenarioTest, WrongTypes) {
+  const auto p = Problems(Base() +
+                          "calibrator:\n"                               // 7
+                          "  ard: maybe\n"                              // 8
+                          "  pool: [1, 2]\n"                            // 9
+                          "environment:\n"                              // 10
+                          "  gravity: [0, 0]\n"                         // 11
+                          "  keep_out:\n"                               // 12
+                          "    - {min: [1, 1, 1], max: [0, 2, 2]}\n");  // 13
+  EXPECT_THAT(p, Contains("s.yaml:8: calibrator.ard: expected true or false, got \"maybe\""));
+  EXPECT_THAT(p, Contains("s.yaml:9: calibrator.pool: expected a mapping, got a list"));
+  EXPECT_THAT(p, Contains("s.yaml:11: environment.gravity: expected 3 values, got 2"));
+  EXPECT_THAT(p, Contains("s.yaml:13: environment.keep_out[0]: expected min < max on every axis"));
+  EXPECT_EQ(p.size(), 4u);
+}
+
+TEST(ScenarioTest, CrossFieldChecks) {
+  const auto p = Problems(Base() +
+                          "distortions: {payload: {mass: 1.0}}\n"  // 7
+                          "sensor: {type: position}\n");           // 8
+  EXPECT_THAT(p, Contains(HasSubstr("s.yaml:4: simulator: bending, backlash and payload need "
+                                    "simulator: bullet")));
+  EXPECT_THAT(p, Contains("s.yaml:8: calibrator.outputs: a position-only sensor needs outputs: "
+                          "position"));
+}
+
+TEST(ScenarioTest, GeometricBoundsAndValuesExclusive) {
+  const auto p = Problems(Base() +
+                          "distortions:\n"
+                          "  geometric:\n"  // 8
+                          "    bounds: planar2r.bounds.yaml\n"
+                          "    values: [{d: 0.1}, {d: 0.2}]\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0],
+            "s.yaml:9: distortions.geometric: give either bounds (random errors) or "
+            "values, not both");
+}
+
+TEST(ScenarioTest, LineCenterOutsideLimits) {
+  const auto p = Problems(
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nsimulator: kinematic\nbudget: 3\n"
+      "test_set: {line: {center_q: [0.1, 7]}}\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_THAT(p[0], HasSubstr("s.yaml:5: test_set.line.center_q: joint 'j2'"));
+}
+
+TEST(ScenarioTest, YamlSyntaxError) {
+  const auto p = Problems("name: [unclosed\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_THAT(p[0], HasSubstr("s.yaml:"));
+  EXPECT_THAT(p[0], HasSubstr("not valid YAML"));
+}
+
+TEST(ScenarioTest, SeedsArePairedAndDistinct) {
+  Scenario a = LoadScenarioString(Base(), "s.yaml", kUrdfDir);
+  Scenario b = LoadScenarioString(Base() + "strategy: {name: random}\n", "s.yaml", kUrdfDir);
+  EXPECT_EQ(a.PoolSeed(), b.PoolSeed());
+  EXPECT_EQ(a.TestSetSeed(), b.TestSetSeed());
+  EXPECT_NE(a.PoolSeed(), a.TestSetSeed());
+  a.seed = 2;
+  a.ApplySeeds();
+  EXPECT_NE(a.calibrator.pool.seed, b.calibrator.pool.seed);
+}
+
+TEST(ScenarioTest, EditDistance) {
+  EXPECT_EQ(EditDistance("budjet", "budget"), 1);
+  EXPECT_EQ(EditDistance("", "abc"), 3);
+  EXPECT_EQ(EditDistance("kitten", "sitting"), 3);
+}
+
+}  // namespace
+}  // namespace twincal::app
