@@ -13,7 +13,7 @@ target_compile_definitions(twincal_app_core PUBLIC
 
 add_executable(twincal src/main.cc src/fk_command.cc src/measure_command.cc src/q_parse.cc src/run_command.cc
                src/validate_command.cc src/sweep_command.cc src/report_command.cc
-               src/calibrate_command.cc)
+               src/calibrate_command.cc src/robot_args.cc)
 target_include_directories(twincal PRIVATE src)
 target_link_libraries(twincal PRIVATE twincal::kinematics twincal_app_core CLI11::CLI11
                       nlohmann_json::nlohmann_json)

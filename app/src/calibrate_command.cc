@@ -1,15 +1,16 @@
 // SPDX-License-Identifier: MIT
 // twincal calibrate: offline calibration of a robot from a recorded measurement CSV.
 // twincal predict: the corrected pose of a saved model at given joint values.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "q_parse.h"
+#include "robot_args.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/measurement_csv.h"
@@ -41,18 +42,13 @@ std::pair<double, double> FitRms(const calib::Calibrator& c,
 
 CommandRunner RegisterCalibrate(CLI::App* app) {
   struct Options {
-    std::string robot, base, tool, package_path, data, model = "hybrid", out = "calibration";
-    std::string outputs;
+    RobotArgs robot;
+    std::string data, model = "hybrid", out = "calibration", outputs;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
       "calibrate", "Calibrate a robot offline from recorded measurements (CSV); writes the model");
-  cmd->add_option("--robot", opt->robot, "Robot file: URDF (.urdf) or DH YAML (.yaml)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--base", opt->base, "Base link (default: the URDF root)");
-  cmd->add_option("--tool", opt->tool, "Tool link (default: the single leaf)");
-  cmd->add_option("--package-path", opt->package_path, "Colon-separated package folders");
+  AddRobotOptions(cmd, &opt->robot);
   cmd->add_option("--data", opt->data, "Measurement CSV (docs/calibration.md)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -64,11 +60,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
       ->check(CLI::IsMember({"position-rotation", "position-quaternion", "position"}));
   cmd->add_option("--out", opt->out, "Output folder (created)");
   return [opt]() {
-    kinematics::LoadOptions lo;
-    lo.base_link = opt->base;
-    lo.tool_link = opt->tool;
-    lo.package_path = SplitPath(opt->package_path);
-    const kinematics::RobotModel robot = kinematics::LoadRobot(opt->robot, lo);
+    const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
     if (measurements.empty()) {
       std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
@@ -85,17 +77,17 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                : opt->model == "nonparametric" ? calib::ModelKind::kNonparametric
                                                : calib::ModelKind::kHybrid;
     const bool position_only = measurements.front().position_only;
-    std::string outputs = opt->outputs.empty()
-                              ? (position_only ? "position" : "position-rotation")
-                              : opt->outputs;
+    std::string outputs =
+        opt->outputs.empty() ? (position_only ? "position" : "position-rotation") : opt->outputs;
     if (position_only && outputs != "position") {
       std::cerr << "twincal: error: --outputs " << outputs
                 << ": the log is position-only; use --outputs position\n";
       return kExitBadInput;
     }
-    co.residual.outputs = outputs == "position"              ? calib::ResidualOutputs::kPosition
-                          : outputs == "position-quaternion" ? calib::ResidualOutputs::kPositionQuaternion
-                                                             : calib::ResidualOutputs::kPositionRotation;
+    co.residual.outputs = outputs == "position" ? calib::ResidualOutputs::kPosition
+                          : outputs == "position-quaternion"
+                              ? calib::ResidualOutputs::kPositionQuaternion
+                              : calib::ResidualOutputs::kPositionRotation;
     co.budget = static_cast<int>(measurements.size());
     calib::Calibrator calibrator(robot, co);
     calibrator.FitOffline(measurements);
@@ -133,15 +125,13 @@ CommandRunner RegisterPredict(CLI::App* app) {
       ->required();
   return [opt]() {
     const calib::CorrectedModel model = calib::CorrectedModel::Load(opt->model);
+    std::optional<Eigen::Vector4d> previous;
     return ForEachConfiguration(opt->q, model.base_model(), "--q", [&](const Eigen::VectorXd& q) {
       const calib::CorrectedPose p = model.Predict(q);
-      const auto pv = kinematics::ToPoseVector(p.X_meas_tool);
-      nlohmann::json j;
+      nlohmann::json j = PoseJson(p.X_meas_tool, true, &previous);
       j["q"] = std::vector<double>(q.data(), q.data() + q.size());
-      j["position"] = {pv.position.x(), pv.position.y(), pv.position.z()};
-      j["quaternion_wxyz"] = {pv.quaternion_wxyz[0], pv.quaternion_wxyz[1],
-                              pv.quaternion_wxyz[2], pv.quaternion_wxyz[3]};
-      j["residual_stddev"] = std::vector<double>(p.stddev.data(), p.stddev.data() + p.stddev.size());
+      j["residual_stddev"] =
+          std::vector<double>(p.stddev.data(), p.stddev.data() + p.stddev.size());
       std::cout << j.dump() << "\n";
     });
   };

@@ -39,10 +39,10 @@ Eigen::VectorXd ParseConfiguration(const std::string& text, const kinematics::Ro
     values.push_back(v);
   }
   if (static_cast<int>(values.size()) != model.num_joints()) {
-    throw kinematics::ModelError(
-        source, line, "",
-        "expected " + std::to_string(model.num_joints()) + " joint values for robot '" +
-            model.name() + "', got " + std::to_string(values.size()));
+    throw kinematics::ModelError(source, line, "",
+                                 "expected " + std::to_string(model.num_joints()) +
+                                     " joint values for robot '" + model.name() + "', got " +
+                                     std::to_string(values.size()));
   }
   Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(values.data(), values.size());
   if (const std::string err = model.CheckLimits(q); !err.empty()) {

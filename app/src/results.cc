@@ -1,15 +1,14 @@
 // SPDX-License-Identifier: MIT
 #include "results.h"
 
-#include "twincal/calib/corrected_model.h"
-#include "twincal/calib/parametric_calibration.h"
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "twincal/calib/corrected_model.h"
+#include "twincal/calib/parametric_calibration.h"
 #include "twincal/kinematics/robot_io.h"
 #include "version.h"
 

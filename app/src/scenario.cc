@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "scenario.h"
 
-#include "twincal/calib/strategy.h"
-
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -15,6 +13,7 @@
 #include <sstream>
 
 #include "twincal/calib/parameter_bounds.h"
+#include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
 
 namespace twincal::app {
@@ -593,13 +592,12 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   // ---- calibrator
   if (const YAML::Node ca = root["calibrator"]) {
     const std::string cp = "calibrator";
-    if (c.CheckMap(
-            ca, cp,
-            {"model", "outputs", "kernel", "ard", "shared_kernel", "refit_every", "refit_until",
-             "parametric_every", "hyperparameter_starts", "initial_lengthscale",
-             "initial_noise_std", "stop_position_rms", "metrics_every", "pool",
-             "estimate_encoder_offsets", "estimate_tracker_frame", "estimate_marker",
-             "huber_delta"})) {
+    if (c.CheckMap(ca, cp,
+                   {"model", "outputs", "kernel", "ard", "shared_kernel", "refit_every",
+                    "refit_until", "parametric_every", "hyperparameter_starts",
+                    "initial_lengthscale", "initial_noise_std", "stop_position_rms",
+                    "metrics_every", "pool", "estimate_encoder_offsets", "estimate_tracker_frame",
+                    "estimate_marker", "huber_delta"})) {
       auto& o = s.calibrator;
       if (ca["model"]) {
         if (auto v = c.Enum(ca["model"], cp + ".model", {"nonparametric", "hybrid", "parametric"}))

@@ -29,8 +29,8 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
   const ResidualModelOptions& o = r.options();
   std::ostringstream os;
   os << "format: " << kFormat << "\nversion: " << kVersion
-     << "\nmodel: " << ToString(calibrator.options().model)
-     << "\noutputs: " << ToString(o.outputs) << "\nkernel: {type: "
+     << "\nmodel: " << ToString(calibrator.options().model) << "\noutputs: " << ToString(o.outputs)
+     << "\nkernel: {type: "
      << (o.kernel == KernelType::kMatern52 ? "matern52" : "squared-exponential")
      << ", ard: " << (o.ard ? "true" : "false")
      << ", shared: " << (o.gp.shared_kernel ? "true" : "false") << "}\nkernels:\n";
@@ -101,8 +101,8 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
                                                             : KernelType::kSquaredExponential;
   o.ard = kernel["ard"].as<bool>();
   o.gp.shared_kernel = kernel["shared"].as<bool>();
-  const kinematics::RobotModel base = kinematics::LoadUrdfString(
-      need("base_urdf").as<std::string>(), {}, path + " (base_urdf)");
+  const kinematics::RobotModel base =
+      kinematics::LoadUrdfString(need("base_urdf").as<std::string>(), {}, path + " (base_urdf)");
   out.residual_ = std::make_shared<ResidualModel>(base, o);
   std::vector<Kernel> kernels = out.residual_->kernels();
   const YAML::Node ks = need("kernels");
@@ -113,9 +113,9 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
   for (size_t g = 0; g < kernels.size(); ++g) {
     const auto v = ks[g].as<std::vector<double>>();
     if (static_cast<int>(v.size()) != kernels[g].num_params()) {
-      throw kinematics::ModelError(path, ks[g].Mark().line + 1, "kernels[" + std::to_string(g) + "]",
-                                   "expected " + std::to_string(kernels[g].num_params()) +
-                                       " log-hyperparameters");
+      throw kinematics::ModelError(
+          path, ks[g].Mark().line + 1, "kernels[" + std::to_string(g) + "]",
+          "expected " + std::to_string(kernels[g].num_params()) + " log-hyperparameters");
     }
     kernels[g].set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
   }

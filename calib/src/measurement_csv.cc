@@ -73,9 +73,8 @@ std::vector<Measurement> ParseMeasurementsCsv(const std::string& text, int num_j
         source, number, "header",
         "expected the columns \"" + Join(ExpectedColumns(num_joints, false, false)) +
             "\" (optionally with sigma_position,sigma_rotation) or \"" +
-            Join(ExpectedColumns(num_joints, true, false)) +
-            "\" (position only) for a " + std::to_string(num_joints) + "-joint robot, got \"" +
-            Join(header) + "\"");
+            Join(ExpectedColumns(num_joints, true, false)) + "\" (position only) for a " +
+            std::to_string(num_joints) + "-joint robot, got \"" + Join(header) + "\"");
   }
   std::vector<Measurement> out;
   while (std::getline(in, line)) {
@@ -84,8 +83,8 @@ std::vector<Measurement> ParseMeasurementsCsv(const std::string& text, int num_j
     const std::vector<std::string> cells = SplitCsv(line);
     if (cells.size() != header.size()) {
       throw kinematics::ModelError(source, number, "",
-                                   "expected " + std::to_string(header.size()) +
-                                       " columns, got " + std::to_string(cells.size()));
+                                   "expected " + std::to_string(header.size()) + " columns, got " +
+                                       std::to_string(cells.size()));
     }
     std::vector<double> v(cells.size());
     for (size_t c = 0; c < cells.size(); ++c) {
@@ -99,7 +98,8 @@ std::vector<Measurement> ParseMeasurementsCsv(const std::string& text, int num_j
     Measurement m;
     m.q = Eigen::Map<Eigen::VectorXd>(v.data(), num_joints);
     m.position_only = position_only;
-    m.X_meas_tool.translation() = Eigen::Vector3d(v[num_joints], v[num_joints + 1], v[num_joints + 2]);
+    m.X_meas_tool.translation() =
+        Eigen::Vector3d(v[num_joints], v[num_joints + 1], v[num_joints + 2]);
     int next = num_joints + 3;
     if (!position_only) {
       Eigen::Quaterniond q(v[next], v[next + 1], v[next + 2], v[next + 3]);

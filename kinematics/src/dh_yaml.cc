@@ -28,15 +28,16 @@ class DhParser {
       throw ModelError(source_, e.mark.line + 1, "", "malformed YAML: " + e.msg);
     }
     if (!root.IsMap()) throw ModelError(source_, 1, "", "expected a mapping at the top level");
-    CheckKeys(root, "",
-              {"name", "convention", "base_link", "tool_link", "base", "tool", "geometry", "joints"});
+    CheckKeys(
+        root, "",
+        {"name", "convention", "base_link", "tool_link", "base", "tool", "geometry", "joints"});
     const std::string name = String(root, "name", "", true);
     if (root["convention"]) {
       const std::string c = String(root, "convention", "", true);
       if (c != "standard_dh") {
-        throw Error(root["convention"], "convention",
-                    "expected \"standard_dh\" (T = Rz(theta) Tz(d) Tx(a) Rx(alpha)), got \"" + c +
-                        "\"");
+        throw Error(
+            root["convention"], "convention",
+            "expected \"standard_dh\" (T = Rz(theta) Tz(d) Tx(a) Rx(alpha)), got \"" + c + "\"");
       }
     }
     DhTable table;
@@ -57,8 +58,8 @@ class DhParser {
       const std::string path = "joints[" + std::to_string(i) + "]";
       if (!j.IsMap()) throw Error(j, path, "expected a mapping with the joint's DH row");
       CheckKeys(j, path + ".",
-                {"name", "type", "d", "a", "alpha", "theta", "lower", "upper", "velocity",
-                 "effort", "link", "mass", "com", "inertia", "radius"});
+                {"name", "type", "d", "a", "alpha", "theta", "lower", "upper", "velocity", "effort",
+                 "link", "mass", "com", "inertia", "radius"});
       DhRow r;
       r.name = String(j, "name", path + ".", true);
       if (!names.insert(r.name).second) {
@@ -158,8 +159,8 @@ class DhParser {
       const double v = std::strtod(s.c_str(), &end);
       if (end != s.c_str() && *end == '\0' && std::isfinite(v)) return v;
     }
-    throw Error(n, path, "expected " + expected + ", got \"" + (n.IsScalar() ? n.Scalar() : "?") +
-                             "\"");
+    throw Error(n, path,
+                "expected " + expected + ", got \"" + (n.IsScalar() ? n.Scalar() : "?") + "\"");
   }
 
   double Number(const YAML::Node& map, const char* key, const std::string& prefix, bool required,
@@ -192,8 +193,10 @@ class DhParser {
   Eigen::Isometry3d Transform(const YAML::Node& n, const std::string& path) const {
     if (!n.IsMap()) throw Error(n, path, "expected {xyz: [x, y, z], rpy: [r, p, y]}");
     CheckKeys(n, path + ".", {"xyz", "rpy"});
-    const Eigen::Vector3d xyz = n["xyz"] ? Vector3(n["xyz"], path + ".xyz") : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d rpy = n["rpy"] ? Vector3(n["rpy"], path + ".rpy") : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d xyz =
+        n["xyz"] ? Vector3(n["xyz"], path + ".xyz") : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d rpy =
+        n["rpy"] ? Vector3(n["rpy"], path + ".rpy") : Eigen::Vector3d::Zero();
     return IsometryFromXyzRpy(xyz, rpy);
   }
 
@@ -214,7 +217,8 @@ class DhParser {
       g.type = GeometryType::kCylinder;
       g.size = {radius, length, 0.0};
       g.X_body_geometry.linear() =
-          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), p / length).toRotationMatrix();
+          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), p / length)
+              .toRotationMatrix();
       g.X_body_geometry.translation() = p / 2.0;
     }
     body->collisions.push_back(g);

@@ -60,8 +60,8 @@ RobotModel::RobotModel(std::string name, std::vector<Body> bodies, std::vector<J
       tool_link_(std::move(tool_link)) {
   if (bodies_.size() != joints_.size() + 1) {
     throw std::invalid_argument("RobotModel: expected " + std::to_string(joints_.size() + 1) +
-                                " bodies for " + std::to_string(joints_.size()) +
-                                " joints, got " + std::to_string(bodies_.size()));
+                                " bodies for " + std::to_string(joints_.size()) + " joints, got " +
+                                std::to_string(bodies_.size()));
   }
   for (const Joint& j : joints_) {
     if (std::abs(j.axis.norm() - 1.0) > kAxisUnitTolerance) {
@@ -177,8 +177,8 @@ std::string RobotModel::CheckLimits(const Eigen::Ref<const Eigen::VectorXd>& q) 
     if (!std::isfinite(q[i]) || q[i] < j.lower || q[i] > j.upper) {
       std::ostringstream os;
       os.precision(17);
-      os << "joint '" << j.name << "': q = " << q[i] << " outside [" << j.lower << ", "
-         << j.upper << "]";
+      os << "joint '" << j.name << "': q = " << q[i] << " outside [" << j.lower << ", " << j.upper
+         << "]";
       return os.str();
     }
   }

@@ -3,6 +3,7 @@
 // urdfdom does not make) and URDF export.
 #include <console_bridge/console.h>
 #include <tinyxml.h>
+#include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -13,7 +14,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <urdf_parser/urdf_parser.h>
 
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
@@ -46,13 +46,12 @@ class XmlChecker {
     TiXmlDocument doc;
     doc.Parse(xml.c_str());
     if (doc.Error()) {
-      throw ModelError(source_, doc.ErrorRow(), "", std::string("malformed XML: ") +
-                                                        doc.ErrorDesc());
+      throw ModelError(source_, doc.ErrorRow(), "",
+                       std::string("malformed XML: ") + doc.ErrorDesc());
     }
     const TiXmlElement* robot = doc.RootElement();
     if (robot == nullptr || std::string(robot->Value()) != "robot") {
-      throw ModelError(source_, robot ? robot->Row() : 0, "",
-                       "expected a <robot> root element");
+      throw ModelError(source_, robot ? robot->Row() : 0, "", "expected a <robot> root element");
     }
     XmlIndex index;
     for (const TiXmlElement* e = robot->FirstChildElement("link"); e;
@@ -133,7 +132,8 @@ class XmlChecker {
       }
     }
     if (const TiXmlElement* c = g->FirstChildElement("cylinder")) {
-      if (Numbers(c, "radius", 1, what, true)[0] < 0 || Numbers(c, "length", 1, what, true)[0] < 0) {
+      if (Numbers(c, "radius", 1, what, true)[0] < 0 ||
+          Numbers(c, "length", 1, what, true)[0] < 0) {
         throw ModelError(source_, c->Row(), what, "cylinder radius and length must be >= 0 m");
       }
     }
@@ -190,15 +190,14 @@ class XmlChecker {
     }
   }
 
-  void CheckJoint(const TiXmlElement* joint, const std::string& what,
-                  const XmlIndex& index) const {
+  void CheckJoint(const TiXmlElement* joint, const std::string& what, const XmlIndex& index) const {
     const std::string type = Attr(joint, "type");
     static const std::set<std::string> kTypes = {"revolute", "continuous", "prismatic",
                                                  "fixed",    "floating",   "planar"};
     if (!kTypes.count(type)) {
-      throw ModelError(source_, joint->Row(), what,
-                       "expected type revolute, continuous, prismatic or fixed, got \"" + type +
-                           "\"");
+      throw ModelError(
+          source_, joint->Row(), what,
+          "expected type revolute, continuous, prismatic or fixed, got \"" + type + "\"");
     }
     for (const char* end : {"parent", "child"}) {
       const TiXmlElement* e = joint->FirstChildElement(end);
@@ -240,8 +239,9 @@ class XmlChecker {
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& p) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() =
-      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  X.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
   X.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
   return X;
 }
@@ -268,8 +268,8 @@ void AddInertial(const urdf::Link& link, const Eigen::Isometry3d& X_body_link, I
   auto shift = [](double mass, const Eigen::Vector3d& d) {
     return mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
   };
-  body->I_com_body = body->I_com_body + shift(m1, body->p_body_com - com) + I_b +
-                     shift(m2, c_b - com);
+  body->I_com_body =
+      body->I_com_body + shift(m1, body->p_body_com - com) + I_b + shift(m2, c_b - com);
   body->p_body_com = com;
   body->mass = m;
 }
@@ -395,8 +395,9 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   for (urdf::LinkConstSharedPtr l = tool_link; l->name != base;) {
     if (!l->parent_joint) {
       throw ModelError(source_name, link_line(tool), "tool link '" + tool + "'",
-                       "no serial path from base link '" + base + "' to it (it is not below "
-                       "the base in the kinematic tree)");
+                       "no serial path from base link '" + base +
+                           "' to it (it is not below "
+                           "the base in the kinematic tree)");
     }
     path.push_back(l->parent_joint);
     l = urdf->getLink(l->parent_joint->parent_link_name);
@@ -418,7 +419,8 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
         AddGeometry(*link, X_body_link, ctx, &bodies[b]);
         for (const auto& cj : link->child_joints) {
           if (on_path.count(cj->child_link_name) || cj->type != urdf::Joint::FIXED) continue;
-          const Eigen::Isometry3d X = X_body_link * ToIsometry(cj->parent_to_joint_origin_transform);
+          const Eigen::Isometry3d X =
+              X_body_link * ToIsometry(cj->parent_to_joint_origin_transform);
           folded.push_back({cj->child_link_name, b, X});
           fold(urdf->getLink(cj->child_link_name), X, b);
         }
@@ -468,8 +470,8 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   }
   const Eigen::Vector3d tool_xyz = X_body_link.translation();
   const Eigen::Vector3d tool_rpy = RpyFromRotation(X_body_link.linear());
-  return RobotModel(urdf->getName(), std::move(bodies), std::move(joints), tool_xyz, tool_rpy,
-                    tool, std::move(folded));
+  return RobotModel(urdf->getName(), std::move(bodies), std::move(joints), tool_xyz, tool_rpy, tool,
+                    std::move(folded));
 }
 
 RobotModel LoadUrdfFile(const std::string& path, const LoadOptions& options) {
@@ -483,7 +485,8 @@ RobotModel LoadRobot(const std::string& path, const LoadOptions& options) {
   if (ext == ".urdf" || ext == ".xml") return LoadUrdfFile(path, options);
   throw ModelError(path, 0, "",
                    "expected a URDF (.urdf, .xml) or a DH YAML (.yaml, .yml) robot file, got "
-                   "extension \"" + ext + "\"");
+                   "extension \"" +
+                       ext + "\"");
 }
 
 namespace {
@@ -495,7 +498,9 @@ std::string Num(double v) {
   return os.str();
 }
 
-std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
+std::string Vec(const Eigen::Vector3d& v) {
+  return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
+}
 
 std::string OriginXml(const Eigen::Isometry3d& X) {
   return "<origin xyz=\"" + Vec(X.translation()) + "\" rpy=\"" + Vec(RpyFromRotation(X.linear())) +
@@ -560,9 +565,8 @@ std::string ExportUrdf(const RobotModel& model) {
        << model.bodies()[i].name << "\"/>\n    <child link=\"" << model.bodies()[i + 1].name
        << "\"/>\n    " << OriginXml(X) << "\n    <axis xyz=\"" << Vec(j.axis) << "\"/>\n";
     if (j.type != JointType::kContinuous) {
-      os << "    <limit lower=\"" << Num(j.lower) << "\" upper=\"" << Num(j.upper)
-         << "\" effort=\"" << Num(j.effort_limit) << "\" velocity=\"" << Num(j.velocity_limit)
-         << "\"/>\n";
+      os << "    <limit lower=\"" << Num(j.lower) << "\" upper=\"" << Num(j.upper) << "\" effort=\""
+         << Num(j.effort_limit) << "\" velocity=\"" << Num(j.velocity_limit) << "\"/>\n";
     }
     os << "  </joint>\n";
   }

@@ -4,20 +4,13 @@
 #include <btBulletCollisionCommon.h>
 
 #include "twincal/kinematics/error.h"
+#include "twincal/twin/bullet_conversions.h"
 #include "twincal/twin/mesh_loader.h"
 
 namespace twincal::twin {
 namespace {
 
 constexpr double kMargin = 1e-4;  // m
-
-btTransform ToBt(const Eigen::Isometry3d& X) {
-  const Eigen::Quaterniond q(X.linear());
-  btTransform t;
-  t.setOrigin(btVector3(X.translation().x(), X.translation().y(), X.translation().z()));
-  t.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
-  return t;
-}
 
 }  // namespace
 

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "twincal/twin/bullet_conversions.h"
+
 namespace twincal::twin {
 namespace {
 
@@ -33,30 +35,6 @@ constexpr int kMaxSideChanges = 2;        // per joint and Measure
 // PGS stops before solver_iterations once the sum of squared impulse changes of an
 // iteration is below this ((N s)^2): the iteration count is a cap, not a cost.
 constexpr double kSolverResidual = 1e-26;
-
-btVector3 ToBt(const Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
-Vector3d ToEigen(const btVector3& v) { return Vector3d(v.x(), v.y(), v.z()); }
-
-btQuaternion ToBtQuat(const Matrix3d& R) {
-  const Eigen::Quaterniond q(R);
-  return btQuaternion(q.x(), q.y(), q.z(), q.w());
-}
-
-btTransform ToBt(const Isometry3d& X) {
-  btTransform t;
-  t.setOrigin(ToBt(Vector3d(X.translation())));
-  t.setRotation(ToBtQuat(X.linear()));
-  return t;
-}
-
-Isometry3d ToEigen(const btTransform& t) {
-  Isometry3d X = Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = t.getBasis()[r][c];
-  }
-  X.translation() = ToEigen(t.getOrigin());
-  return X;
-}
 
 struct Mass {
   double m = 0;

@@ -5,16 +5,10 @@
 
 #include <sstream>
 
+#include "twincal/twin/bullet_conversions.h"
+
 namespace twincal::twin {
 namespace {
-
-btTransform ToBt(const Eigen::Isometry3d& X) {
-  const Eigen::Quaterniond q(X.linear());
-  btTransform t;
-  t.setOrigin(btVector3(X.translation().x(), X.translation().y(), X.translation().z()));
-  t.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
-  return t;
-}
 
 /// Records whether any contact point has negative distance (penetration).
 struct PenetrationCallback : btCollisionWorld::ContactResultCallback {
