@@ -270,5 +270,31 @@ TEST(CalibrateCommandTest, BadLogIsRefusedWithItsLine) {
   EXPECT_THAT(out.text, HasSubstr("log.csv:5: column 'x': expected a finite number, got \"abc\""));
 }
 
+
+TEST(MeasureCommandTest, TwinMeasurementsAreBitIdenticalAcrossProcesses) {
+  const fs::path dir = TempDir("measure_determinism");
+  fs::create_directories(dir);
+  std::ofstream(dir / "twin.yaml")
+      << "encoder_offsets: {bound: 0.005}\n"
+         "bending: [{link: \"*\", youngs_modulus: 7.0e10, second_moment: 2.0e-8}]\n"
+         "backlash: [{joint: \"*\", width: 0.002}]\n"
+         "payload: {mass: 1.0}\n"
+         "sensor: {sigma_position: 1.0e-5, sigma_orientation: 1.0e-5}\n";
+  std::ofstream(dir / "q.txt") << "0.1 0.5 -0.2 1.2 0.3 -0.4 0.5\n0 0.3 0 1.5 0 0.2 0\n"
+                                  "-0.4 0.8 0.3 0.9 -0.2 0.6 0.1\n";
+  const std::string args = "measure --robot " + std::string(TWINCAL_SOURCE_DIR) +
+                           "/urdf/wam7.urdf --twin " + (dir / "twin.yaml").string() +
+                           " --seed 7 --q - < " + (dir / "q.txt").string();
+  const Output first = Twincal(args);
+  const Output second = Twincal(args);
+  ASSERT_EQ(first.code, 0) << first.text;
+  EXPECT_EQ(std::count(first.text.begin(), first.text.end(), '\n'), 3);
+  EXPECT_EQ(first.text, second.text);  // shortest round-trip doubles: equal text, equal bits
+  const Output other_seed = Twincal(
+      "measure --robot " + std::string(TWINCAL_SOURCE_DIR) + "/urdf/wam7.urdf --twin " +
+      (dir / "twin.yaml").string() + " --seed 8 --q - < " + (dir / "q.txt").string());
+  EXPECT_NE(first.text, other_seed.text);
+}
+
 }  // namespace
 }  // namespace twincal::app
