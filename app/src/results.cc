@@ -74,7 +74,8 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
   j["journal"] = {{"identity", r.journal_hash}, {"replayed", r.replayed}};
   j["test_set"] = {{"size", r.holdout->set.q.size()},
                    {"random", r.holdout->line_begin},
-                   {"line_points", r.holdout->line_count}};
+                   {"line_points", r.holdout->line_count},
+                   {"line_points_unsafe", r.holdout->line_skipped_unsafe}};
   j["pool"] = {{"size", res.pool_size}, {"rejected_unsafe", res.pool_rejected_unsafe}};
   j["initial"] = MetricsJson(res.initial);
   json curve = json::array();

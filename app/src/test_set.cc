@@ -70,15 +70,26 @@ HoldOutSet BuildHoldOutSet(const Scenario& s, const kinematics::RobotModel& nomi
               "move center_q";
         throw std::runtime_error(os.str());
       }
+      // A line point the (distorted) arm cannot reach safely is left out of the score.
       std::string why;
-      if (!source.IsSafe(q, &why))
-        throw std::runtime_error(s.path + ": test_set.line: point " + std::to_string(k) +
-                                 " is unsafe: " + why);
+      if (!source.IsSafe(q, &why)) {
+        ++out.line_skipped_unsafe;
+        if (out.line_first_unsafe.empty()) {
+          out.line_first_unsafe = "point " + std::to_string(k) + ": " + why;
+        }
+        continue;
+      }
       out.set.q.push_back(q);
       out.line_s.push_back(sk);
       out.line_target.push_back(target);
     }
-    out.line_count = l.points;
+    out.line_count = static_cast<int>(out.line_s.size());
+    if (out.line_count == 0) {
+      throw std::runtime_error(s.path + ": test_set.line: " +
+                               std::to_string(out.line_skipped_unsafe) + " of " +
+                               std::to_string(l.points) + " points are unsafe (first, " +
+                               out.line_first_unsafe + "); move test_set.line.center_q");
+    }
   }
   for (const auto& q : out.set.q) out.set.X_meas_tool_true.push_back(source.TruePose(q));
   return out;

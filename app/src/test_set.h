@@ -3,6 +3,7 @@
 // scored against the simulator's truth (never shown to the calibrator).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "scenario.h"
@@ -17,11 +18,14 @@ struct HoldOutSet {
   int line_count = 0;          ///< 0 without a line
   std::vector<double> line_s;  ///< signed distance of each line point from the centre (m)
   std::vector<Eigen::Vector3d> line_target;  ///< nominal tool position asked of the IK (m)
+  int line_skipped_unsafe = 0;    ///< line points left out: unsafe on the distorted arm
+  std::string line_first_unsafe;  ///< which, and why, for messages
 };
 
 /// Builds the test set: test_set.size Halton configurations (seeded by TestSetSeed, inside
-/// the pool box, safe), then the line. Throws std::runtime_error when the line cannot be
-/// followed (IK does not converge, a point is unsafe or out of the limits).
+/// the pool box, safe), then the line. Line points that are unsafe on the distorted arm are
+/// left out (counted); throws std::runtime_error when the line cannot be followed (IK does
+/// not converge, a point is out of the limits) or all of it is unsafe.
 HoldOutSet BuildHoldOutSet(const Scenario& scenario, const kinematics::RobotModel& nominal,
                            SimulatedSource& source);
 

@@ -3,6 +3,7 @@
 
 #include <btBulletCollisionCommon.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "twincal/twin/bullet_conversions.h"
@@ -31,12 +32,25 @@ struct SafetyChecker::Impl {
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
-  btCollisionWorld world{&dispatcher, &broadphase, &config};
+  mutable btCollisionWorld world{&dispatcher, &broadphase, &config};
   std::vector<std::unique_ptr<btCollisionObject>> bodies;  // null where no shape
   std::vector<std::unique_ptr<btCollisionShape>> env_shapes;
   std::vector<std::unique_ptr<btCollisionObject>> env;
   std::vector<std::string> env_names;
   mutable std::vector<Eigen::Isometry3d> X_base_frames;
+  std::vector<std::pair<int, int>> ignored;  // body pairs overlapping at the reference pose
+
+  bool Overlap(int i, int j) const {
+    PenetrationCallback cb;
+    world.contactPairTest(bodies[i].get(), bodies[j].get(), cb);
+    return cb.hit;
+  }
+  void Place(const Eigen::VectorXd& q) const {
+    model->FramePoses(q, &X_base_frames);
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      if (bodies[i]) bodies[i]->setWorldTransform(ToBt(X_base_frames[i]));
+    }
+  }
 };
 
 SafetyChecker::SafetyChecker(const kinematics::RobotModel& model,
@@ -53,6 +67,20 @@ SafetyChecker::SafetyChecker(const kinematics::RobotModel& model,
     o->setCollisionShape(s);
     impl_->world.addCollisionObject(o.get(), 1, 0);  // pairs tested explicitly
     impl_->bodies.push_back(std::move(o));
+  }
+  // Pairs that overlap at the reference pose (q = 0 clamped into the limits) touch by
+  // construction of their shapes (a joint housing around the next link, say), as a URDF's
+  // "disabled collisions" list would say: they are not checked.
+  Eigen::VectorXd q_ref = Eigen::VectorXd::Zero(model.num_joints());
+  q_ref = q_ref.cwiseMax(model.LowerLimits()).cwiseMin(model.UpperLimits());
+  impl_->Place(q_ref);
+  const int nb = static_cast<int>(impl_->bodies.size());
+  for (int i = 0; i < nb; ++i) {
+    for (int j = i + 2; j < nb; ++j) {
+      if (impl_->bodies[i] && impl_->bodies[j] && impl_->Overlap(i, j)) {
+        impl_->ignored.emplace_back(i, j);
+      }
+    }
   }
   auto add_env = [&](std::unique_ptr<btCollisionShape> shape, const Eigen::Isometry3d& X,
                      const std::string& name) {
@@ -84,21 +112,27 @@ SafetyChecker::~SafetyChecker() {
   for (auto& o : impl_->env) impl_->world.removeCollisionObject(o.get());
 }
 
+std::vector<std::pair<std::string, std::string>> SafetyChecker::IgnoredPairs() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [i, j] : impl_->ignored) {
+    out.emplace_back(impl_->model->bodies()[i].name, impl_->model->bodies()[j].name);
+  }
+  return out;
+}
+
 SafetyResult SafetyChecker::Check(const Eigen::VectorXd& q_joint) const {
   Impl& m = *impl_;
-  m.model->FramePoses(q_joint, &m.X_base_frames);
+  m.Place(q_joint);
   const int nb = static_cast<int>(m.bodies.size());
-  for (int i = 0; i < nb; ++i) {
-    if (m.bodies[i]) m.bodies[i]->setWorldTransform(ToBt(m.X_base_frames[i]));
-  }
   const auto& bodies = m.model->bodies();
   for (int i = 0; i < nb; ++i) {
     if (!m.bodies[i]) continue;
     for (int j = i + 2; j < nb; ++j) {
       if (!m.bodies[j]) continue;
-      PenetrationCallback cb;
-      m.world.contactPairTest(m.bodies[i].get(), m.bodies[j].get(), cb);
-      if (cb.hit) {
+      if (std::find(m.ignored.begin(), m.ignored.end(), std::make_pair(i, j)) != m.ignored.end()) {
+        continue;
+      }
+      if (m.Overlap(i, j)) {
         return {false, "self-collision: link '" + bodies[i].name + "' and link '" + bodies[j].name +
                            "' overlap"};
       }

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "twincal/kinematics/robot_model.h"
@@ -25,8 +26,10 @@ class SafetyChecker {
  public:
   /// \param[in] model the geometry whose FK places the shapes (the twin's actual model).
   /// \param[in] body_shapes one shape per body (size n + 1, may be null), not owned.
-  /// Bodies i and i + 1 (sharing a joint) are never checked against each other, and the base
-  /// is not checked against the environment (it is mounted on it).
+  /// Bodies i and i + 1 (sharing a joint) are never checked against each other, nor are
+  /// pairs that already overlap at the reference pose (q = 0 clamped into the limits) of
+  /// this geometry (IgnoredPairs); the base is not checked against the environment (it is
+  /// mounted on it).
   SafetyChecker(const kinematics::RobotModel& model,
                 const std::vector<btCollisionShape*>& body_shapes,
                 const EnvironmentOptions& environment);
@@ -34,6 +37,9 @@ class SafetyChecker {
 
   /// \param[in] q_joint actual joint values (rad or m, size n, offsets included).
   SafetyResult Check(const Eigen::VectorXd& q_joint) const;
+
+  /// Non-adjacent body pairs left unchecked because they overlap at the reference pose.
+  std::vector<std::pair<std::string, std::string>> IgnoredPairs() const;
 
  private:
   struct Impl;
