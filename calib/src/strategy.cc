@@ -26,6 +26,17 @@ int ArgMaxUntaken(const Eigen::VectorXd& score, const std::vector<bool>& taken,
   return best;
 }
 
+// The k best untaken candidates, best first.
+std::vector<int> TopUntaken(const Eigen::VectorXd& score, const std::vector<bool>& taken, int k) {
+  std::vector<int> out;
+  for (int step = 0; step < k; ++step) {
+    const int i = ArgMaxUntaken(score, taken, out);
+    if (i < 0) break;
+    out.push_back(i);
+  }
+  return out;
+}
+
 std::vector<int> RandomUntaken(const std::vector<bool>& taken, int k, std::mt19937_64* rng) {
   std::vector<int> free;
   for (int i = 0; i < static_cast<int>(taken.size()); ++i) {
@@ -75,13 +86,7 @@ class GpUcb : public Strategy {
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
     const Eigen::VectorXd score = UcbScores(ctx, options_.beta, options_.mean_term);
-    std::vector<int> out;
-    for (int s = 0; s < k; ++s) {
-      const int i = ArgMaxUntaken(score, *ctx.taken, out);
-      if (i < 0) break;
-      out.push_back(i);
-    }
-    return out;
+    return TopUntaken(score, *ctx.taken, k);
   }
 
  private:
@@ -172,13 +177,7 @@ class ExpectedImprovement : public Strategy {
         score[i] += gain * NormalCdf(z) + sigma * NormalPdf(z);
       }
     }
-    std::vector<int> out;
-    for (int step = 0; step < k; ++step) {
-      const int i = ArgMaxUntaken(score, *ctx.taken, out);
-      if (i < 0) break;
-      out.push_back(i);
-    }
-    return out;
+    return TopUntaken(score, *ctx.taken, k);
   }
 
  private:
