@@ -7,5 +7,6 @@ twincal_add_library(kinematics
     src/urdf_io.cc
     src/dh_yaml.cc
     src/mesh_uri.cc
-  PUBLIC_DEPS Eigen3::Eigen
-  PRIVATE_DEPS urdfdom::urdfdom_model PkgConfig::TINYXML yaml-cpp::yaml-cpp)
+    src/yaml_diagnostics.cc
+  PUBLIC_DEPS Eigen3::Eigen yaml-cpp::yaml-cpp
+  PRIVATE_DEPS urdfdom::urdfdom_model PkgConfig::TINYXML)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/parameter_bounds.h"
 
+#include "twincal/kinematics/yaml_diagnostics.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -126,19 +128,12 @@ class BoundsParser {
 
  private:
   ModelError Error(const YAML::Node& node, const std::string& path, const std::string& msg) const {
-    return ModelError(source_, node.Mark().line + 1, path, msg);
+    return kinematics::YamlError(source_, node, path, msg);
   }
 
   void CheckKeys(const YAML::Node& map, const std::string& prefix,
                  const std::set<std::string>& allowed) const {
-    for (const auto& kv : map) {
-      const std::string key = kv.first.as<std::string>();
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        throw Error(kv.first, prefix + key, "unknown field; expected one of: " + list);
-      }
-    }
+    kinematics::CheckYamlKeys(source_, map, prefix, allowed);
   }
 
   void CheckUnits(const YAML::Node& units) const {

@@ -11,6 +11,7 @@
 
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
 
 namespace twincal::kinematics {
 namespace {
@@ -124,19 +125,12 @@ class DhParser {
 
  private:
   ModelError Error(const YAML::Node& node, const std::string& path, const std::string& msg) const {
-    return ModelError(source_, node.Mark().line + 1, path, msg);
+    return YamlError(source_, node, path, msg);
   }
 
   void CheckKeys(const YAML::Node& map, const std::string& prefix,
                  const std::set<std::string>& allowed) const {
-    for (const auto& kv : map) {
-      const std::string key = kv.first.as<std::string>();
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        throw Error(kv.first, prefix + key, "unknown field; expected one of: " + list);
-      }
-    }
+    CheckYamlKeys(source_, map, prefix, allowed);
   }
 
   std::string String(const YAML::Node& map, const char* key, const std::string& prefix,

@@ -1,0 +1,23 @@
+// SPDX-License-Identifier: MIT
+// Errors for YAML input (robot, bounds and model files): file:line: field path: message.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+#include <string>
+
+#include "twincal/kinematics/error.h"
+
+namespace twincal::kinematics {
+
+/// A ModelError at `node`'s line (1-based) in `source`, about the field `path`.
+ModelError YamlError(const std::string& source, const YAML::Node& node, const std::string& path,
+                     const std::string& message);
+
+/// Throws YamlError("PREFIXkey: unknown field; expected one of: ...") for the first key of
+/// the mapping `map` that is not in `allowed`.
+void CheckYamlKeys(const std::string& source, const YAML::Node& map, const std::string& prefix,
+                   const std::set<std::string>& allowed);
+
+}  // namespace twincal::kinematics
