@@ -9,8 +9,7 @@
 #   3. non-DH distortions of the lander arm (bending, backlash, payload, position-only
 #      tracker): nonparametric vs parametric vs hybrid.
 # Usage: scripts/reproduce.sh [--plots-only] [OUT_DIR]   (default runs/repro; figures also go to
-#        docs/figures/ when FIGURES=1). Environment: SEEDS (default 10 for the 2R, +4 for the
-#        WAM/lander whose seeds 2 3 7 12 / 2 8 12 stop on an unsafe test line), WAM_BUDGET
+#        docs/figures/ when FIGURES=1). Environment: SEEDS (default 10, every arm), WAM_BUDGET
 #        (100), OW_BUDGET (100), NONDH_BUDGET (60), JOBS (2), TWINCAL (the executable).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -19,7 +18,7 @@ PLOTS_ONLY=0
 if [[ "${1:-}" == "--plots-only" ]]; then PLOTS_ONLY=1; shift; fi
 OUT="${1:-$ROOT/runs/repro}"
 SEEDS="${SEEDS:-10}"
-EXTRA_SEEDS=$((SEEDS + 4))
+EXTRA_SEEDS="$SEEDS"  # every seed runs since unsafe line points are skipped
 WAM_BUDGET="${WAM_BUDGET:-100}"
 OW_BUDGET="${OW_BUDGET:-100}"
 NONDH_BUDGET="${NONDH_BUDGET:-60}"
@@ -147,9 +146,12 @@ for arm in ["planar2r", "wam7", "oceanwaters6"]:
             ax[0].fill_between(xs, [mm(v) for v in lo], [mm(v) for v in hi], color=colors[s], alpha=0.15)
         lines = [list(csv.DictReader(open(os.path.join(p, "line.csv")))) for p, _ in rr]
         if lines:
-            x = [float(r["target_x_m"]) for r in lines[0]]
-            e = [[mm(float(l[i]["position_error_m"])) for l in lines] for i in range(len(x))]
-            e = [sorted(v) for v in e]
+            # Line points the distorted arm cannot reach safely are left out of a run's
+            # line.csv: keep the points (by their distance s along the line) every run has.
+            by_s = [{r["s_m"]: r for r in l} for l in lines]
+            common = [k for k in by_s[0] if all(k in d for d in by_s)]
+            x = [float(by_s[0][k]["target_x_m"]) for k in common]
+            e = [sorted(mm(float(d[k]["position_error_m"])) for d in by_s) for k in common]
             ax[1].plot(x, [st.median(v) for v in e], color=colors[s], label=s)
             ax[1].fill_between(x, [v[len(v) // 4] for v in e], [v[(3 * len(v)) // 4] for v in e], color=colors[s], alpha=0.12)
         if s == "gp-ucb" and rr:
