@@ -597,7 +597,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                     "refit_until", "parametric_every", "hyperparameter_starts",
                     "initial_lengthscale", "initial_noise_std", "stop_position_rms",
                     "metrics_every", "pool", "estimate_encoder_offsets", "estimate_tracker_frame",
-                    "estimate_marker", "huber_delta"})) {
+                    "estimate_marker", "huber_delta", "parametric_method"})) {
       auto& o = s.calibrator;
       if (ca["model"]) {
         if (auto v = c.Enum(ca["model"], cp + ".model", {"nonparametric", "hybrid", "parametric"}))
@@ -620,6 +620,13 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
       }
       if (ca["ard"]) {
         if (auto v = c.Bool(ca["ard"], cp + ".ard")) o.residual.ard = *v;
+      }
+      if (ca["parametric_method"]) {
+        if (auto v = c.Enum(ca["parametric_method"], cp + ".parametric_method",
+                            {"nonlinear", "linearized"}))
+          o.parametric.method = *v == "linearized"
+                                    ? calib::ParametricStepOptions::Method::kLinearized
+                                    : calib::ParametricStepOptions::Method::kNonlinear;
       }
       if (ca["estimate_encoder_offsets"]) {
         if (auto v = c.Bool(ca["estimate_encoder_offsets"], cp + ".estimate_encoder_offsets"))

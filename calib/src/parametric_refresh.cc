@@ -20,6 +20,12 @@ kinematics::RobotModel IdentifyParametric(const kinematics::RobotModel& nominal,
   const int unknowns = NumGeometricParameters(nominal, o.parameter_set) +
                        (o.estimate_X_meas_base ? 6 : 0) + (o.estimate_p_tool_marker ? 3 : 0);
   if (residuals < 2 * unknowns) return current;
+  if (options.method == ParametricStepOptions::Method::kLinearized) {
+    LinearCalibrationOptions lo;
+    lo.method = LinearCalibrationOptions::Method::kPseudoInverse;
+    const LinearCalibrationResult lin = CalibrateLinearized(nominal, measurements, lo);
+    return lin.summary.IsSolutionUsable() ? lin.model : current;
+  }
   const NonlinearCalibrationResult r = CalibrateNonlinear(nominal, measurements, o);
   if (!r.summary.IsSolutionUsable()) return current;
   if (!o.estimate_X_meas_base && !o.estimate_p_tool_marker) return r.model;

@@ -18,6 +18,7 @@ sensor:
   rotation_noise: 0.1
 calibrator:
   model: parametric
+  parametric_method: linearized
   outputs: position-rotation
   kernel: se
   refit_every: 5

@@ -133,6 +133,26 @@ TEST(CalibratorTest, HybridRecoversDhErrorsAndBeatsTheGpAlone) {
   }
 }
 
+TEST(CalibratorTest, LinearizedParametricStepRecoversDhErrors) {
+  constexpr double kLinearizedPositionRms = 1e-3;  // m; measured 8.1e-5 and 1.4e-4
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  for (int s = 0; s < 2; ++s) {
+    PerturbedArm arm(PerturbedPlanar(nominal, kSeed + s));
+    CalibratorOptions o = SmallOptions(30, kSeed + s);
+    o.model = ModelKind::kParametric;
+    o.parametric.method = ParametricStepOptions::Method::kLinearized;
+    Calibrator calibrator(nominal, o);
+    StrategyOptions so;
+    so.name = "random";
+    so.seed = kSeed + s;
+    auto strategy = MakeStrategy(so);
+    const RunResult r = calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 100, 9));
+    std::cout << "linearized, seed " << kSeed + s << ": " << r.curve.back().position_rms << " m\n";
+    EXPECT_LT(r.curve.back().position_rms, kLinearizedPositionRms);
+  }
+}
+
 TEST(CalibratorTest, ErrorFallsFromTheNominal) {
   const RunResult r = RunStrategy("gp-ucb", kSeed, 30);
   ASSERT_EQ(r.curve.size(), 30u);

@@ -13,6 +13,11 @@ namespace twincal::calib {
 
 /// What the calibrator's parametric step estimates besides the geometry.
 struct ParametricStepOptions {
+  /// kNonlinear: Ceres nonlinear least squares (CalibrateNonlinear). kLinearized: the
+  /// Kalibrot-style iterated linearized least squares (CalibrateLinearized, pseudo-inverse
+  /// form), which takes the measurement frame and marker as known (identity, zero).
+  enum class Method { kNonlinear, kLinearized };
+  Method method = Method::kNonlinear;
   bool estimate_encoder_offsets = true;
   bool estimate_X_meas_base = false;    ///< the tracker's pose, unknown to the calibrator
   bool estimate_p_tool_marker = false;  ///< the marker's offset on the tool
