@@ -85,9 +85,9 @@ HoldOutSet BuildHoldOutSet(const Scenario& s, const kinematics::RobotModel& nomi
     }
     out.line_count = static_cast<int>(out.line_s.size());
     if (out.line_count == 0) {
-      throw std::runtime_error(s.path + ": test_set.line: " +
-                               std::to_string(out.line_skipped_unsafe) + " of " +
-                               std::to_string(l.points) + " points are unsafe (first, " +
+      throw std::runtime_error(s.path +
+                               ": test_set.line: " + std::to_string(out.line_skipped_unsafe) +
+                               " of " + std::to_string(l.points) + " points are unsafe (first, " +
                                out.line_first_unsafe + "); move test_set.line.center_q");
     }
   }

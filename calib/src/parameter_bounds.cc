@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/parameter_bounds.h"
 
-#include "twincal/kinematics/yaml_diagnostics.h"
-
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -14,6 +12,7 @@
 #include <stdexcept>
 
 #include "twincal/kinematics/error.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
 
 namespace twincal::calib {
 

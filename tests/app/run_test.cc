@@ -8,11 +8,11 @@
 
 #include <chrono>
 #include <cmath>
-#include <random>
-#include <sstream>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
 #include <thread>
 
 #include "test_support.h"
@@ -222,7 +222,6 @@ TEST(RunTest, SweepAndReport) {
   EXPECT_THAT(r.text, HasSubstr("gp-ucb"));
 }
 
-
 // A 2R log whose true arm has a1 = 1.05 m, a2 = 0.97 m and a joint-2 offset of 0.01 rad.
 std::string PlanarLog(int rows) {
   std::ostringstream os;
@@ -246,14 +245,15 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   fs::create_directories(dir);
   std::ofstream(dir / "log.csv") << PlanarLog(40);
   const std::string robot = std::string(TWINCAL_SOURCE_DIR) + "/urdf/planar2r.dh.yaml";
-  const Output out = Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
-                             " --model hybrid --out " + (dir / "cal").string());
+  const Output out =
+      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
+              " --model hybrid --out " + (dir / "cal").string());
   ASSERT_EQ(out.code, 0) << out.text;
   const nlohmann::json j = nlohmann::json::parse(out.text);
   EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
   EXPECT_TRUE(fs::exists(dir / "cal/corrected.urdf"));
-  const Output pred = Twincal("predict --model " + (dir / "cal/model.yaml").string() +
-                              " --q \"0.5 0.5\"");
+  const Output pred =
+      Twincal("predict --model " + (dir / "cal/model.yaml").string() + " --q \"0.5 0.5\"");
   ASSERT_EQ(pred.code, 0) << pred.text;
   const nlohmann::json p = nlohmann::json::parse(pred.text);
   const double x = 1.05 * std::cos(0.5) + 0.97 * std::cos(1.01);
@@ -269,7 +269,6 @@ TEST(CalibrateCommandTest, BadLogIsRefusedWithItsLine) {
   EXPECT_EQ(out.code, 2);
   EXPECT_THAT(out.text, HasSubstr("log.csv:5: column 'x': expected a finite number, got \"abc\""));
 }
-
 
 TEST(MeasureCommandTest, TwinMeasurementsAreBitIdenticalAcrossProcesses) {
   const fs::path dir = TempDir("measure_determinism");
@@ -290,9 +289,9 @@ TEST(MeasureCommandTest, TwinMeasurementsAreBitIdenticalAcrossProcesses) {
   ASSERT_EQ(first.code, 0) << first.text;
   EXPECT_EQ(std::count(first.text.begin(), first.text.end(), '\n'), 3);
   EXPECT_EQ(first.text, second.text);  // shortest round-trip doubles: equal text, equal bits
-  const Output other_seed = Twincal(
-      "measure --robot " + std::string(TWINCAL_SOURCE_DIR) + "/urdf/wam7.urdf --twin " +
-      (dir / "twin.yaml").string() + " --seed 8 --q - < " + (dir / "q.txt").string());
+  const Output other_seed =
+      Twincal("measure --robot " + std::string(TWINCAL_SOURCE_DIR) + "/urdf/wam7.urdf --twin " +
+              (dir / "twin.yaml").string() + " --seed 8 --q - < " + (dir / "q.txt").string());
   EXPECT_NE(first.text, other_seed.text);
 }
 

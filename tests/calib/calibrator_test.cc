@@ -220,12 +220,14 @@ TEST(CalibratorTest, SavedModelPredictsAsTheCalibrator) {
     auto strategy = MakeStrategy(StrategyOptions{});
     const TestSet test = MakeTestSet(arm.truth(), 20, 3);
     calibrator.Run(arm, *strategy, test);
-    const std::string path = std::string(TWINCAL_BINARY_DIR) + "/saved_model_" + ToString(kind) + ".yaml";
+    const std::string path =
+        std::string(TWINCAL_BINARY_DIR) + "/saved_model_" + ToString(kind) + ".yaml";
     SaveCorrectedModel(calibrator, path);
     const CorrectedModel loaded = CorrectedModel::Load(path);
     for (const Eigen::VectorXd& q : test.q) {
-      EXPECT_TRUE(testing::PoseNear(loaded.Predict(q).X_meas_tool, calibrator.Predict(q).X_meas_tool,
-                                    kSaveLoadTolerance, kSaveLoadTolerance));
+      EXPECT_TRUE(testing::PoseNear(loaded.Predict(q).X_meas_tool,
+                                    calibrator.Predict(q).X_meas_tool, kSaveLoadTolerance,
+                                    kSaveLoadTolerance));
     }
   }
 }

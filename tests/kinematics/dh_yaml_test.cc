@@ -49,9 +49,9 @@ TEST(DhYamlTest, LoadsAValidTable) {
   EXPECT_EQ(model.bodies()[1].name, "j1_link");
   EXPECT_EQ(model.bodies()[1].collisions.size(), 1u);
   // q = 0: x = a1 + a2 cos(0.25), y = a2 sin(0.25), z = d1.
-  EXPECT_TRUE(testing::MatrixNear(model.ToolPose(Eigen::Vector2d::Zero()).translation(),
-                                  Eigen::Vector3d(1.0 + 0.5 * std::cos(0.25), 0.5 * std::sin(0.25), 0.1),
-                                  1e-15));
+  EXPECT_TRUE(testing::MatrixNear(
+      model.ToolPose(Eigen::Vector2d::Zero()).translation(),
+      Eigen::Vector3d(1.0 + 0.5 * std::cos(0.25), 0.5 * std::sin(0.25), 0.1), 1e-15));
 }
 
 TEST(DhYamlTest, MissingField) {
@@ -72,8 +72,9 @@ TEST(DhYamlTest, UnknownKey) {
 TEST(DhYamlTest, LimitsAndTypes) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "upper: 0.4", "upper: -0.4")),
               HasSubstr("joints[1].upper: expected lower <= upper"));
-  EXPECT_THAT(ErrorOf(Replace(kValid, "type: prismatic", "type: spherical")),
-              HasSubstr("joints[1].type: expected revolute, prismatic or continuous, got \"spherical\""));
+  EXPECT_THAT(
+      ErrorOf(Replace(kValid, "type: prismatic", "type: spherical")),
+      HasSubstr("joints[1].type: expected revolute, prismatic or continuous, got \"spherical\""));
   EXPECT_THAT(ErrorOf(Replace(kValid, "mass: 1.0", "mass: -1.0")),
               HasSubstr("joints[0].mass: expected a non-negative number, got -1"));
   EXPECT_THAT(ErrorOf(Replace(kValid, "convention: standard_dh", "convention: modified_dh")),

@@ -71,8 +71,8 @@ TEST(PoseTest, QuaternionSignStaysContinuousAcrossTheFlip) {
   const auto continuous = ToContinuousPoseVectors(path);
   double max_step = 0.0, max_canonical_step = 0.0;
   for (int k = 1; k <= kSteps; ++k) {
-    max_step = std::max(max_step, (continuous[k].quaternion_wxyz -
-                                   continuous[k - 1].quaternion_wxyz).norm());
+    max_step = std::max(max_step,
+                        (continuous[k].quaternion_wxyz - continuous[k - 1].quaternion_wxyz).norm());
     max_canonical_step = std::max(
         max_canonical_step,
         (ToPoseVector(path[k]).quaternion_wxyz - ToPoseVector(path[k - 1]).quaternion_wxyz).norm());

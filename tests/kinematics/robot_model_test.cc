@@ -50,8 +50,8 @@ TEST_P(PaperArmTest, DhModelMatchesThePaperTransform) {
   std::mt19937_64 rng(kSeed);
   for (int t = 0; t < kNumConfigurations; ++t) {
     const Eigen::VectorXd q = RandomConfiguration(model, &rng);
-    ASSERT_TRUE(testing::PoseNear(model.ToolPose(q), testing::PaperFk(GetParam(), q),
-                                  kFkTolerance, kFkTolerance));
+    ASSERT_TRUE(testing::PoseNear(model.ToolPose(q), testing::PaperFk(GetParam(), q), kFkTolerance,
+                                  kFkTolerance));
   }
 }
 
@@ -95,8 +95,8 @@ TEST_P(PaperArmTest, DhExportToUrdfRoundTrips) {
   std::mt19937_64 rng(kSeed);
   for (int t = 0; t < kNumConfigurations; ++t) {
     const Eigen::VectorXd q = RandomConfiguration(model, &rng);
-    ASSERT_TRUE(testing::PoseNear(exported.ToolPose(q), model.ToolPose(q), kFkTolerance,
-                                  kFkTolerance));
+    ASSERT_TRUE(
+        testing::PoseNear(exported.ToolPose(q), model.ToolPose(q), kFkTolerance, kFkTolerance));
   }
 }
 
@@ -147,15 +147,16 @@ TEST(RobotModelTest, FoldsFixedJointsAndTheirInertials) {
   // in that frame, then the prismatic motion along its x, then 0.3 up.
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translate(Eigen::Vector3d(0, 0, 0.1)).rotate(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
-  X.translate(Eigen::Vector3d(1, 0, 0)).rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  X.translate(Eigen::Vector3d(1, 0, 0))
+      .rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
   X.translate(Eigen::Vector3d(0.25, 0.2, 0.3));
   EXPECT_TRUE(testing::PoseNear(model.ToolPose(q), X, kFkTolerance, kFkTolerance));
-  EXPECT_TRUE(testing::PoseNear(model.LinkPose(q, "bracket"),
-                                Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.1) *
-                                                  Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
-                                                  Eigen::Translation3d(1, 0, 0) *
-                                                  Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())),
-                                kFkTolerance, kFkTolerance));
+  EXPECT_TRUE(testing::PoseNear(
+      model.LinkPose(q, "bracket"),
+      Eigen::Isometry3d(
+          Eigen::Translation3d(0, 0, 0.1) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
+          Eigen::Translation3d(1, 0, 0) * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())),
+      kFkTolerance, kFkTolerance));
   std::vector<Eigen::Isometry3d> frames;
   model.FramePoses(q, &frames);
   ASSERT_EQ(frames.size(), 4u);

@@ -20,13 +20,16 @@ std::string Arm(const std::string& link1_inertial = "", const std::string& extra
   return R"(<?xml version="1.0"?>
 <robot name="arm">
   <link name="base"/>
-  <link name="l1">)" + link1_inertial + R"(</link>
+  <link name="l1">)" +
+         link1_inertial + R"(</link>
   <link name="l2"/>
   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
     <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
   <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
-    <origin xyz="1 0 0"/><axis xyz="0 1 0"/><limit )" + j2_limit + R"( effort="1" velocity="1"/></joint>
-)" + extra + "</robot>\n";
+    <origin xyz="1 0 0"/><axis xyz="0 1 0"/><limit )" +
+         j2_limit + R"( effort="1" velocity="1"/></joint>
+)" + extra +
+         "</robot>\n";
 }
 
 std::string ErrorOf(const std::string& xml, const LoadOptions& options = {}) {
@@ -48,15 +51,16 @@ TEST(UrdfIoTest, LoadsWithDefaultBaseAndTool) {
 }
 
 TEST(UrdfIoTest, MalformedXmlNamesTheLine) {
-  EXPECT_THAT(ErrorOf("<robot name=\"x\">\n  <link name=\"a\">\n</robot>"),
-              HasSubstr("arm.urdf:"));
+  EXPECT_THAT(ErrorOf("<robot name=\"x\">\n  <link name=\"a\">\n</robot>"), HasSubstr("arm.urdf:"));
   EXPECT_THAT(ErrorOf("<robot name=\"x\">\n  <link name=\"a\">\n</robot>"),
               HasSubstr("malformed XML"));
 }
 
 TEST(UrdfIoTest, MissingParentLink) {
-  const std::string xml = Arm("", R"(<joint name="j3" type="fixed"><parent link="ghost"/><child link="l2"/></joint>)");
-  EXPECT_THAT(ErrorOf(xml), HasSubstr("arm.urdf:10: joint 'j3': parent link 'ghost' is not defined"));
+  const std::string xml =
+      Arm("", R"(<joint name="j3" type="fixed"><parent link="ghost"/><child link="l2"/></joint>)");
+  EXPECT_THAT(ErrorOf(xml),
+              HasSubstr("arm.urdf:10: joint 'j3': parent link 'ghost' is not defined"));
 }
 
 TEST(UrdfIoTest, ToolWithNoSerialPathFromTheBase) {
@@ -71,21 +75,25 @@ TEST(UrdfIoTest, ToolWithNoSerialPathFromTheBase) {
 }
 
 TEST(UrdfIoTest, NegativeMass) {
-  const std::string inertial = R"(<inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>)";
+  const std::string inertial =
+      R"(<inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>)";
   EXPECT_THAT(ErrorOf(Arm(inertial)),
               HasSubstr("arm.urdf:4: link 'l1': expected a non-negative mass in kg, got -1"));
 }
 
 TEST(UrdfIoTest, NonNumericValue) {
-  const std::string inertial = R"(<inertial><mass value="abc"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>)";
-  EXPECT_THAT(ErrorOf(Arm(inertial)),
-              HasSubstr("arm.urdf:4: link 'l1': <mass value>: expected 1 finite number, got \"abc\""));
+  const std::string inertial =
+      R"(<inertial><mass value="abc"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>)";
+  EXPECT_THAT(
+      ErrorOf(Arm(inertial)),
+      HasSubstr("arm.urdf:4: link 'l1': <mass value>: expected 1 finite number, got \"abc\""));
   EXPECT_THAT(ErrorOf(Arm("", "", "lower=\"-1\" upper=\"x1\"")),
               HasSubstr("joint 'j2': <limit upper>: expected 1 finite number, got \"x1\""));
 }
 
 TEST(UrdfIoTest, InertiaMustBePositiveDefinite) {
-  const std::string inertial = R"(<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="-1" ixy="0" ixz="0" iyz="0"/></inertial>)";
+  const std::string inertial =
+      R"(<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="-1" ixy="0" ixz="0" iyz="0"/></inertial>)";
   EXPECT_THAT(ErrorOf(Arm(inertial)), HasSubstr("link 'l1': expected a positive-definite inertia"));
 }
 
@@ -95,8 +103,11 @@ TEST(UrdfIoTest, LowerAboveUpperLimit) {
 }
 
 TEST(UrdfIoTest, SeveralLeavesNeedAToolChoice) {
-  const std::string xml = Arm("", R"(<link name="side"/><joint name="js" type="fixed"><parent link="base"/><child link="side"/></joint>)");
-  EXPECT_THAT(ErrorOf(xml), HasSubstr("expected a single leaf link below it to use as the tool, found 2"));
+  const std::string xml = Arm(
+      "",
+      R"(<link name="side"/><joint name="js" type="fixed"><parent link="base"/><child link="side"/></joint>)");
+  EXPECT_THAT(ErrorOf(xml),
+              HasSubstr("expected a single leaf link below it to use as the tool, found 2"));
   LoadOptions options;
   options.tool_link = "l2";
   EXPECT_NO_THROW(LoadUrdfString(xml, options));
@@ -114,8 +125,8 @@ TEST(UrdfIoTest, UnreadableFile) {
 class MeshUriTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = std::filesystem::temp_directory_path() /
-            ("twincal_mesh_uri_" + std::to_string(::getpid()));
+    root_ =
+        std::filesystem::temp_directory_path() / ("twincal_mesh_uri_" + std::to_string(::getpid()));
     std::filesystem::create_directories(root_ / "pkgs" / "myarm" / "meshes");
     std::filesystem::create_directories(root_ / "pkgs" / "myarm" / "urdf");
     std::ofstream(root_ / "pkgs" / "myarm" / "meshes" / "l1.stl") << "solid x\nendsolid x\n";
@@ -135,7 +146,8 @@ TEST_F(MeshUriTest, ResolvesThroughPackagePathAndAncestors) {
 }
 
 TEST_F(MeshUriTest, MissingMeshIsAnErrorOnlyWhenMeshesAreRequired) {
-  const std::string visual = R"(<collision><geometry><mesh filename="package://nothere/m.stl"/></geometry></collision>)";
+  const std::string visual =
+      R"(<collision><geometry><mesh filename="package://nothere/m.stl"/></geometry></collision>)";
   const std::string xml = Arm(visual);
   LoadOptions options;
   options.package_path = {(root_ / "pkgs").string()};

@@ -34,8 +34,8 @@ TEST(Planar2rRegression, GpUcbBeatsRandomAndReachesMillimetres) {
   }
   const double med = Median(u);
   std::cout << "GP-UCB median " << med * 1e3 << " mm, random median " << Median(r) * 1e3
-            << " mm, paired wins " << wins << "/" << u.size() << ", median ratio "
-            << Median(ratio) << "\n";
+            << " mm, paired wins " << wins << "/" << u.size() << ", median ratio " << Median(ratio)
+            << "\n";
   EXPECT_LE(med, kMaxGpUcbMedianM) << "GP-UCB median hold-out position RMS (m)";
   EXPECT_GE(wins, kMinPairedWins) << "seeds on which GP-UCB beats random";
   EXPECT_LE(Median(ratio), kMaxMedianRatio) << "median per-seed ratio GP-UCB / random";

@@ -19,8 +19,9 @@ inline std::string DataPath(const std::string& relative) {
 }
 
 /// Passes when both position (m) and orientation (rad) errors are within tolerance.
-inline ::testing::AssertionResult PoseNear(const Eigen::Isometry3d& X_a, const Eigen::Isometry3d& X_b,
-                                           double tol_position, double tol_rotation) {
+inline ::testing::AssertionResult PoseNear(const Eigen::Isometry3d& X_a,
+                                           const Eigen::Isometry3d& X_b, double tol_position,
+                                           double tol_rotation) {
   const kinematics::Vector6d e = kinematics::PoseError(X_a, X_b);
   const double ep = e.head<3>().norm(), er = e.tail<3>().norm();
   if (ep <= tol_position && er <= tol_rotation) return ::testing::AssertionSuccess();
@@ -34,15 +35,15 @@ inline ::testing::AssertionResult PoseNear(const Eigen::Isometry3d& X_a, const E
 inline ::testing::AssertionResult MatrixNear(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                              double tol) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
-    return ::testing::AssertionFailure() << "size " << a.rows() << "x" << a.cols() << " vs "
-                                         << b.rows() << "x" << b.cols();
+    return ::testing::AssertionFailure()
+           << "size " << a.rows() << "x" << a.cols() << " vs " << b.rows() << "x" << b.cols();
   }
   Eigen::Index r = 0, c = 0;
   const double d = (a - b).cwiseAbs().maxCoeff(&r, &c);
   if (d <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "max |a - b| = " << d << " at (" << r << ", " << c
-                                       << "): " << a(r, c) << " vs " << b(r, c) << " (tol " << tol
-                                       << ")";
+  return ::testing::AssertionFailure()
+         << "max |a - b| = " << d << " at (" << r << ", " << c << "): " << a(r, c) << " vs "
+         << b(r, c) << " (tol " << tol << ")";
 }
 
 }  // namespace twincal::testing

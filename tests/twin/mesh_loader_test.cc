@@ -38,7 +38,8 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> Box(const TriangleMesh& m) {
 std::string Collada(const std::string& up_axis) {
   return R"(<?xml version="1.0" encoding="utf-8"?>
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
-  <asset><unit name="meter" meter="1"/><up_axis>)" + up_axis + R"(</up_axis></asset>
+  <asset><unit name="meter" meter="1"/><up_axis>)" +
+         up_axis + R"(</up_axis></asset>
   <library_geometries>
     <geometry id="tri" name="tri"><mesh>
       <source id="tri-pos"><float_array id="tri-pos-array" count="9">0 0 0 1 0 0 0 2 0</float_array>
