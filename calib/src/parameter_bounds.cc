@@ -54,13 +54,7 @@ class BoundsParser {
       : source_(std::move(source)), model_(model) {}
 
   ParameterBounds Parse(const std::string& text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(text);
-    } catch (const YAML::ParserException& e) {
-      throw ModelError(source_, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-    }
-    if (!root.IsMap()) throw ModelError(source_, 1, "", "expected a mapping at the top level");
+    const YAML::Node root = kinematics::LoadYamlMapping(text, source_);
     CheckKeys(root, "", {"robot", "source", "units", "joints"});
     if (root["robot"]) {
       const YAML::Node r = root["robot"];

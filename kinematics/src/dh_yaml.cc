@@ -22,13 +22,7 @@ class DhParser {
       : source_(std::move(source)), options_(std::move(options)) {}
 
   RobotModel Parse(const std::string& text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(text);
-    } catch (const YAML::ParserException& e) {
-      throw ModelError(source_, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-    }
-    if (!root.IsMap()) throw ModelError(source_, 1, "", "expected a mapping at the top level");
+    const YAML::Node root = LoadYamlMapping(text, source_);
     CheckKeys(
         root, "",
         {"name", "convention", "base_link", "tool_link", "base", "tool", "geometry", "joints"});

@@ -3,6 +3,17 @@
 
 namespace twincal::kinematics {
 
+YAML::Node LoadYamlMapping(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ModelError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw ModelError(source, 1, "", "expected a mapping at the top level");
+  return root;
+}
+
 ModelError YamlError(const std::string& source, const YAML::Node& node, const std::string& path,
                      const std::string& message) {
   return ModelError(source, node.Mark().line + 1, path, message);

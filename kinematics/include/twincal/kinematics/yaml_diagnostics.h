@@ -11,6 +11,10 @@
 
 namespace twincal::kinematics {
 
+/// Parses YAML text that must be a mapping at the top level. Throws ModelError
+/// "SOURCE:LINE: malformed YAML: ..." or "SOURCE:1: expected a mapping at the top level".
+YAML::Node LoadYamlMapping(const std::string& text, const std::string& source);
+
 /// A ModelError at `node`'s line (1-based) in `source`, about the field `path`.
 ModelError YamlError(const std::string& source, const YAML::Node& node, const std::string& path,
                      const std::string& message);
