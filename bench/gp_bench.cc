@@ -69,6 +69,7 @@ void RunUpdate(benchmark::State& state, int n, int m, int outputs, bool shared, 
   if (state.thread_index() == 0) {
     gp = std::make_unique<MultiOutputGp>(DefaultKernel(), outputs, gopt);
     gp->Fit(X.leftCols(n0), Y.topRows(n0));
+    gp->Reserve(X.cols());  // as a calibration loop reserves its budget: no growth is timed
     PoolPosteriorOptions popt;
     popt.storage = storage;
     popt.num_threads = threads;

@@ -104,6 +104,10 @@ FactorReport MultiOutputGp::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
   return Merge(reports);
 }
 
+void MultiOutputGp::Reserve(Eigen::Index capacity) {
+  for (GaussianProcess& g : groups_) g.Reserve(capacity);
+}
+
 FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels) {
   if (static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument("MultiOutputGp::SetKernels: expected " +

@@ -11,7 +11,7 @@ namespace twincal::calib {
 namespace {
 
 constexpr Eigen::Index kRebuildBlock = 512;  // candidates per triangular solve
-constexpr Eigen::Index kUpdateChunk = 2048;  // candidates per accumulator (16 KiB in L1/L2)
+constexpr Eigen::Index kUpdateChunk = 8192;  // candidates per accumulator (32 or 64 KiB, in L2)
 
 // Runs body(begin, end) over [0, m) split in `threads` contiguous ranges.
 template <typename Body>
@@ -31,30 +31,46 @@ void ParallelRanges(Eigen::Index m, int threads, Body body) {
   for (auto& t : pool) t.join();
 }
 
-// acc -= V(0:n, c0:c0+w)^T l, V row-major with row stride m: one streaming pass over the rows
-// through Eigen's GEMV kernel. float32 storage multiplies in float (its own precision).
-void SubtractRowCombination(const double* V, Eigen::Index m, const Eigen::VectorXd& l,
-                            Eigen::Index n, Eigen::Index c0, Eigen::Index w,
-                            Eigen::Ref<Eigen::VectorXd> acc, Eigen::VectorXf* /*scratch*/,
-                            const Eigen::VectorXf& /*lf*/) {
-  if (n == 0) return;
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> block(V + c0, n, w,
-                                                                  Eigen::OuterStride<>(m));
-  acc.noalias() -= block.transpose() * l.head(n);
+// acc(0:w) -= V(0:n, c0:c0+w)^T l for V row-major with row stride m: one streaming pass over
+// the n row segments, four rows at a time so that each accumulator element is loaded and
+// stored once per four rows. T is the storage type; the sums run in T (float32 storage
+// multiplies in float, its own precision). The loop is written for the compiler to
+// vectorise over j; target_clones adds an AVX2 build picked at load time on CPUs that have
+// it. Both builds perform the same IEEE operations in the same order (no FMA contraction,
+// no reassociation), so the result does not depend on the CPU.
+template <typename T>
+inline void SubtractRowsImpl(const T* V, Eigen::Index m, const T* l, Eigen::Index n,
+                             Eigen::Index c0, Eigen::Index w, T* __restrict acc) {
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const T* r0 = V + i * m + c0;
+    const T* r1 = r0 + m;
+    const T* r2 = r1 + m;
+    const T* r3 = r2 + m;
+    const T a0 = l[i], a1 = l[i + 1], a2 = l[i + 2], a3 = l[i + 3];
+    for (Eigen::Index j = 0; j < w; ++j) {
+      acc[j] -= ((a0 * r0[j] + a1 * r1[j]) + (a2 * r2[j] + a3 * r3[j]));
+    }
+  }
+  for (; i < n; ++i) {
+    const T* r = V + i * m + c0;
+    const T a = l[i];
+    for (Eigen::Index j = 0; j < w; ++j) acc[j] -= a * r[j];
+  }
 }
 
-void SubtractRowCombination(const float* V, Eigen::Index m, const Eigen::VectorXd& /*l*/,
-                            Eigen::Index n, Eigen::Index c0, Eigen::Index w,
-                            Eigen::Ref<Eigen::VectorXd> acc, Eigen::VectorXf* scratch,
-                            const Eigen::VectorXf& lf) {
-  if (n == 0) return;
-  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> block(V + c0, n, w,
-                                                                  Eigen::OuterStride<>(m));
-  scratch->resize(w);
-  scratch->noalias() = block.transpose() * lf.head(n);
-  acc -= scratch->cast<double>();
+__attribute__((target_clones("avx2", "default"))) void SubtractRows(const double* V, Eigen::Index m,
+                                                                    const double* l, Eigen::Index n,
+                                                                    Eigen::Index c0, Eigen::Index w,
+                                                                    double* __restrict acc) {
+  SubtractRowsImpl(V, m, l, n, c0, w, acc);
+}
+
+__attribute__((target_clones("avx2", "default"))) void SubtractRows(const float* V, Eigen::Index m,
+                                                                    const float* l, Eigen::Index n,
+                                                                    Eigen::Index c0, Eigen::Index w,
+                                                                    float* __restrict acc) {
+  SubtractRowsImpl(V, m, l, n, c0, w, acc);
 }
 
 }  // namespace
@@ -219,7 +235,7 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
 
   ParallelRanges(m, options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
     Eigen::VectorXd acc(kUpdateChunk);
-    Eigen::VectorXf scratch(kUpdateChunk);
+    Eigen::VectorXf acc32(kUpdateChunk);
     for (int g = 0; g < gp.num_groups(); ++g) {
       const GaussianProcess& gpg = gp.group(g);
       const NewRow& r = rows[g];
@@ -229,9 +245,12 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
         auto a = acc.head(w);
         gpg.kernel().CrossInto(candidates_.middleCols(c0, w), r.x, a);
         if (f32) {
-          SubtractRowCombination(grp.v32.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+          auto a32 = acc32.head(w);
+          a32.setZero();  // the float sum alone; the kernel value stays in double
+          SubtractRows(grp.v32.get(), m, r.lf.data(), n, c0, w, a32.data());
+          a += a32.cast<double>();
         } else {
-          SubtractRowCombination(grp.v64.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+          SubtractRows(grp.v64.get(), m, r.l.data(), n, c0, w, a.data());
         }
         a /= r.lnn;
         if (f32) {

@@ -63,6 +63,9 @@ class GaussianProcess {
                    const Eigen::Ref<const Eigen::VectorXd>& y);
   /// New hyperparameters (same type, dimension and ARD flag): refactorises the data.
   FactorReport SetKernel(const Kernel& kernel);
+  /// Allocates room for `capacity` observations (the factor alone is capacity^2 doubles), so
+  /// that Adds up to it never reallocate; Add otherwise doubles the room when it is full.
+  void Reserve(Eigen::Index capacity);
 
   /// Posterior at Xs (d x M). Throws std::logic_error if the last factorisation failed.
   GpPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const;
@@ -91,7 +94,6 @@ class GaussianProcess {
   Eigen::MatrixXd Alpha() const;
 
  private:
-  void Reserve(Eigen::Index capacity);
   FactorReport Factorize();
 
   Kernel kernel_;

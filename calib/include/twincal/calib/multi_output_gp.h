@@ -61,6 +61,8 @@ class MultiOutputGp {
   /// One observation: x size d, y size P. O(N^2) per group.
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                    const Eigen::Ref<const Eigen::VectorXd>& y);
+  /// Room for `capacity` observations in every group (GaussianProcess::Reserve).
+  void Reserve(Eigen::Index capacity);
   /// Posterior at Xs (d x M).
   MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const;
 
