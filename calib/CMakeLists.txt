@@ -5,6 +5,7 @@ twincal_add_library(calib
     src/gaussian_process.cc
     src/multi_output_gp.cc
     src/hyperparameter_fit.cc
+    src/dense_cholesky.cc
     src/pool_posterior.cc
     src/geometric_parameters.cc
     src/parameter_bounds.cc
@@ -20,4 +21,4 @@ twincal_add_library(calib
     src/corrected_model.cc
   PUBLIC_DEPS Eigen3::Eigen LBFGSpp::LBFGSpp Threads::Threads twincal::kinematics Ceres::ceres
               SuiteSparse::spqr
-  PRIVATE_DEPS yaml-cpp::yaml-cpp)
+  PRIVATE_DEPS yaml-cpp::yaml-cpp PkgConfig::OPENBLAS)

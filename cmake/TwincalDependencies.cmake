@@ -66,6 +66,13 @@ if(NOT TARGET LBFGSpp::LBFGSpp)
     INTERFACE_LINK_LIBRARIES Eigen3::Eigen)
 endif()
 
+# OpenBLAS (LAPACK potrf/potri) for the marginal-likelihood factorisations: runtime CPU
+# dispatch gives AVX2/AVX-512 kernels without building twincal for one processor.
+pkg_check_modules(OPENBLAS QUIET IMPORTED_TARGET openblas)
+if(NOT OPENBLAS_FOUND)
+  twincal_missing("OpenBLAS (pkg-config openblas)" "libopenblas-pthread-dev")
+endif()
+
 find_package(CLI11 QUIET CONFIG)
 if(NOT TARGET CLI11::CLI11)
   twincal_missing("CLI11 (CLI11Config.cmake)" "libcli11-dev")

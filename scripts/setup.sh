@@ -16,7 +16,7 @@ packages=(
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-sklearn python3-threadpoolctl
-  libopenblas0-pthread
+  libopenblas0-pthread libopenblas-pthread-dev
   hyperfine
 )
 

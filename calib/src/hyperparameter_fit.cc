@@ -3,7 +3,6 @@
 
 #include <LBFGSB.h>
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -13,6 +12,8 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+
+#include "twincal/calib/dense_cholesky.h"
 
 namespace twincal::calib {
 namespace {
@@ -89,18 +90,13 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
   const double p = static_cast<double>(Y.cols());
   const double scale = kernel.signal_variance() + kernel.noise_variance();
   const Eigen::MatrixXd K = kernel.Gram(X);
-  Eigen::LLT<Eigen::MatrixXd> llt;
-  Eigen::MatrixXd A;
+  Eigen::MatrixXd A;  // its lower triangle: the factor L, then A^-1, then W
   double jitter = 0.0;
   while (true) {
     A = K;
     A.diagonal().array() += jitter;
-    llt.compute(A);
-    bool good = llt.info() == Eigen::Success;
-    if (good) {
-      good =
-          llt.matrixLLT().diagonal().array().square().minCoeff() >= options.min_pivot_ratio * scale;
-    }
+    bool good = CholeskyLowerInPlace(A);
+    if (good) good = A.diagonal().array().square().minCoeff() >= options.min_pivot_ratio * scale;
     if (good) break;
     const double next =
         jitter == 0.0 ? options.jitter_initial * scale : jitter * options.jitter_factor;
@@ -108,20 +104,23 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
     jitter = next;
   }
   out.jitter = jitter;
-  const Eigen::MatrixXd alpha = llt.solve(Y);
-  const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  Eigen::MatrixXd alpha = Y;
+  A.triangularView<Eigen::Lower>().solveInPlace(alpha);
+  A.transpose().triangularView<Eigen::Upper>().solveInPlace(alpha);
+  const double log_det = 2.0 * A.diagonal().array().log().sum();
   out.value = 0.5 * (Y.array() * alpha.array()).sum() + 0.5 * p * log_det +
               0.5 * p * static_cast<double>(n) * std::log(2.0 * std::numbers::pi);
   out.ok = std::isfinite(out.value);
   if (!with_gradient || !out.ok) return out;
   // W = P A^-1 - alpha alpha^T, so that dNLML/dtheta_j = 1/2 sum_ij W_ij dA_ij/dtheta_j.
-  Eigen::MatrixXd W = Eigen::MatrixXd::Identity(n, n);
-  llt.matrixL().solveInPlace(W);  // L^-1
-  const Eigen::MatrixXd Linv = W.triangularView<Eigen::Lower>();
-  W.setZero();
-  W.selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose(), p);  // P A^-1 (lower)
+  if (!InverseFromCholeskyInPlace(A)) {
+    out.ok = false;
+    return out;
+  }
+  Eigen::MatrixXd& W = A;
+  W.triangularView<Eigen::Lower>() *= p;
+  W.selfadjointView<Eigen::Lower>().rankUpdate(alpha, -1.0);
   W.triangularView<Eigen::StrictlyUpper>() = W.transpose();
-  W.noalias() -= alpha * alpha.transpose();
   out.gradient = 0.5 * kernel.ContractGramGradients(X, W);
   return out;
 }

@@ -150,7 +150,18 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
 }
 
 Eigen::MatrixXd Kernel::Gram(const Eigen::Ref<const Eigen::MatrixXd>& X) const {
-  Eigen::MatrixXd K = Cross(X, X);
+  CheckInputs(X, "Gram");
+  // Lower triangle column by column, then mirrored: half the kernel evaluations of Cross.
+  const Eigen::Index n = X.cols();
+  const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
+  Eigen::MatrixXd K(n, n);
+  Eigen::ArrayXd r2;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index tail = n - j;
+    r2 = (Xs.rightCols(tail).colwise() - Xs.col(j)).colwise().squaredNorm().transpose().array();
+    K.col(j).tail(tail) = signal_variance_ * Profile(type_, r2).matrix();
+  }
+  K.triangularView<Eigen::StrictlyUpper>() = K.transpose();
   K.diagonal().array() += noise_variance_;
   return K;
 }
@@ -185,24 +196,28 @@ Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::Matr
     throw std::invalid_argument("Kernel::ContractGramGradients: W must be " + Size(n, n) +
                                 ", got " + Size(W.rows(), W.cols()));
   }
+  // W is symmetric: the strict lower triangle counts twice, the diagonal (r2 = 0, D = 0,
+  // profile 1) adds W_jj to the signal term only.
   Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
   const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
-  Eigen::ArrayXXd D(input_dim_, n);
-  Eigen::ArrayXd r2(n);
-  Eigen::VectorXd weight(n);
+  Eigen::ArrayXXd D;
+  Eigen::ArrayXd r2;
+  Eigen::VectorXd weight;
   double signal_sum = 0.0;
-  for (Eigen::Index j = 0; j < n; ++j) {
-    D = (Xs.colwise() - Xs.col(j)).array().square();
+  for (Eigen::Index j = 0; j + 1 < n; ++j) {
+    const Eigen::Index tail = n - j - 1;
+    D = (Xs.rightCols(tail).colwise() - Xs.col(j)).array().square();
     r2 = D.colwise().sum().transpose();
-    const Eigen::ArrayXd prof = Profile(type_, r2);
-    signal_sum += (W.col(j).array() * prof).sum();
-    weight = (W.col(j).array() * LengthscaleFactor(type_, r2)).matrix();
+    const auto w = W.col(j).tail(tail).array();
+    signal_sum += 2.0 * (w * Profile(type_, r2)).sum();
+    weight = (2.0 * w * LengthscaleFactor(type_, r2)).matrix();
     if (ard_) {
       g.head(input_dim_).noalias() += D.matrix() * weight;
     } else {
       g(0) += r2.matrix().dot(weight);
     }
   }
+  signal_sum += W.trace();
   g.head(num_lengthscales()) *= signal_variance_;
   g(signal_index()) = 2.0 * signal_variance_ * signal_sum;
   g(noise_index()) = 2.0 * noise_variance_ * W.trace();

@@ -78,7 +78,8 @@ TEST(KernelTest, GramGradientsMatchFiniteDifferences) {
       Eigen::VectorXd theta = UniformMatrix(k.num_params(), 1, rng) * 0.5;
       k.set_log_params(theta);
       const Eigen::MatrixXd X = RandomInputs(3, 6, rng);
-      const Eigen::MatrixXd W = UniformMatrix(6, 6, rng);
+      const Eigen::MatrixXd U = UniformMatrix(6, 6, rng);
+      const Eigen::MatrixXd W = U + U.transpose();  // the contraction's contract: symmetric
       const Eigen::VectorXd g = k.ContractGramGradients(X, W);
       for (int p = 0; p < k.num_params(); ++p) {
         Kernel kp = k, km = k;

@@ -86,7 +86,8 @@ class Kernel {
   /// dGram/dtheta_p, N x N (0 <= p < num_params()).
   Eigen::MatrixXd GramGradient(const Eigen::Ref<const Eigen::MatrixXd>& X, int p) const;
   /// g_p = sum_ij W_ij dGram_ij/dtheta_p for every p, in O(N^2 d) without forming the
-  /// derivative matrices. W is N x N; it is what the marginal-likelihood gradient needs.
+  /// derivative matrices, for W symmetric N x N (what the marginal-likelihood gradient needs).
+  /// Only W's lower triangle is read (the derivatives are symmetric, so half the pairs do).
   Eigen::VectorXd ContractGramGradients(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                         const Eigen::Ref<const Eigen::MatrixXd>& W) const;
 

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/dense_cholesky.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <random>
+#include <stdexcept>
+
+#include "test_data.h"
+
+namespace twincal::calib {
+namespace {
+
+constexpr double kTolFactor = 1e-12;   // relative to ||A||, well-conditioned SPD matrices
+constexpr double kTolInverse = 1e-10;  // relative to ||A^-1||, condition number below 1e3
+constexpr std::uint64_t kSeed = 11;
+
+// A = B B^T + n I: symmetric positive definite with a condition number of a few hundred.
+Eigen::MatrixXd RandomSpd(int n, std::mt19937_64& rng) {
+  const Eigen::MatrixXd B = testing::UniformMatrix(n, n, rng);
+  return B * B.transpose() + n * Eigen::MatrixXd::Identity(n, n);
+}
+
+// Sizes around OpenBLAS's blocking thresholds, and the size the GP refits use.
+TEST(DenseCholeskyTest, FactorAndInverseMatchEigen) {
+  std::mt19937_64 rng(kSeed);
+  for (int n : {1, 7, 64, 257, 600}) {
+    const Eigen::MatrixXd A = RandomSpd(n, rng);
+    Eigen::MatrixXd F = A;
+    F.triangularView<Eigen::StrictlyUpper>().setConstant(-7.0);  // must be left untouched
+    ASSERT_TRUE(CholeskyLowerInPlace(F)) << "n " << n;
+    const Eigen::MatrixXd L = F.triangularView<Eigen::Lower>();
+    const Eigen::MatrixXd L_eigen = A.llt().matrixL();
+    EXPECT_LE((L - L_eigen).norm(), kTolFactor * A.norm()) << "n " << n;
+    bool upper_untouched = true;
+    for (int j = 1; j < n; ++j)
+      for (int i = 0; i < j; ++i) upper_untouched = upper_untouched && F(i, j) == -7.0;
+    EXPECT_TRUE(upper_untouched) << "n " << n;
+    ASSERT_TRUE(InverseFromCholeskyInPlace(F)) << "n " << n;
+    Eigen::MatrixXd inv = F.triangularView<Eigen::Lower>();
+    inv.triangularView<Eigen::StrictlyUpper>() = inv.transpose();
+    const Eigen::MatrixXd inv_eigen = A.inverse();
+    EXPECT_LE((inv - inv_eigen).norm(), kTolInverse * inv_eigen.norm()) << "n " << n;
+  }
+}
+
+TEST(DenseCholeskyTest, IndefiniteMatrixIsRefused) {
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(3, 3);
+  A(2, 2) = -1.0;
+  EXPECT_FALSE(CholeskyLowerInPlace(A));
+}
+
+TEST(DenseCholeskyTest, NonSquareThrowsWithSizes) {
+  Eigen::MatrixXd A(2, 3);
+  try {
+    CholeskyLowerInPlace(A);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("2 x 3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(InverseFromCholeskyInPlace(A), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace twincal::calib
