@@ -109,6 +109,27 @@ BENCHMARK(BM_Update600)
     ->Unit(benchmark::kMillisecond)
     ->ReportAggregatesOnly(true);
 
+// Full rebuild of V after new hyperparameters at N = 600, M = 20000, 7 outputs (float64).
+void BM_Rebuild600(benchmark::State& state) {
+  std::mt19937_64 rng(kSeed);
+  const Eigen::MatrixXd X = Uniform(kDim, 600, rng, 2.0);
+  const Eigen::MatrixXd Y = Targets(X, 7, rng);
+  MultiOutputGp gp(DefaultKernel(), 7);
+  gp.Fit(X, Y);
+  PoolPosteriorOptions popt;
+  popt.num_threads = static_cast<int>(state.range(0));
+  PoolPosterior pool(Uniform(kDim, 20000, rng, 2.0), popt);
+  for (auto _ : state) benchmark::DoNotOptimize(pool.Rebuild(gp).ok);
+}
+BENCHMARK(BM_Rebuild600)
+    ->ArgNames({"threads"})
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->Unit(benchmark::kMillisecond)
+    ->ReportAggregatesOnly(true);
+
 // Scaling of one update (one group, 2 threads) in N (M = 1e4) and in M (N = 400).
 void BM_UpdateScaling(benchmark::State& state) {
   RunUpdate(state, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), 1, false,

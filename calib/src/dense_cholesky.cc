@@ -11,6 +11,9 @@ extern "C" {
 // string length is passed for LAPACK builds compiled from Fortran).
 void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
 void dpotri_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
+void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const int* m,
+            const int* n, const double* alpha, const double* a, const int* lda, double* b,
+            const int* ldb, std::size_t, std::size_t, std::size_t, std::size_t);
 void openblas_set_num_threads(int num_threads);
 }
 
@@ -51,6 +54,24 @@ bool InverseFromCholeskyInPlace(Eigen::MatrixXd& L) {
   int info = 0;
   dpotri_("L", &n, L.data(), &lda, &info, 1);
   return info == 0;
+}
+
+void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
+                                          Eigen::Ref<Eigen::MatrixXd> B) {
+  if (L.rows() != L.cols() || B.cols() != L.rows()) {
+    throw std::invalid_argument(
+        "SolveTransposedLowerFromRightInPlace: expected L N x N and B K x N, got L " +
+        std::to_string(L.rows()) + " x " + std::to_string(L.cols()) + " and B " +
+        std::to_string(B.rows()) + " x " + std::to_string(B.cols()));
+  }
+  SingleThreadedBlas();
+  const int n = static_cast<int>(L.rows());
+  const int k = static_cast<int>(B.rows());
+  if (n == 0 || k == 0) return;
+  const int lda = static_cast<int>(L.outerStride());
+  const int ldb = static_cast<int>(B.outerStride());
+  const double one = 1.0;
+  dtrsm_("R", "L", "T", "N", &k, &n, &one, L.data(), &lda, B.data(), &ldb, 1, 1, 1, 1);
 }
 
 }  // namespace twincal::calib

@@ -7,6 +7,8 @@
 #include <string>
 #include <thread>
 
+#include "twincal/calib/dense_cholesky.h"
+
 namespace twincal::calib {
 namespace {
 
@@ -156,38 +158,38 @@ PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
   const bool f32 = options_.storage == PoolStorage::kFloat32;
 
   ParallelRanges(m, options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
-    Eigen::MatrixXd Kb;
+    // The block of candidates j0 .. j0 + b as b x n: K(X*, X), then V^T = K(X*, X) L^-T, so
+    // that column i is row i of V over the block (contiguous on both sides of the copy).
+    Eigen::MatrixXd Vt;
+    Eigen::VectorXd var;
     for (int g = 0; g < gp.num_groups(); ++g) {
       const GaussianProcess& gpg = gp.group(g);
-      const Eigen::Ref<const Eigen::MatrixXd> Lfull = gpg.cholesky();
-      const auto L = Lfull.triangularView<Eigen::Lower>();
+      const Eigen::Ref<const Eigen::MatrixXd> L = gpg.cholesky();
       const Eigen::MatrixXd beta = gpg.beta();
       const double sf2 = gpg.kernel().signal_variance();
       Group& grp = groups_[g];
       for (Eigen::Index j0 = begin; j0 < end; j0 += kRebuildBlock) {
         const Eigen::Index b = std::min(kRebuildBlock, end - j0);
-        Kb.resize(n, b);
+        Vt.resize(b, n);
+        var.setConstant(b, sf2);
         if (n > 0) {
-          gpg.kernel().CrossInto(gpg.inputs(), candidates_.middleCols(j0, b), Kb);
-          L.solveInPlace(Kb);
+          gpg.kernel().CrossInto(candidates_.middleCols(j0, b), gpg.inputs(), Vt);
+          SolveTransposedLowerFromRightInPlace(L, Vt);
         }
         for (Eigen::Index i = 0; i < n; ++i) {
+          const auto col = Vt.col(i);
+          var -= col.cwiseAbs2();
           if (f32) {
-            float* row = grp.v32.get() + i * m + j0;
-            for (Eigen::Index j = 0; j < b; ++j) row[j] = static_cast<float>(Kb(i, j));
+            Eigen::Map<Eigen::VectorXf>(grp.v32.get() + i * m + j0, b) = col.cast<float>();
           } else {
-            double* row = grp.v64.get() + i * m + j0;
-            for (Eigen::Index j = 0; j < b; ++j) row[j] = Kb(i, j);
+            Eigen::Map<Eigen::VectorXd>(grp.v64.get() + i * m + j0, b) = col;
           }
         }
-        Eigen::VectorXd var = Eigen::VectorXd::Constant(b, sf2);
-        if (n > 0) var -= Kb.colwise().squaredNorm().transpose();
         for (int c = 0; c < beta.cols(); ++c) {
           const int o = gp.shared_kernel() ? c : g;
           const double s = norm.scale(o);
           if (n > 0) {
-            mean_.col(o).segment(j0, b) =
-                ((Kb.transpose() * beta.col(c)).array() * s + norm.mean(o)).matrix();
+            mean_.col(o).segment(j0, b) = ((Vt * beta.col(c)).array() * s + norm.mean(o)).matrix();
           } else {
             mean_.col(o).segment(j0, b).setConstant(norm.mean(o));
           }

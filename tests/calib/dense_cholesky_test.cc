@@ -46,6 +46,23 @@ TEST(DenseCholeskyTest, FactorAndInverseMatchEigen) {
   }
 }
 
+// B L^-T against Eigen's triangular solve, with L a block of a larger matrix (outer stride).
+TEST(DenseCholeskyTest, RightTransposedSolveMatchesEigen) {
+  std::mt19937_64 rng(kSeed + 1);
+  const int n = 300, k = 70;
+  const Eigen::MatrixXd A = RandomSpd(n + 20, rng);
+  Eigen::MatrixXd F = A;
+  ASSERT_TRUE(CholeskyLowerInPlace(F));
+  const Eigen::Ref<const Eigen::MatrixXd> L = F.topLeftCorner(n, n);
+  const Eigen::MatrixXd B = testing::UniformMatrix(k, n, rng);
+  Eigen::MatrixXd X = B;
+  SolveTransposedLowerFromRightInPlace(L, X);
+  const Eigen::MatrixXd L_dense = Eigen::MatrixXd(L).triangularView<Eigen::Lower>();
+  EXPECT_LE((X * L_dense.transpose() - B).norm(), kTolFactor * B.norm() * L_dense.norm());
+  Eigen::MatrixXd wrong(k, n + 1);
+  EXPECT_THROW(SolveTransposedLowerFromRightInPlace(L, wrong), std::invalid_argument);
+}
+
 TEST(DenseCholeskyTest, IndefiniteMatrixIsRefused) {
   Eigen::MatrixXd A = Eigen::MatrixXd::Identity(3, 3);
   A(2, 2) = -1.0;

@@ -25,4 +25,11 @@ bool CholeskyLowerInPlace(Eigen::MatrixXd& A);
 /// becomes that of A^-1 = L^-T L^-1 (LAPACK dpotri). Returns false on a zero pivot.
 bool InverseFromCholeskyInPlace(Eigen::MatrixXd& L);
 
+/// In place: B (K x N) becomes B L^-T for L (N x N) lower triangular with a nonzero diagonal
+/// (LAPACK dtrsm, right side, transposed): the rows of the result are L^-1 applied to the
+/// rows of B. L may be a block of a larger matrix (its outer stride is honoured). Throws
+/// std::invalid_argument when the sizes do not match.
+void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
+                                          Eigen::Ref<Eigen::MatrixXd> B);
+
 }  // namespace twincal::calib
