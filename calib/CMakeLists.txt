@@ -6,6 +6,7 @@ twincal_add_library(calib
     src/multi_output_gp.cc
     src/hyperparameter_fit.cc
     src/dense_cholesky.cc
+    src/large_buffer.cc
     src/pool_posterior.cc
     src/geometric_parameters.cc
     src/parameter_bounds.cc

@@ -108,13 +108,13 @@ void PoolPosterior::Reserve(Eigen::Index rows) {
     if (g.capacity > 0) cap = std::max(cap, g.capacity + g.capacity / 2 + 16);
     const std::size_t count = static_cast<std::size_t>(cap) * m;
     const std::size_t keep = static_cast<std::size_t>(std::min(n_, g.capacity)) * m;
-    // new T[] without () leaves the memory untouched: RSS grows only as rows are written.
+    // LargeBuffer leaves the memory untouched: RSS grows only as rows are written.
     if (options_.storage == PoolStorage::kFloat32) {
-      std::unique_ptr<float[]> fresh(new float[count]);
+      LargeBuffer<float> fresh(count);
       if (g.v32 && keep > 0) std::memcpy(fresh.get(), g.v32.get(), keep * sizeof(float));
       g.v32 = std::move(fresh);
     } else {
-      std::unique_ptr<double[]> fresh(new double[count]);
+      LargeBuffer<double> fresh(count);
       if (g.v64 && keep > 0) std::memcpy(fresh.get(), g.v64.get(), keep * sizeof(double));
       g.v64 = std::move(fresh);
     }

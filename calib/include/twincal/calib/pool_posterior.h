@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "twincal/calib/large_buffer.h"
 #include "twincal/calib/multi_output_gp.h"
 
 namespace twincal::calib {
@@ -75,8 +76,8 @@ class PoolPosterior {
 
  private:
   struct Group {
-    std::unique_ptr<double[]> v64;
-    std::unique_ptr<float[]> v32;
+    LargeBuffer<double> v64;
+    LargeBuffer<float> v32;
     Eigen::Index capacity = 0;
   };
 
