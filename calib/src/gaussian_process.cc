@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/gaussian_process.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "twincal/calib/dense_cholesky.h"
 
 namespace twincal::calib {
 namespace {
@@ -77,17 +78,15 @@ FactorReport GaussianProcess::Factorize() {
   }
   const Eigen::MatrixXd K = kernel_.Gram(X_.leftCols(n_));
   double jitter = 0.0;
-  Eigen::LLT<Eigen::MatrixXd> llt;
-  Eigen::MatrixXd A;
+  Eigen::MatrixXd A;  // lower triangle: the factor
   while (true) {
     ++report.attempts;
     A = K;
     A.diagonal().array() += jitter;
-    llt.compute(A);
-    bool good = llt.info() == Eigen::Success;
+    bool good = CholeskyLowerInPlace(A);
     if (good) {
-      const Eigen::MatrixXd& L = llt.matrixLLT();
-      good = L.allFinite() && L.diagonal().array().square().minCoeff() >= min_pivot;
+      const auto d = A.diagonal().array();
+      good = d.allFinite() && d.square().minCoeff() >= min_pivot;
     }
     if (good) break;
     const double next =
@@ -105,8 +104,9 @@ FactorReport GaussianProcess::Factorize() {
   }
   jitter_ = jitter;
   ok_ = true;
-  L_.topLeftCorner(n_, n_) = llt.matrixL();
-  beta_.topRows(n_) = L_.topLeftCorner(n_, n_).triangularView<Eigen::Lower>().solve(Y_.topRows(n_));
+  L_.topLeftCorner(n_, n_) = A.triangularView<Eigen::Lower>();
+  beta_.topRows(n_) = Y_.topRows(n_);
+  L_.topLeftCorner(n_, n_).triangularView<Eigen::Lower>().solveInPlace(beta_.topRows(n_));
   report.jitter = jitter;
   if (jitter > 0.0) {
     report.message = "jitter " + std::to_string(jitter) + " added after " +
