@@ -239,6 +239,7 @@ int RunCompare(const std::string& dir, int n, int m, int d, int p) {
       ReadMatrix(dir + "/theta.bin", p, d + 2);  // log l.., log sf, log sn
   MultiOutputGp gp(Kernel::SquaredExponential(d, true), p);
   gp.Fit(X.leftCols(n), Y.topRows(n));
+  gp.Reserve(n + 8);
   std::vector<Kernel> kernels;
   for (int o = 0; o < p; ++o) {
     Kernel k = Kernel::SquaredExponential(d, true);

@@ -32,28 +32,28 @@ void SingleThreadedBlas() {
   std::call_once(once, [] { openblas_set_num_threads(1); });
 }
 
-}  // namespace
+using PotxRoutine = void (*)(const char*, const int*, double*, const int*, int*, std::size_t);
 
-bool CholeskyLowerInPlace(Eigen::MatrixXd& A) {
-  CheckSquare(A, "CholeskyLowerInPlace");
+// Runs dpotrf or dpotri on the lower triangle of A; true when LAPACK's info is 0.
+bool LowerInPlace(PotxRoutine routine, Eigen::MatrixXd& A, const char* what) {
+  CheckSquare(A, what);
   SingleThreadedBlas();
   const int n = static_cast<int>(A.rows());
   if (n == 0) return true;
   const int lda = static_cast<int>(A.outerStride());
   int info = 0;
-  dpotrf_("L", &n, A.data(), &lda, &info, 1);
+  routine("L", &n, A.data(), &lda, &info, 1);
   return info == 0;
 }
 
+}  // namespace
+
+bool CholeskyLowerInPlace(Eigen::MatrixXd& A) {
+  return LowerInPlace(dpotrf_, A, "CholeskyLowerInPlace");
+}
+
 bool InverseFromCholeskyInPlace(Eigen::MatrixXd& L) {
-  CheckSquare(L, "InverseFromCholeskyInPlace");
-  SingleThreadedBlas();
-  const int n = static_cast<int>(L.rows());
-  if (n == 0) return true;
-  const int lda = static_cast<int>(L.outerStride());
-  int info = 0;
-  dpotri_("L", &n, L.data(), &lda, &info, 1);
-  return info == 0;
+  return LowerInPlace(dpotri_, L, "InverseFromCholeskyInPlace");
 }
 
 void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
