@@ -4,6 +4,7 @@
 #include <random>
 
 #include "test_support.h"
+#include "twin_test_util.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/twin/options_yaml.h"
@@ -12,17 +13,12 @@
 namespace twincal::twin {
 namespace {
 
-using testing::DataPath;
-using testing::PoseNear;
+using testing::LoadArm;
+using twincal::testing::DataPath;
+using twincal::testing::PoseNear;
 
 constexpr double kCantileverRelTol = 0.05;
 constexpr double kLinearityRelTol = 0.01;
-
-kinematics::RobotModel LoadArm(const std::string& stem) {
-  kinematics::LoadOptions lo;
-  lo.require_meshes = true;
-  return kinematics::LoadRobot(DataPath("urdf/" + stem + ".urdf"), lo);
-}
 
 // The 2R arm in a vertical plane: gravity along -y of the base makes both links horizontal
 // cantilevers at q = 0.
@@ -166,16 +162,7 @@ TwinOptions WamCombined() {
 }
 
 std::vector<Eigen::VectorXd> WamConfigurations(const kinematics::RobotModel& model, int count) {
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Eigen::VectorXd> qs(count, Eigen::VectorXd(model.num_joints()));
-  for (auto& q : qs) {
-    for (int i = 0; i < q.size(); ++i) {
-      const auto& j = model.joints()[i];
-      q[i] = 0.8 * (j.lower + (j.upper - j.lower) * u(rng));
-    }
-  }
-  return qs;
+  return testing::Configurations(model, count, 7, 0.8);
 }
 
 TEST(CombinedTest, WamSettlesWithPlausibleDistortion) {
@@ -220,21 +207,7 @@ TEST(CombinedTest, WamSettlesWithPlausibleDistortion) {
 
 TEST(CombinedTest, WamBendingBacklashBitIdentical) {
   const kinematics::RobotModel model = LoadArm("wam7");
-  auto run = [&](std::uint64_t seed) {
-    Twin twin(model, WamCombined(), seed);
-    std::vector<Eigen::Matrix4d> out;
-    for (const Eigen::VectorXd& q : WamConfigurations(model, 8)) {
-      const Measurement m = twin.Measure(q);
-      out.push_back(m.X_tracker_marker_measured.matrix());
-      out.push_back(m.X_base_tool_truth.matrix());
-    }
-    return out;
-  };
-  const auto a = run(11), b = run(11), c = run(12);
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_TRUE((a[i].array() == b[i].array()).all()) << i;
-  }
-  EXPECT_FALSE((a[1].array() == c[1].array()).all());
+  testing::ExpectSameSeedBitIdentical(model, WamCombined(), WamConfigurations(model, 8));
 }
 
 TEST(ErrorTest, MissingMeshNamesUriAndSearchPath) {

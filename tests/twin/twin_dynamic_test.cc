@@ -6,6 +6,7 @@
 #include <random>
 
 #include "test_support.h"
+#include "twin_test_util.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/pose.h"
 #include "twincal/kinematics/robot_io.h"
@@ -15,8 +16,9 @@
 namespace twincal::twin {
 namespace {
 
-using testing::DataPath;
-using testing::PoseNear;
+using testing::LoadArm;
+using twincal::testing::DataPath;
+using twincal::testing::PoseNear;
 
 // Dynamic against static settle, 50 configurations each. Measured: rigid WAM 2.5e-16 m,
 // 2R bending 4.4e-16 m, 2R bending + backlash + payload 7.0e-16 m.
@@ -29,24 +31,9 @@ constexpr double kAgreePositionWamCombined = 1e-7;  // m
 constexpr double kAgreeRotationWamCombined = 1e-6;  // rad
 constexpr int kNumConfigurations = 50;
 
-kinematics::RobotModel LoadArm(const std::string& stem) {
-  kinematics::LoadOptions lo;
-  lo.require_meshes = true;
-  return kinematics::LoadRobot(DataPath("urdf/" + stem + ".urdf"), lo);
-}
-
 std::vector<Eigen::VectorXd> Configurations(const kinematics::RobotModel& model, int count,
                                             std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Eigen::VectorXd> qs(count, Eigen::VectorXd(model.num_joints()));
-  for (auto& q : qs) {
-    for (int i = 0; i < q.size(); ++i) {
-      const auto& j = model.joints()[i];
-      q[i] = 0.9 * (j.lower + (j.upper - j.lower) * u(rng));
-    }
-  }
-  return qs;
+  return testing::Configurations(model, count, seed, 0.9);
 }
 
 TwinOptions Dynamic(TwinOptions o) {
@@ -170,21 +157,8 @@ TEST(DynamicSettleTest, UnconvergedSolverRaisesInsteadOfReturning) {
 
 TEST(DynamicSettleTest, SameSeedBitIdentical) {
   const kinematics::RobotModel model = LoadArm("wam7");
-  auto run = [&](std::uint64_t seed) {
-    Twin twin(model, Dynamic(WamBendingBacklash()), seed);
-    std::vector<Eigen::Matrix4d> out;
-    for (const Eigen::VectorXd& q : Configurations(model, 8, 5)) {
-      const Measurement m = twin.Measure(q);
-      out.push_back(m.X_tracker_marker_measured.matrix());
-      out.push_back(m.X_base_tool_truth.matrix());
-    }
-    return out;
-  };
-  const auto a = run(11), b = run(11), c = run(12);
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_TRUE((a[i].array() == b[i].array()).all()) << i;
-  }
-  EXPECT_FALSE((a[1].array() == c[1].array()).all());
+  testing::ExpectSameSeedBitIdentical(model, Dynamic(WamBendingBacklash()),
+                                      Configurations(model, 8, 5));
 }
 
 TEST(DynamicSettleTest, OptionsFileSelectsTheSettleAndChecksGains) {

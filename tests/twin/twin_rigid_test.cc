@@ -4,24 +4,20 @@
 #include <random>
 
 #include "test_support.h"
+#include "twin_test_util.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/twin/twin.h"
 
 namespace twincal::twin {
 namespace {
 
-using testing::DataPath;
-using testing::PoseNear;
+using testing::LoadArm;
+using twincal::testing::DataPath;
+using twincal::testing::PoseNear;
 
 constexpr double kFkTolPosition = 1e-9;  // m
 constexpr double kFkTolRotation = 1e-9;  // rad
 constexpr int kNumConfigurations = 1000;
-
-kinematics::RobotModel LoadArm(const std::string& stem) {
-  kinematics::LoadOptions lo;
-  lo.require_meshes = true;
-  return kinematics::LoadRobot(DataPath("urdf/" + stem + ".urdf"), lo);
-}
 
 Eigen::VectorXd RandomConfiguration(const kinematics::RobotModel& m, std::mt19937_64* rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
