@@ -72,18 +72,22 @@ PoolPosterior::PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates
                                 std::to_string(options_.num_threads) + " and " +
                                 std::to_string(options_.capacity));
   }
+  if (options_.column_capacity < 0) {
+    throw std::invalid_argument("PoolPosterior: column_capacity must be >= 0, got " +
+                                std::to_string(options_.column_capacity));
+  }
+  stride_ = std::max<Eigen::Index>(candidates_.cols(), options_.column_capacity);
 }
 
 std::size_t PoolPosterior::storage_bytes() const {
   std::size_t bytes = 0;
   const std::size_t elem = options_.storage == PoolStorage::kFloat32 ? 4 : 8;
-  for (const auto& g : groups_)
-    bytes += static_cast<std::size_t>(g.capacity) * candidates_.cols() * elem;
+  for (const auto& g : groups_) bytes += static_cast<std::size_t>(g.capacity) * stride_ * elem;
   return bytes;
 }
 
 void PoolPosterior::Reserve(Eigen::Index rows) {
-  const Eigen::Index m = candidates_.cols();
+  const Eigen::Index m = stride_;
   for (auto& g : groups_) {
     if (rows <= g.capacity) continue;
     Eigen::Index cap = std::max<Eigen::Index>(rows, options_.capacity);
@@ -104,6 +108,35 @@ void PoolPosterior::Reserve(Eigen::Index rows) {
   }
 }
 
+void PoolPosterior::ReserveColumns(Eigen::Index cols) {
+  if (cols <= stride_) return;
+  const Eigen::Index stride = std::max(cols, stride_ + stride_ / 2 + 64);
+  const Eigen::Index m = candidates_.cols();  // valid columns to keep per row
+  for (auto& g : groups_) {
+    if (g.capacity == 0) continue;
+    const std::size_t count = static_cast<std::size_t>(g.capacity) * stride;
+    const Eigen::Index rows = std::min(n_, g.capacity);
+    const Eigen::Index keep = std::min(m, stride_);
+    if (options_.storage == PoolStorage::kFloat32) {
+      std::unique_ptr<float[]> fresh(new float[count]);
+      for (Eigen::Index i = 0; i < rows; ++i)
+        std::memcpy(fresh.get() + i * stride, g.v32.get() + i * stride_, keep * sizeof(float));
+      g.v32 = std::move(fresh);
+    } else {
+      std::unique_ptr<double[]> fresh(new double[count]);
+      for (Eigen::Index i = 0; i < rows; ++i)
+        std::memcpy(fresh.get() + i * stride, g.v64.get() + i * stride_, keep * sizeof(double));
+      g.v64 = std::move(fresh);
+    }
+  }
+  stride_ = stride;
+}
+
+bool PoolPosterior::CurrentWith(const MultiOutputGp& gp) const {
+  return built_ && gp.factor_version() == factor_version_ && gp.size() == n_ &&
+         static_cast<int>(groups_.size()) == gp.num_groups();
+}
+
 void PoolPosterior::CheckGp(const MultiOutputGp& gp) const {
   if (gp.input_dim() != candidates_.rows()) {
     throw std::invalid_argument("PoolPosterior: GP input_dim " + std::to_string(gp.input_dim()) +
@@ -112,34 +145,14 @@ void PoolPosterior::CheckGp(const MultiOutputGp& gp) const {
   }
 }
 
-PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
-  CheckGp(gp);
-  PoolUpdateReport report;
-  report.rebuilt = true;
-  for (int g = 0; g < gp.num_groups(); ++g) {
-    if (!gp.group(g).ok()) {
-      report.ok = false;
-      report.message = "group " + std::to_string(g) + " has no valid factor";
-      built_ = false;
-      return report;
-    }
-  }
-  const Eigen::Index m = candidates_.cols();
-  const Eigen::Index n = gp.size();
-  const int P = gp.num_outputs();
-  if (static_cast<int>(groups_.size()) != gp.num_groups()) {
-    groups_.clear();
-    groups_.resize(gp.num_groups());
-  }
-  n_ = 0;  // nothing worth keeping when growing
-  Reserve(std::max<Eigen::Index>(n, 1));
-  n_ = n;
-  mean_.resize(m, P);
-  variance_.resize(m, P);
+void PoolPosterior::FillColumns(const MultiOutputGp& gp, Eigen::Index first, Eigen::Index last) {
+  const Eigen::Index m = stride_;
+  const Eigen::Index n = n_;
   const OutputNormalizer& norm = gp.normalizer();
   const bool f32 = options_.storage == PoolStorage::kFloat32;
 
-  ParallelRanges(m, options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
+  ParallelRanges(last - first, options_.num_threads, [&](Eigen::Index b0, Eigen::Index e0) {
+    const Eigen::Index begin = first + b0, end = first + e0;
     Eigen::MatrixXd Kb;
     for (int g = 0; g < gp.num_groups(); ++g) {
       const GaussianProcess& gpg = gp.group(g);
@@ -180,6 +193,33 @@ PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
       }
     }
   });
+}
+
+PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
+  CheckGp(gp);
+  PoolUpdateReport report;
+  report.rebuilt = true;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    if (!gp.group(g).ok()) {
+      report.ok = false;
+      report.message = "group " + std::to_string(g) + " has no valid factor";
+      built_ = false;
+      return report;
+    }
+  }
+  const Eigen::Index m = candidates_.cols();
+  const Eigen::Index n = gp.size();
+  if (static_cast<int>(groups_.size()) != gp.num_groups()) {
+    groups_.clear();
+    groups_.resize(gp.num_groups());
+  }
+  n_ = 0;  // nothing worth keeping when growing
+  ReserveColumns(m);
+  Reserve(std::max<Eigen::Index>(n, 1));
+  n_ = n;
+  mean_.resize(m, gp.num_outputs());
+  variance_.resize(m, gp.num_outputs());
+  FillColumns(gp, 0, m);
   factor_version_ = gp.factor_version();
   built_ = true;
   return report;
@@ -190,7 +230,7 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
   const Eigen::Index n = n_;
   if (!built_ || gp.factor_version() != factor_version_ || gp.size() != n + 1 ||
       static_cast<int>(groups_.size()) != gp.num_groups()) {
-    if (built_ && gp.factor_version() == factor_version_ && gp.size() == n) return {};
+    if (CurrentWith(gp)) return {};
     return Rebuild(gp);
   }
   const Eigen::Index m = candidates_.cols();
@@ -229,16 +269,16 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
         auto a = acc.head(w);
         gpg.kernel().CrossInto(candidates_.middleCols(c0, w), r.x, a);
         if (f32) {
-          SubtractRowCombination(grp.v32.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+          SubtractRowCombination(grp.v32.get(), stride_, r.l, n, c0, w, a, &scratch, r.lf);
         } else {
-          SubtractRowCombination(grp.v64.get(), m, r.l, n, c0, w, a, &scratch, r.lf);
+          SubtractRowCombination(grp.v64.get(), stride_, r.l, n, c0, w, a, &scratch, r.lf);
         }
         a /= r.lnn;
         if (f32) {
-          float* row = grp.v32.get() + n * m + c0;
+          float* row = grp.v32.get() + n * stride_ + c0;
           for (Eigen::Index j = 0; j < w; ++j) row[j] = static_cast<float>(a(j));
         } else {
-          double* row = grp.v64.get() + n * m + c0;
+          double* row = grp.v64.get() + n * stride_ + c0;
           for (Eigen::Index j = 0; j < w; ++j) row[j] = a(j);
         }
         for (int c = 0; c < r.b.size(); ++c) {
@@ -254,6 +294,28 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
   return {};
 }
 
+PoolUpdateReport PoolPosterior::AddCandidates(const Eigen::Ref<const Eigen::MatrixXd>& q_new,
+                                              const MultiOutputGp& gp) {
+  CheckGp(gp);
+  if (q_new.rows() != candidates_.rows()) {
+    throw std::invalid_argument("PoolPosterior::AddCandidates: candidates of dimension " +
+                                std::to_string(q_new.rows()) + ", the pool's is " +
+                                std::to_string(candidates_.rows()));
+  }
+  if (q_new.cols() == 0) return {};
+  const bool current = CurrentWith(gp);
+  const Eigen::Index m0 = candidates_.cols(), m1 = m0 + q_new.cols();
+  ReserveColumns(m1);
+  candidates_.conservativeResize(Eigen::NoChange, m1);
+  candidates_.rightCols(q_new.cols()) = q_new;
+  if (!built_) return {};
+  if (!current) return Rebuild(gp);
+  mean_.conservativeResize(m1, Eigen::NoChange);
+  variance_.conservativeResize(m1, Eigen::NoChange);
+  FillColumns(gp, m0, m1);
+  return {};
+}
+
 Eigen::VectorXd PoolPosterior::VRow(int g, int i) const {
   if (g < 0 || g >= static_cast<int>(groups_.size()) || i < 0 || i >= n_) {
     throw std::invalid_argument("PoolPosterior::VRow: group " + std::to_string(g) + " row " +
@@ -264,8 +326,8 @@ Eigen::VectorXd PoolPosterior::VRow(int g, int i) const {
   Eigen::VectorXd out(m);
   for (Eigen::Index j = 0; j < m; ++j) {
     out(j) = options_.storage == PoolStorage::kFloat32
-                 ? static_cast<double>(groups_[g].v32[i * m + j])
-                 : groups_[g].v64[i * m + j];
+                 ? static_cast<double>(groups_[g].v32[i * stride_ + j])
+                 : groups_[g].v64[i * stride_ + j];
   }
   return out;
 }

@@ -110,6 +110,95 @@ TEST(PoolPosteriorFloatTest, AddingANewPointBeyondCapacityGrows) {
   ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
 }
 
+// Candidates appended between observations (AddCandidates) are kept current by the later
+// O(N M) updates like the initial ones; a small column capacity forces reallocations.
+class PoolPosteriorAppendTest : public ::testing::TestWithParam<std::tuple<bool, int>> {};
+
+TEST_P(PoolPosteriorAppendTest, AppendedCandidatesEqualDirectPrediction) {
+  constexpr int kChunk = 90;  // candidates per append
+  constexpr int kAppends = 4;
+  const auto [shared, threads] = GetParam();
+  const Fixture f = MakeData();
+  std::mt19937_64 rng(kSeed + 1);
+  const Eigen::MatrixXd extra = UniformInputs(kDim, kChunk * kAppends, rng);
+  MultiOutputGpOptions opt;
+  opt.shared_kernel = shared;
+  MultiOutputGp gp(Kernel::Matern52(kDim, true), kOutputs, opt);
+  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  PoolPosteriorOptions popt;
+  popt.num_threads = threads;
+  popt.column_capacity = kPool + kChunk + 1;  // room for one append, then growth
+  PoolPosterior pool(f.pool, popt);
+  EXPECT_EQ(pool.column_capacity(), kPool + kChunk + 1);
+  ASSERT_TRUE(pool.Update(gp).rebuilt);
+  int j = kN0;
+  for (int a = 0; a < kAppends; ++a) {
+    const PoolUpdateReport r = pool.AddCandidates(extra.middleCols(a * kChunk, kChunk), gp);
+    ASSERT_TRUE(r.ok);
+    EXPECT_FALSE(r.rebuilt);
+    EXPECT_EQ(pool.num_candidates(), kPool + (a + 1) * kChunk);
+    EXPECT_GE(pool.column_capacity(), pool.num_candidates());
+    ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+    for (int step = 0; step < kAdds / kAppends; ++step, ++j) {
+      ASSERT_TRUE(gp.Add(f.X.col(j), f.Y.row(j).transpose()).ok);
+      EXPECT_FALSE(pool.Update(gp).rebuilt);
+    }
+    ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+  }
+  EXPECT_EQ(pool.size(), kN0 + kAdds);
+  EXPECT_TRUE(pool.candidates().rightCols(kChunk).isApprox(extra.rightCols(kChunk), 0.0));
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    EXPECT_EQ(pool.VRow(g, kN0 + kAdds - 1).size(), pool.num_candidates());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, PoolPosteriorAppendTest,
+                         ::testing::Combine(::testing::Bool(), ::testing::Values(1, 2)));
+
+TEST(PoolPosteriorAppendEdgeTest, StaleOrUnbuiltPoolsAppendThenRebuild) {
+  constexpr int kChunk = 50;
+  const Fixture f = MakeData();
+  MultiOutputGp gp(Kernel::SquaredExponential(kDim), kOutputs);
+  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  PoolPosterior pool(f.pool.leftCols(kPool - 2 * kChunk));
+  // Before any update: only stored, the first update builds everything.
+  EXPECT_FALSE(pool.AddCandidates(f.pool.middleCols(kPool - 2 * kChunk, kChunk), gp).rebuilt);
+  EXPECT_TRUE(pool.Update(gp).rebuilt);
+  ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+  // The GP moved on without the pool: the append rebuilds over all candidates.
+  ASSERT_TRUE(gp.Add(f.X.col(kN0), f.Y.row(kN0).transpose()).ok);
+  EXPECT_TRUE(pool.AddCandidates(f.pool.rightCols(kChunk), gp).rebuilt);
+  EXPECT_EQ(pool.num_candidates(), kPool);
+  ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+  EXPECT_FALSE(pool.AddCandidates(Eigen::MatrixXd(kDim, 0), gp).rebuilt);
+  EXPECT_THROW(pool.AddCandidates(Eigen::MatrixXd::Zero(kDim + 1, 3), gp), std::invalid_argument);
+}
+
+TEST(PoolPosteriorFloatTest, Float32StorageCoversAppendedCandidates) {
+  constexpr int kChunk = 120;
+  const Fixture f = MakeData();
+  std::mt19937_64 rng(kSeed + 2);
+  const Eigen::MatrixXd extra = UniformInputs(kDim, 2 * kChunk, rng);
+  MultiOutputGp gp(Kernel::SquaredExponential(kDim), kOutputs);
+  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  PoolPosteriorOptions popt;
+  popt.storage = PoolStorage::kFloat32;
+  popt.capacity = kN0 + kAdds;
+  PoolPosterior pool(f.pool, popt);  // no spare columns: the first append grows
+  pool.Update(gp);
+  pool.AddCandidates(extra.leftCols(kChunk), gp);
+  for (int j = kN0; j < kN0 + kAdds; ++j) {
+    gp.Add(f.X.col(j), f.Y.row(j).transpose());
+    pool.Update(gp);
+    if (j == kN0 + kAdds / 2) pool.AddCandidates(extra.rightCols(kChunk), gp);
+  }
+  EXPECT_EQ(pool.num_candidates(), kPool + 2 * kChunk);
+  EXPECT_EQ(pool.storage_bytes(),
+            std::size_t{kOutputs} * (kN0 + kAdds) * pool.column_capacity() * 4);
+  const double s = gp.normalizer().scale.maxCoeff();
+  ExpectMatchesDirect(pool, gp, kTolPoolFloat * s, kTolPoolFloat * s * s);
+}
+
 TEST(PoolPosteriorFloatTest, MismatchedDimensionThrows) {
   MultiOutputGp gp(Kernel::SquaredExponential(3), 2);
   PoolPosterior pool(Eigen::MatrixXd::Zero(4, 10));

@@ -12,7 +12,13 @@
 // V is rebuilt (O(N^2 M), blocked triangular solves) only when the factor changed as a whole:
 // new hyperparameters, a new Fit (new normalisation), or a jitter refactorisation.
 //
-// Memory: V takes capacity x M x (8 or 4) bytes per group. At N = 1500, M = 1e5 and 7 groups
+// The pool can grow: AddCandidates appends K candidates, filling their V columns
+// L^-1 K(X, Q_new) (O(N^2 K)) and their mean and variance; later O(N M) updates cover them.
+// V is stored row-major with a row stride of column_capacity >= M, so appends only
+// reallocate (and copy the N x M block) when M outgrows it, by at least half.
+//
+// Memory: V takes capacity x column_capacity x (8 or 4) bytes per group (virtual: untouched
+// pages of new rows and spare columns are never resident). At N = 1500, M = 1e5 and 7 groups
 // that is 8.4 GB in float64 and 4.2 GB (3.9 GiB) in float32; a shared kernel needs one group.
 // With float32 storage the rebuild is still computed in double; incremental rows then carry a
 // relative error of about 1e-7 (ample for ranking candidates by UCB).
@@ -36,6 +42,9 @@ struct PoolPosteriorOptions {
   /// Rows of V reserved up front (0: grow by half as needed). Reserve the final N to avoid
   /// reallocation peaks (a growth briefly holds old and new buffers).
   int capacity = 0;
+  /// Columns of V reserved up front (0: the initial M; grow by half as needed). Reserve the
+  /// final pool size when candidates will be appended (AddCandidates).
+  int column_capacity = 0;
   /// Threads sharing the candidates of one update or rebuild (>= 1).
   int num_threads = 1;
 };
@@ -57,6 +66,12 @@ class PoolPosterior {
   /// Brings the pool up to date with gp: an O(N M) row append when gp gained exactly one
   /// observation since the last call with an unchanged factor, a rebuild otherwise.
   PoolUpdateReport Update(const MultiOutputGp& gp);
+  /// Appends candidates (d x K, rad; K may be 0). When the pool is current with gp (same
+  /// factor and size), only the K new columns of V, mean and variance are computed
+  /// (O(N^2 K)); when it is stale it is rebuilt over all M + K; before the first Update or
+  /// Rebuild the candidates are only stored.
+  PoolUpdateReport AddCandidates(const Eigen::Ref<const Eigen::MatrixXd>& q_new,
+                                 const MultiOutputGp& gp);
 
   /// Posterior mean at every candidate, M x P (output units: m or rad).
   const Eigen::MatrixXd& mean() const { return mean_; }
@@ -68,8 +83,10 @@ class PoolPosterior {
   const Eigen::MatrixXd& candidates() const { return candidates_; }
   /// N the cache reflects.
   int size() const { return static_cast<int>(n_); }
-  /// Bytes held by the V matrices (allocated capacity).
+  /// Bytes held by the V matrices (allocated capacity: rows x column capacity).
   std::size_t storage_bytes() const;
+  /// Columns of V allocated per row (>= num_candidates()).
+  Eigen::Index column_capacity() const { return stride_; }
   /// Row i (< size()) of V for group g, as double (for tests and diagnostics).
   Eigen::VectorXd VRow(int g, int i) const;
 
@@ -81,6 +98,11 @@ class PoolPosterior {
   };
 
   void Reserve(Eigen::Index rows);
+  /// Makes the row stride >= cols, keeping the first n_ rows' num_candidates() columns.
+  void ReserveColumns(Eigen::Index cols);
+  /// Columns [begin, end) of V, mean and variance from gp's factor (n_ rows, allocated).
+  void FillColumns(const MultiOutputGp& gp, Eigen::Index begin, Eigen::Index end);
+  bool CurrentWith(const MultiOutputGp& gp) const;
   void CheckGp(const MultiOutputGp& gp) const;
 
   Eigen::MatrixXd candidates_;
@@ -89,6 +111,7 @@ class PoolPosterior {
   Eigen::MatrixXd mean_;
   Eigen::MatrixXd variance_;
   Eigen::Index n_ = 0;
+  Eigen::Index stride_ = 0;  ///< row stride of V (its column capacity)
   std::uint64_t factor_version_ = 0;
   bool built_ = false;
 };
