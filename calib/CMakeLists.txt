@@ -13,6 +13,7 @@ twincal_add_library(calib
     src/parametric_calibration.cc
     src/residual_model.cc
     src/candidate_pool.cc
+    src/candidate_refinement.cc
     src/strategy.cc
     src/calibrator.cc
     src/parametric_refresh.cc

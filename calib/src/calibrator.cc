@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "twincal/calib/candidate_refinement.h"
 #include "twincal/calib/parametric_refresh.h"
 #include "twincal/kinematics/pose.h"
 
@@ -49,6 +50,7 @@ Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options
                                 std::to_string(options_.budget) + " and " +
                                 std::to_string(options_.batch_size));
   }
+  CheckRefinementOptions(options_.pool.refine);
   residual_.emplace(parametric_, options_.residual);
 }
 
@@ -124,9 +126,16 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
+  const PoolRefinementOptions& refine = options_.pool.refine;
+  if (refine.enabled && !strategy.has_acquisition()) {
+    throw std::invalid_argument(
+        "Calibrator: pool refinement needs a strategy with an acquisition (gp-ucb, ei, "
+        "batch-ucb), got " +
+        strategy.name());
+  }
   RunResult result;
-  CandidatePool pool = MakeCandidatePool(
-      nominal_, options_.pool, [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); });
+  const auto is_safe = [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); };
+  const CandidatePool pool = MakeCandidatePool(nominal_, options_.pool, is_safe);
   result.pool_size = static_cast<int>(pool.q.cols());
   result.pool_rejected_unsafe = pool.rejected_unsafe;
   if (pool.q.cols() == 0) {
@@ -140,7 +149,18 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
   residual_.emplace(parametric_, options_.residual);
   PoolPosteriorOptions ppo;
   ppo.capacity = options_.budget;
+  if (refine.enabled) {
+    // Room for the most refinement can add (every round after the first refines), up to
+    // doubling the pool; past that V grows by half when needed. Untouched columns cost
+    // virtual memory only.
+    const long m = pool.q.cols();
+    const long rounds = (options_.budget + options_.batch_size - 1) / options_.batch_size;
+    const long most = (rounds - 1) * refine.centers * static_cast<long>(refine.per_center);
+    ppo.column_capacity = static_cast<int>(m + std::min(most, m));
+  }
   PoolPosterior posterior(pool.q, ppo);
+  // The pool the strategy sees: the Halton pool, then its refinements appended.
+  const Eigen::MatrixXd& candidates = posterior.candidates();
   std::vector<bool> taken(pool.q.cols(), false);
 
   result.initial = Score(test_set);
@@ -152,10 +172,23 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
     SelectionContext ctx;
     ctx.model = &*residual_;
     ctx.posterior = residual_->size() > 0 ? &posterior : nullptr;
-    ctx.pool = &pool.q;
+    ctx.pool = &candidates;
     ctx.taken = &taken;
     ctx.t = t;
     ctx.domain_side = domain_side;
+    if (refine.enabled && ctx.posterior != nullptr) {
+      // Deterministic in (pool seed, t) and the model: a resumed run refines identically.
+      if (const std::optional<Eigen::VectorXd> score = strategy.Acquisition(ctx)) {
+        const RefinedCandidates add = RefineCandidates(candidates, *score, taken, box, refine,
+                                                       options_.pool.seed, t, is_safe);
+        result.refined_drawn += add.drawn;
+        result.refined_added += static_cast<int>(add.q.cols());
+        result.refined_rejected_out_of_limits += add.rejected_out_of_box;
+        result.refined_rejected_unsafe += add.rejected_unsafe;
+        posterior.AddCandidates(add.q, *residual_->gp());
+        taken.resize(candidates.cols(), false);
+      }
+    }
     const int k = std::min(options_.batch_size,
                            options_.budget - static_cast<int>(result.measurements.size()));
     const std::vector<int> picks = strategy.Select(ctx, k);
@@ -164,11 +197,11 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
       break;
     }
     for (int i : picks) {
-      if (i < 0 || i >= pool.q.cols() || taken[i]) {
+      if (i < 0 || i >= candidates.cols() || taken[i]) {
         throw std::logic_error("strategy " + strategy.name() + " picked an invalid candidate");
       }
       taken[i] = true;
-      const Eigen::VectorXd q = pool.q.col(i);
+      const Eigen::VectorXd q = candidates.col(i);
       Measurement m;
       if (replayed < replay.size()) {
         if (!replay[replayed].q.isApprox(q, 0.0)) {

@@ -88,6 +88,11 @@ class GpUcb : public Strategy {
     const Eigen::VectorXd score = UcbScores(ctx, options_.beta, options_.mean_term);
     return TopUntaken(score, *ctx.taken, k);
   }
+  bool has_acquisition() const override { return true; }
+  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
+    if (!HasData(ctx)) return std::nullopt;
+    return UcbScores(ctx, options_.beta, options_.mean_term);
+  }
 
  private:
   StrategyOptions options_;
@@ -141,6 +146,12 @@ class BatchUcb : public Strategy {
     }
     return out;
   }
+  // The batch's first pick maximises this; later picks condition on the earlier ones.
+  bool has_acquisition() const override { return true; }
+  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
+    if (!HasData(ctx)) return std::nullopt;
+    return UcbScores(ctx, options_.beta, options_.mean_term);
+  }
 
  private:
   StrategyOptions options_;
@@ -156,28 +167,12 @@ class ExpectedImprovement : public Strategy {
   std::string name() const override { return "ei"; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
-    const Eigen::MatrixXd& mean = ctx.posterior->mean();
-    const Eigen::MatrixXd& variance = ctx.posterior->variance();
-    const Eigen::VectorXd s = Scales(ctx);
-    // Best observed residual per output (the incumbent of a maximisation).
-    const auto& ms = ctx.model->measurements();
-    Eigen::VectorXd best =
-        Eigen::VectorXd::Constant(mean.cols(), -std::numeric_limits<double>::infinity());
-    for (const Measurement& m : ms) best = best.cwiseMax(ctx.model->Residual(m));
-    Eigen::VectorXd score = Eigen::VectorXd::Zero(mean.rows());
-    for (Eigen::Index o = 0; o < mean.cols(); ++o) {
-      for (Eigen::Index i = 0; i < mean.rows(); ++i) {
-        const double sigma = std::sqrt(std::max(variance(i, o), 0.0)) / s[o];
-        const double gain = (mean(i, o) - best[o]) / s[o] - options_.ei_xi;
-        if (sigma <= 0.0) {
-          score[i] += std::max(gain, 0.0);
-          continue;
-        }
-        const double z = gain / sigma;
-        score[i] += gain * NormalCdf(z) + sigma * NormalPdf(z);
-      }
-    }
-    return TopUntaken(score, *ctx.taken, k);
+    return TopUntaken(EiScores(ctx, options_.ei_xi), *ctx.taken, k);
+  }
+  bool has_acquisition() const override { return true; }
+  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
+    if (!HasData(ctx)) return std::nullopt;
+    return EiScores(ctx, options_.ei_xi);
   }
 
  private:
@@ -220,11 +215,13 @@ class DOptimal : public Strategy {
           dh ? model.DhParameterJacobian(q) : model.OriginParameterJacobian(q);
       return J.topRows(rows);
     };
-    if (cached_pool_ != ctx.pool) {
+    // Cached per candidate; a pool that grew in place only needs its new columns.
+    if (cached_pool_ != ctx.pool || static_cast<Eigen::Index>(J_.size()) > ctx.pool->cols()) {
       cached_pool_ = ctx.pool;
       J_.clear();
-      for (Eigen::Index i = 0; i < ctx.pool->cols(); ++i) J_.push_back(jacobian(ctx.pool->col(i)));
     }
+    for (Eigen::Index i = static_cast<Eigen::Index>(J_.size()); i < ctx.pool->cols(); ++i)
+      J_.push_back(jacobian(ctx.pool->col(i)));
     const Eigen::Index P = J_.front().cols();
     Eigen::MatrixXd info = Eigen::MatrixXd::Zero(P, P);
     for (int i = 0; i < static_cast<int>(ctx.taken->size()); ++i) {
@@ -270,6 +267,39 @@ double BetaSchedule::operator()(int t, int d, double r_domain) const {
 Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
                           UcbMeanTerm mean_term) {
   return UcbFromVariance(ctx, ctx.posterior->variance(), beta, mean_term);
+}
+
+Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi) {
+  const Eigen::MatrixXd& mean = ctx.posterior->mean();
+  const Eigen::MatrixXd& variance = ctx.posterior->variance();
+  const Eigen::VectorXd s = Scales(ctx);
+  // Best observed residual per output (the incumbent of a maximisation).
+  const auto& ms = ctx.model->measurements();
+  Eigen::VectorXd best =
+      Eigen::VectorXd::Constant(mean.cols(), -std::numeric_limits<double>::infinity());
+  for (const Measurement& m : ms) best = best.cwiseMax(ctx.model->Residual(m));
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(mean.rows());
+  for (Eigen::Index o = 0; o < mean.cols(); ++o) {
+    for (Eigen::Index i = 0; i < mean.rows(); ++i) {
+      const double sigma = std::sqrt(std::max(variance(i, o), 0.0)) / s[o];
+      const double gain = (mean(i, o) - best[o]) / s[o] - xi;
+      if (sigma <= 0.0) {
+        score[i] += std::max(gain, 0.0);
+        continue;
+      }
+      const double z = gain / sigma;
+      score[i] += gain * NormalCdf(z) + sigma * NormalPdf(z);
+    }
+  }
+  return score;
+}
+
+std::optional<Eigen::VectorXd> Strategy::Acquisition(const SelectionContext& /*ctx*/) const {
+  return std::nullopt;
+}
+
+bool StrategyHasAcquisition(const std::string& name) {
+  return name == "gp-ucb" || name == "ei" || name == "batch-ucb";
 }
 
 const std::vector<std::string>& StrategyNames() {

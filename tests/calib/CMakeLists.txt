@@ -6,6 +6,8 @@ twincal_add_test(calib_hyperparameter_fit_test SOURCES hyperparameter_fit_test.c
                  LIBS twincal::calib LABELS calib)
 twincal_add_test(calib_pool_posterior_test SOURCES pool_posterior_test.cc LIBS twincal::calib
                  LABELS calib)
+twincal_add_test(calib_candidate_refinement_test SOURCES candidate_refinement_test.cc
+                 LIBS twincal::calib LABELS calib)
 twincal_add_test(calib_calibrator_test SOURCES calibrator_test.cc LIBS twincal::calib LABELS calib)
 target_include_directories(calib_calibrator_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 twincal_add_test(calib_parametric_calibration_test SOURCES parametric_calibration_test.cc

@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "test_support.h"
+#include "twincal/calib/candidate_refinement.h"
 #include "twincal/calib/corrected_model.h"
 #include "twincal/kinematics/robot_io.h"
 
@@ -230,6 +232,194 @@ TEST(CalibratorTest, SavedModelPredictsAsTheCalibrator) {
                                     kSaveLoadTolerance));
     }
   }
+}
+
+// Pool refinement on: the options every refinement test starts from.
+CalibratorOptions RefineOptions(int budget, uint64_t seed, double radius) {
+  CalibratorOptions o = SmallOptions(budget, seed);
+  o.pool.refine.enabled = true;
+  o.pool.refine.centers = 4;
+  o.pool.refine.per_center = 8;
+  o.pool.refine.radius = radius;
+  return o;
+}
+
+bool InPool(const Eigen::MatrixXd& pool, const Eigen::VectorXd& q) {
+  for (Eigen::Index j = 0; j < pool.cols(); ++j) {
+    if (pool.col(j).isApprox(q, 0.0)) return true;
+  }
+  return false;
+}
+
+// Refines by GP-UCB but always picks the newest untaken candidate: once the model has data
+// every pick is a refined candidate, so that the refinement's filters are what keeps the
+// measured poses safe and inside the limits.
+class NewestCandidateFirst : public Strategy {
+ public:
+  std::string name() const override { return "newest-first"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    std::vector<int> out;
+    for (int i = static_cast<int>(ctx.taken->size()) - 1; i >= 0 && k > 0; --i) {
+      if (!(*ctx.taken)[i]) out.push_back(i), --k;
+    }
+    return out;
+  }
+  bool has_acquisition() const override { return true; }
+  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
+    return gp_ucb_->Acquisition(ctx);
+  }
+
+ private:
+  std::unique_ptr<Strategy> gp_ucb_ = MakeStrategy(StrategyOptions{});
+};
+
+TEST(CalibratorRefineTest, RefinedSelectionsAreSafeAndInsideTheLimits) {
+  constexpr int kBudget = 15;
+  constexpr double kWideRadius = 0.25;  // of each joint range: many draws leave the limits
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  auto safe = [](const Eigen::VectorXd& q) { return q[0] < 0.5 && std::abs(q[1]) > 0.3; };
+  PerturbedArm arm(PerturbedPlanar(nominal, kSeed), safe);  // Measure throws on unsafe poses
+  for (const std::string name : {"gp-ucb", "ei", "batch-ucb", "newest-first"}) {
+    CalibratorOptions o = RefineOptions(kBudget, kSeed, kWideRadius);
+    o.batch_size = name == "batch-ucb" ? 3 : 1;
+    Calibrator calibrator(nominal, o);
+    StrategyOptions so;
+    so.name = name;
+    std::unique_ptr<Strategy> strategy =
+        name == "newest-first" ? std::make_unique<NewestCandidateFirst>() : MakeStrategy(so);
+    const RunResult r = calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 50, 1));
+    ASSERT_EQ(r.measurements.size(), static_cast<size_t>(kBudget)) << name;
+    EXPECT_GT(r.refined_added, 0) << name;
+    EXPECT_GT(r.refined_rejected_unsafe, 0) << name;
+    EXPECT_GT(r.refined_rejected_out_of_limits, 0) << name;
+    EXPECT_EQ(r.refined_drawn,
+              r.refined_added + r.refined_rejected_unsafe + r.refined_rejected_out_of_limits);
+    const Eigen::MatrixXd halton = MakeCandidatePool(nominal, o.pool, safe).q;
+    int refined_picks = 0;
+    for (size_t i = 0; i < r.measurements.size(); ++i) {
+      const Eigen::VectorXd& q = r.measurements[i].q;
+      EXPECT_TRUE(safe(q)) << name << " " << q.transpose();
+      EXPECT_EQ(nominal.CheckLimits(q), "") << name;
+      for (size_t j = 0; j < i; ++j) EXPECT_FALSE(q.isApprox(r.measurements[j].q, 0.0)) << name;
+      refined_picks += !InPool(halton, q);
+    }
+    std::cout << name << ": " << r.refined_added << " refined candidates added, "
+              << r.refined_rejected_out_of_limits << " out of limits, " << r.refined_rejected_unsafe
+              << " unsafe; " << refined_picks << " of " << kBudget << " picks refined\n";
+    // Every pick after the first (no data, no refinement yet) was a refined candidate.
+    if (name == "newest-first") EXPECT_EQ(refined_picks, kBudget - 1);
+  }
+}
+
+TEST(CalibratorRefineTest, NeedsAStrategyWithAnAcquisition) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  PerturbedArm arm(PerturbedPlanar(nominal, kSeed));
+  for (const std::string name : {"random", "d-optimal"}) {
+    Calibrator calibrator(nominal, RefineOptions(5, kSeed, 0.05));
+    StrategyOptions so;
+    so.name = name;
+    auto strategy = MakeStrategy(so);
+    EXPECT_FALSE(strategy->has_acquisition());
+    EXPECT_FALSE(StrategyHasAcquisition(name));
+    EXPECT_THROW(calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 5, 1)),
+                 std::invalid_argument)
+        << name;
+  }
+  for (const std::string& name : StrategyNames()) {
+    StrategyOptions so;
+    so.name = name;
+    EXPECT_EQ(MakeStrategy(so)->has_acquisition(), StrategyHasAcquisition(name)) << name;
+  }
+  EXPECT_THROW(Calibrator(nominal, RefineOptions(5, kSeed, 0.0)), std::invalid_argument);
+  CalibratorOptions no_centers = RefineOptions(5, kSeed, 0.05);
+  no_centers.pool.refine.centers = 0;
+  EXPECT_THROW(Calibrator(nominal, no_centers), std::invalid_argument);
+}
+
+// What a resumed run does: the first measurements come from the journal (replay), and every
+// choice, refined candidates included, must be bit-identical to the uninterrupted run's.
+TEST(CalibratorRefineTest, ReplayedRunChoosesTheSamePoses) {
+  constexpr int kBudget = 16, kReplayed = 7;
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  for (const std::string name : {"gp-ucb", "ei"}) {
+    auto run = [&](const std::vector<Measurement>& replay) {
+      PerturbedArm arm(PerturbedPlanar(nominal, kSeed));
+      Calibrator calibrator(nominal, RefineOptions(kBudget, kSeed, 0.05));
+      StrategyOptions so;
+      so.name = name;
+      so.seed = kSeed;
+      auto strategy = MakeStrategy(so);
+      return calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 30, 2), {}, {}, replay);
+    };
+    const RunResult full = run({});
+    const RunResult resumed = run(
+        std::vector<Measurement>(full.measurements.begin(), full.measurements.begin() + kReplayed));
+    ASSERT_EQ(full.measurements.size(), resumed.measurements.size()) << name;
+    for (size_t i = 0; i < full.measurements.size(); ++i) {
+      EXPECT_TRUE(full.measurements[i].q.isApprox(resumed.measurements[i].q, 0.0))
+          << name << " " << i;
+    }
+    EXPECT_GT(full.refined_added, 0) << name;
+    EXPECT_EQ(full.refined_added, resumed.refined_added) << name;
+    EXPECT_EQ(full.curve.back().position_rms, resumed.curve.back().position_rms) << name;
+  }
+}
+
+// Appending refined candidates leaves every existing candidate's posterior (hence score)
+// untouched, so the best untaken GP-UCB score can only rise; measured here over a run.
+TEST(CalibratorRefineTest, GpUcbRefinementNeverLowersTheBestAcquisition) {
+  constexpr int kRounds = 20;
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  PerturbedArm arm(PerturbedPlanar(nominal, kSeed));
+  const CalibratorOptions o = RefineOptions(kRounds, kSeed, 0.05);
+  ResidualModel model(nominal, o.residual);
+  PoolPosterior posterior(MakeCandidatePool(nominal, o.pool, {}).q);
+  std::vector<bool> taken(posterior.num_candidates(), false);
+  const Eigen::MatrixXd box = PoolBox(nominal, o.pool.range_fraction);
+  StrategyOptions so;
+  auto strategy = MakeStrategy(so);
+  auto best_untaken = [&](const Eigen::VectorXd& score) {
+    double best = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < score.size(); ++i)
+      if (!taken[i]) best = std::max(best, score[i]);
+    return best;
+  };
+  int rose = 0;
+  for (int t = 1; t <= kRounds; ++t) {
+    SelectionContext ctx;
+    ctx.model = &model;
+    ctx.posterior = model.size() > 0 ? &posterior : nullptr;
+    ctx.pool = &posterior.candidates();
+    ctx.taken = &taken;
+    ctx.t = t;
+    ctx.domain_side = (box.col(1) - box.col(0)).maxCoeff();
+    if (ctx.posterior != nullptr) {
+      const Eigen::VectorXd before = *strategy->Acquisition(ctx);
+      EXPECT_EQ(before, UcbScores(ctx, so.beta, so.mean_term));
+      const RefinedCandidates add = RefineCandidates(posterior.candidates(), before, taken, box,
+                                                     o.pool.refine, o.pool.seed, t, {});
+      ASSERT_TRUE(posterior.AddCandidates(add.q, *model.gp()).ok);
+      taken.resize(posterior.num_candidates(), false);
+      const Eigen::VectorXd after = *strategy->Acquisition(ctx);
+      ASSERT_EQ(after.size(), before.size() + add.q.cols());
+      EXPECT_EQ(after.head(before.size()), before) << "round " << t;
+      EXPECT_GE(best_untaken(after), best_untaken(before)) << "round " << t;
+      rose += best_untaken(after) > best_untaken(before);
+    }
+    const std::vector<int> pick = strategy->Select(ctx, 1);
+    ASSERT_EQ(pick.size(), 1u);
+    taken[pick[0]] = true;
+    model.Add(arm.Measure(posterior.candidates().col(pick[0])));
+    if (t % o.refit_every == 0) model.RefitHyperparameters();
+    ASSERT_TRUE(posterior.Update(*model.gp()).ok);
+  }
+  std::cout << "refinement raised the best GP-UCB score in " << rose << " of " << kRounds - 1
+            << " rounds\n";
+  EXPECT_GT(rose, 0);
 }
 
 TEST(StrategyTest, UnknownNameIsRejected) {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The calibration loop (the paper's Algorithm 1 and its baselines) with hold-out metrics.
 //
-// for t = 1..budget:  strategy picks q_t from the safe pool -> source.Measure(q_t)
+// for t = 1..budget:  [pool refinement around the best candidates, options.pool.refine]
+//                     strategy picks q_t from the safe pool -> source.Measure(q_t)
 //                     -> on_measurement callback (the app journals it) -> model update
 //                     -> metrics on the hold-out test set (scored against its truth)
 #pragma once
@@ -67,7 +68,11 @@ struct RunResult {
   Metrics initial;  ///< the uncalibrated (nominal) model on the test set
   TestErrors final_errors;
   std::string stop_reason;
-  int pool_size = 0, pool_rejected_unsafe = 0;
+  int pool_size = 0, pool_rejected_unsafe = 0;  ///< the initial Halton pool
+  /// Pool refinement (options.pool.refine): perturbations drawn, appended to the pool, and
+  /// dropped for leaving the pool box (the joint limits) or for being unsafe.
+  int refined_drawn = 0, refined_added = 0;
+  int refined_rejected_out_of_limits = 0, refined_rejected_unsafe = 0;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).
@@ -81,6 +86,8 @@ class Calibrator {
 
   /// Runs the loop. `replay` holds measurements already recorded (a resumed run): they are
   /// taken in order instead of measuring, as long as their q equals the strategy's choice.
+  /// With pool refinement on, throws std::invalid_argument if the strategy has no
+  /// acquisition (Strategy::has_acquisition: random, d-optimal).
   RunResult Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
                 const MeasurementCallback& on_measurement = {},
                 const ProgressCallback& on_progress = {},

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The safe candidate pool: a low-discrepancy (Halton) set of configurations inside the joint
-// limits, filtered by the source's safety check.
+// limits, filtered by the source's safety check. The pool may be refined during a run with
+// local perturbations of its best candidates (PoolRefinementOptions, candidate_refinement.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -17,6 +18,20 @@ namespace twincal::calib {
 /// Supports d <= 20.
 Eigen::MatrixXd HaltonPoints(int dimension, int count, std::uint64_t seed, int skip = 20);
 
+/// Local refinement of the pool around its best candidates, done by Calibrator::Run before
+/// each selection round once the model has data: the `centers` best untaken candidates by the
+/// strategy's acquisition (Strategy::Acquisition) each get `per_center` Gaussian perturbations
+/// q + N(0, diag(radius * range_i)^2), range_i the width of joint i's pool box (PoolBox);
+/// those outside the box or unsafe are dropped, the rest appended to the pool. A run adds at
+/// most rounds * centers * per_center candidates. Needs a strategy with an acquisition
+/// (gp-ucb, ei, batch-ucb).
+struct PoolRefinementOptions {
+  bool enabled = false;
+  int centers = 4;       ///< candidates refined per round, >= 1
+  int per_center = 8;    ///< perturbations drawn around each centre, >= 1
+  double radius = 0.05;  ///< perturbation standard deviation per joint / pool-box width, (0, 1]
+};
+
 struct CandidatePoolOptions {
   int size = 4000;  ///< candidates wanted after filtering
   std::uint64_t seed = 1;
@@ -24,6 +39,8 @@ struct CandidatePoolOptions {
   /// joints use [-pi, pi].
   double range_fraction = 1.0;
   int max_draws_factor = 10;  ///< at most size * factor points are drawn and checked
+  /// Used by Calibrator::Run (MakeCandidatePool draws the initial pool only).
+  PoolRefinementOptions refine;
 };
 
 struct CandidatePool {

@@ -2,8 +2,9 @@
 // Pose-selection strategies behind one interface: GP-UCB (the paper's Algorithm 1), Expected
 // Improvement, random, D-optimal design, and batch GP-BUCB.
 //
-// Every strategy picks indices into the safe candidate pool (candidate_pool.h), so no strategy
-// can propose an unsafe or out-of-limit pose; an index is never picked twice.
+// Every strategy picks indices into the safe candidate pool (candidate_pool.h; refined
+// candidates, candidate_refinement.h, are checked the same way), so no strategy can propose
+// an unsafe or out-of-limit pose; an index is never picked twice.
 //
 // GP-UCB utility (the paper's eq. utilitymod), summed over the P outputs:
 //   V_t(x) = sum_i  m_i(x) / s_i + beta_t^1/2 sigma_i(x) / s_i,
@@ -20,6 +21,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -57,6 +59,13 @@ class Strategy {
   virtual std::string name() const = 0;
   /// Up to k distinct untaken candidate indices, best first.
   virtual std::vector<int> Select(const SelectionContext& ctx, int k) = 0;
+  /// True if the strategy ranks candidates by a pointwise acquisition (gp-ucb, batch-ucb:
+  /// the GP-UCB score; ei: expected improvement), which pool refinement needs.
+  virtual bool has_acquisition() const { return false; }
+  /// The acquisition of every candidate of ctx.pool (size M, larger is better, unitless),
+  /// or nullopt when the strategy has none or the model has no data yet. Does not change
+  /// the strategy's state (its random stream).
+  virtual std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const;
 };
 
 struct StrategyOptions {
@@ -72,11 +81,18 @@ struct StrategyOptions {
 /// The strategies' names, for validation messages.
 const std::vector<std::string>& StrategyNames();
 
+/// True for the strategies that have an acquisition (Strategy::has_acquisition): those
+/// that pool refinement (PoolRefinementOptions) works with.
+bool StrategyHasAcquisition(const std::string& name);
+
 /// Makes a strategy; throws std::invalid_argument for an unknown name.
 std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options);
 
 /// GP-UCB scores of every candidate (size M), for inspection and tests.
 Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
                           UcbMeanTerm mean_term);
+/// Expected-improvement scores of every candidate (size M, summed over the outputs in
+/// normalised units), with exploration margin xi; needs a model with data.
+Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi);
 
 }  // namespace twincal::calib
