@@ -76,7 +76,18 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                    {"random", r.holdout->line_begin},
                    {"line_points", r.holdout->line_count},
                    {"line_points_unsafe", r.holdout->line_skipped_unsafe}};
-  j["pool"] = {{"size", res.pool_size}, {"rejected_unsafe", res.pool_rejected_unsafe}};
+  const calib::PoolRefinementOptions& refine = s.calibrator.pool.refine;
+  j["pool"] = {{"size", res.pool_size},
+               {"rejected_unsafe", res.pool_rejected_unsafe},
+               {"refine",
+                {{"enabled", refine.enabled},
+                 {"centers", refine.centers},
+                 {"per_center", refine.per_center},
+                 {"radius", refine.radius},
+                 {"drawn", res.refined_drawn},
+                 {"added", res.refined_added},
+                 {"rejected_out_of_limits", res.refined_rejected_out_of_limits},
+                 {"rejected_unsafe", res.refined_rejected_unsafe}}}};
   j["initial"] = MetricsJson(res.initial);
   json curve = json::array();
   for (const auto& m : res.curve) curve.push_back(MetricsJson(m));

@@ -47,6 +47,11 @@ void ApplyOverrides(const RunOverrides& o, Scenario* s) {
     if (std::find(names.begin(), names.end(), o.strategy) == names.end())
       throw std::invalid_argument("--strategy: unknown strategy '" + o.strategy + "'");
     s->strategy.name = o.strategy;
+    if (s->calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(o.strategy))
+      throw std::invalid_argument("--strategy " + o.strategy +
+                                  ": the scenario refines the pool (calibrator.pool.refine), "
+                                  "which needs a strategy with an acquisition (gp-ucb, ei or "
+                                  "batch-ucb)");
   }
   if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
   if (o.test_size > 0) s->test_set.random_size = o.test_size;

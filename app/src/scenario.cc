@@ -685,7 +685,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
           o.stop_position_rms = *v;
       }
       if (const YAML::Node pool = ca["pool"]) {
-        if (c.CheckMap(pool, cp + ".pool", {"size", "range_fraction"})) {
+        if (c.CheckMap(pool, cp + ".pool", {"size", "range_fraction", "refine"})) {
           if (pool["size"]) {
             if (auto v = c.Integer(pool["size"], cp + ".pool.size",
                                    "a positive number of candidates", 1, 10000000))
@@ -695,6 +695,35 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
             if (auto v = c.Number(pool["range_fraction"], cp + ".pool.range_fraction",
                                   "a fraction in (0, 1]", [](double x) { return x > 0 && x <= 1; }))
               o.pool.range_fraction = *v;
+          }
+          if (const YAML::Node rf = pool["refine"]) {
+            const std::string rp = cp + ".pool.refine";
+            auto& r = o.pool.refine;
+            if (rf.IsScalar()) {
+              if (auto v = c.Bool(rf, rp)) r.enabled = *v;
+            } else if (c.CheckMap(rf, rp, {"enabled", "centers", "per_center", "radius"})) {
+              r.enabled = true;
+              if (rf["enabled"]) {
+                if (auto v = c.Bool(rf["enabled"], rp + ".enabled")) r.enabled = *v;
+              }
+              if (rf["centers"]) {
+                if (auto v =
+                        c.Integer(rf["centers"], rp + ".centers",
+                                  "a positive number of candidates refined per round", 1, 100000))
+                  r.centers = static_cast<int>(*v);
+              }
+              if (rf["per_center"]) {
+                if (auto v = c.Integer(rf["per_center"], rp + ".per_center",
+                                       "a positive number of perturbations per centre", 1, 100000))
+                  r.per_center = static_cast<int>(*v);
+              }
+              if (rf["radius"]) {
+                if (auto v = c.Number(rf["radius"], rp + ".radius",
+                                      "a fraction of each joint's pool range in (0, 1]",
+                                      [](double x) { return x > 0 && x <= 1; }))
+                  r.radius = *v;
+              }
+            }
           }
         }
       }
@@ -828,6 +857,12 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   if (s.calibrator.batch_size > 1 && s.strategy.name != "batch-ucb" && s.strategy.name != "random")
     c.Error(root["strategy"]["batch_size"], "strategy.batch_size",
             "batch_size > 1 needs strategy batch-ucb or random, got " + s.strategy.name);
+
+  if (s.calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(s.strategy.name))
+    c.Error(root["calibrator"]["pool"]["refine"], "calibrator.pool.refine",
+            "refining the pool around the best candidates needs a strategy with an acquisition "
+            "(gp-ucb, ei or batch-ucb), got " +
+                s.strategy.name + " (remove the refine block or set it to false)");
 
   // ---- per-joint checks against the robot
   if (check_robot && !s.robot_file.empty() && fs::exists(s.robot_file)) {

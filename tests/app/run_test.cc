@@ -110,17 +110,40 @@ INSTANTIATE_TEST_SUITE_P(Shipped, ShippedScenarioTest,
                                            "lander_ground", "lander_bending", "lander_backlash",
                                            "lander_payload"));
 
-TEST(RunTest, ResumeAfterKillMatchesUninterruptedRun) {
+// planar2r.yaml with the pool refined around its best candidates (calibrator.pool.refine),
+// written with absolute paths to `dir`.
+std::string RefinedPlanarScenario(const fs::path& dir) {
+  std::string text = Bytes(Scenario("planar2r"));
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    if (at == std::string::npos) throw std::runtime_error("planar2r.yaml has no " + from);
+    text.replace(at, from.size(), to);
+  };
+  replace("name: planar2r", "name: planar2r_refine");
+  replace("pool: {size: 2000}",
+          "pool: {size: 2000, refine: {centers: 4, per_center: 8, radius: 0.05}}");
+  const std::string urdf = std::string(TWINCAL_SOURCE_DIR) + "/urdf/";
+  for (size_t at; (at = text.find("../urdf/")) != std::string::npos;) text.replace(at, 8, urdf);
+  fs::create_directories(dir);
+  const fs::path path = dir / "planar2r_refine.yaml";
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// Runs `scenario` uninterrupted and again killed (SIGKILL) after a few journaled
+// measurements then resumed; both must end with the same results.
+void ExpectResumeAfterKillMatches(const std::string& scenario, const std::string& tag,
+                                  nlohmann::json* full_results = nullptr) {
   constexpr int kBudget = 24;
   const std::string flags = " --budget " + std::to_string(kBudget) + kSmall;
-  const fs::path full = TempDir("resume-full");
-  ASSERT_EQ(Twincal("run " + Scenario("planar2r") + " --out " + full.string() + flags).code, 0);
+  const fs::path full = TempDir("resume-full" + tag);
+  ASSERT_EQ(Twincal("run " + scenario + " --out " + full.string() + flags).code, 0);
 
-  const fs::path dir = TempDir("resume-killed");
+  const fs::path dir = TempDir("resume-killed" + tag);
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string out = dir.string(), sc = Scenario("planar2r");
-    execl(TWINCAL_EXE, "twincal", "run", sc.c_str(), "--out", out.c_str(), "--budget",
+    const std::string out = dir.string();
+    execl(TWINCAL_EXE, "twincal", "run", scenario.c_str(), "--out", out.c_str(), "--budget",
           std::to_string(kBudget).c_str(), "--quiet", "--no-plots", "--pool-size", "300",
           "--test-size", "20", static_cast<char*>(nullptr));
     _exit(127);
@@ -146,14 +169,35 @@ TEST(RunTest, ResumeAfterKillMatchesUninterruptedRun) {
   const Output o = Twincal("run --resume " + dir.string() + " --quiet --no-plots");
   ASSERT_EQ(o.code, 0) << o.text;
   const nlohmann::json a = Results(full), b = Results(dir);
+  if (full_results) *full_results = a;
   EXPECT_GT(b["journal"]["replayed"].get<int>(), 0);
   EXPECT_EQ(FinalMetrics(a), FinalMetrics(b))
       << "uninterrupted: " << a["final"].dump() << "\nresumed: " << b["final"].dump();
+  EXPECT_EQ(a["pool"], b["pool"]);  // the same refinements, in the same rounds
   ASSERT_EQ(a["curve"].size(), b["curve"].size());
   for (size_t i = 0; i < a["curve"].size(); ++i) {
     EXPECT_EQ(a["curve"][i]["position_rms"], b["curve"][i]["position_rms"]) << i;
   }
   EXPECT_EQ(Bytes(full / "errors.csv"), Bytes(dir / "errors.csv"));
+}
+
+TEST(RunTest, ResumeAfterKillMatchesUninterruptedRun) {
+  ExpectResumeAfterKillMatches(Scenario("planar2r"), "");
+}
+
+TEST(RunTest, ResumeAfterKillWithPoolRefinementMatchesUninterruptedRun) {
+  const std::string scenario = RefinedPlanarScenario(TempDir("resume-refine-scenario"));
+  nlohmann::json full;
+  ExpectResumeAfterKillMatches(scenario, "-refine", &full);
+  ASSERT_TRUE(full["pool"]["refine"]["enabled"].get<bool>());
+  EXPECT_GT(full["pool"]["refine"]["added"].get<int>(), 0);  // the refinement did happen
+}
+
+TEST(RunTest, PoolRefinementWithoutAnAcquisitionIsRefused) {
+  const std::string scenario = RefinedPlanarScenario(TempDir("refine-random"));
+  const Output o = Twincal("run " + scenario + " --strategy random" + kSmall);
+  EXPECT_EQ(o.code, 2) << o.text;
+  EXPECT_THAT(o.text, HasSubstr("needs a strategy with an acquisition"));
 }
 
 TEST(RunTest, CorruptJournalIsRefusedAndNotOverwritten) {

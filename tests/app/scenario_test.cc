@@ -154,6 +154,59 @@ TEST(ScenarioTest, CrossFieldChecks) {
                           "position"));
 }
 
+TEST(ScenarioTest, PoolRefinementIsOffByDefaultAndParsed) {
+  EXPECT_FALSE(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.pool.refine.enabled);
+  const Scenario on =
+      LoadScenarioString(Base() + "calibrator: {pool: {refine: true}}\n", "s.yaml", kUrdfDir);
+  const calib::PoolRefinementOptions defaults;
+  EXPECT_TRUE(on.calibrator.pool.refine.enabled);
+  EXPECT_EQ(on.calibrator.pool.refine.centers, defaults.centers);
+  const Scenario given = LoadScenarioString(
+      Base() +
+          "calibrator:\n"
+          "  pool: {size: 500, refine: {centers: 2, per_center: 5, radius: 0.1}}\n"
+          "strategy: {name: ei}\n",
+      "s.yaml", kUrdfDir);
+  const auto& r = given.calibrator.pool.refine;
+  EXPECT_TRUE(r.enabled);
+  EXPECT_EQ(r.centers, 2);
+  EXPECT_EQ(r.per_center, 5);
+  EXPECT_EQ(r.radius, 0.1);
+  EXPECT_FALSE(LoadScenarioString(Base() + "calibrator: {pool: {refine: {enabled: false}}}\n",
+                                  "s.yaml", kUrdfDir)
+                   .calibrator.pool.refine.enabled);
+}
+
+TEST(ScenarioTest, BadPoolRefinementNamesTheField) {
+  const auto p = Problems(Base() +
+                          "calibrator:\n"                                             // 7
+                          "  pool:\n"                                                 // 8
+                          "    refine: {centers: 0, per_centre: 8, radius: 1.5}\n");  // 9
+  EXPECT_THAT(p, Contains("s.yaml:9: calibrator.pool.refine.centers: expected a positive "
+                          "number of candidates refined per round, got \"0\""));
+  EXPECT_THAT(p, Contains("s.yaml:9: calibrator.pool.refine.per_centre: unknown key "
+                          "'per_centre' (did you mean 'per_center'?)"));
+  EXPECT_THAT(p, Contains("s.yaml:9: calibrator.pool.refine.radius: expected a fraction of "
+                          "each joint's pool range in (0, 1], got \"1.5\""));
+}
+
+TEST(ScenarioTest, PoolRefinementNeedsAStrategyWithAnAcquisition) {
+  for (const std::string name : {"random", "d-optimal"}) {
+    const auto p = Problems(Base() +
+                            "calibrator: {pool: {refine: true}}\n"  // 7
+                            "strategy: {name: " +
+                            name + "}\n");
+    ASSERT_EQ(p.size(), 1u) << name;
+    EXPECT_EQ(p[0],
+              "s.yaml:7: calibrator.pool.refine: refining the pool around the best candidates "
+              "needs a strategy with an acquisition (gp-ucb, ei or batch-ucb), got " +
+                  name + " (remove the refine block or set it to false)");
+  }
+  EXPECT_TRUE(Problems(Base() + "calibrator: {pool: {refine: true}}\n"
+                                "strategy: {name: batch-ucb, batch_size: 4}\n")
+                  .empty());
+}
+
 TEST(ScenarioTest, GeometricBoundsAndValuesExclusive) {
   const auto p = Problems(Base() +
                           "distortions:\n"
