@@ -87,7 +87,8 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                  {"drawn", res.refined_drawn},
                  {"added", res.refined_added},
                  {"rejected_out_of_limits", res.refined_rejected_out_of_limits},
-                 {"rejected_unsafe", res.refined_rejected_unsafe}}}};
+                 {"rejected_unsafe", res.refined_rejected_unsafe},
+                 {"selected", res.refined_selected}}}};
   j["initial"] = MetricsJson(res.initial);
   json curve = json::array();
   for (const auto& m : res.curve) curve.push_back(MetricsJson(m));

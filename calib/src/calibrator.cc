@@ -201,6 +201,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
         throw std::logic_error("strategy " + strategy.name() + " picked an invalid candidate");
       }
       taken[i] = true;
+      result.refined_selected += i >= pool.q.cols();
       const Eigen::VectorXd q = candidates.col(i);
       Measurement m;
       if (replayed < replay.size()) {

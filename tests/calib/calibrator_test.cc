@@ -304,6 +304,7 @@ TEST(CalibratorRefineTest, RefinedSelectionsAreSafeAndInsideTheLimits) {
       for (size_t j = 0; j < i; ++j) EXPECT_FALSE(q.isApprox(r.measurements[j].q, 0.0)) << name;
       refined_picks += !InPool(halton, q);
     }
+    EXPECT_EQ(r.refined_selected, refined_picks) << name;
     std::cout << name << ": " << r.refined_added << " refined candidates added, "
               << r.refined_rejected_out_of_limits << " out of limits, " << r.refined_rejected_unsafe
               << " unsafe; " << refined_picks << " of " << kBudget << " picks refined\n";

@@ -70,9 +70,11 @@ struct RunResult {
   std::string stop_reason;
   int pool_size = 0, pool_rejected_unsafe = 0;  ///< the initial Halton pool
   /// Pool refinement (options.pool.refine): perturbations drawn, appended to the pool, and
-  /// dropped for leaving the pool box (the joint limits) or for being unsafe.
+  /// dropped for leaving the pool box (the joint limits) or for being unsafe; measurements
+  /// taken at refined candidates.
   int refined_drawn = 0, refined_added = 0;
   int refined_rejected_out_of_limits = 0, refined_rejected_unsafe = 0;
+  int refined_selected = 0;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).
