@@ -23,8 +23,9 @@ Eigen::MatrixXd HaltonPoints(int dimension, int count, std::uint64_t seed, int s
 /// strategy's acquisition (Strategy::Acquisition) each get `per_center` Gaussian perturbations
 /// q + N(0, diag(radius * range_i)^2), range_i the width of joint i's pool box (PoolBox);
 /// those outside the box or unsafe are dropped, the rest appended to the pool. A run adds at
-/// most rounds * centers * per_center candidates. Needs a strategy with an acquisition
-/// (gp-ucb, ei, batch-ucb).
+/// most (rounds - 1) * centers * per_center candidates (the first round has no data). Needs a
+/// strategy with an acquisition (gp-ucb, ei, batch-ucb). Draws are seeded by (pool seed,
+/// round), so a resumed run refines exactly as the interrupted one.
 struct PoolRefinementOptions {
   bool enabled = false;
   int centers = 4;       ///< candidates refined per round, >= 1
