@@ -149,6 +149,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
   residual_.emplace(parametric_, options_.residual);
   PoolPosteriorOptions ppo;
   ppo.capacity = options_.budget;
+  ppo.num_threads = options_.pool_threads;
   if (refine.enabled) {
     // Room for the most refinement can add (every round after the first refines), up to
     // doubling the pool; past that V grows by half when needed. Untouched columns cost

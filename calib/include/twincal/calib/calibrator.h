@@ -60,6 +60,9 @@ struct CalibratorOptions {
   int parametric_every = 10;     ///< hybrid/parametric refresh period (measurements)
   double stop_position_rms = 0;  ///< stop when the hold-out position RMS (m) is below; 0: off
   int metrics_every = 1;         ///< hold-out scoring period (the last one always scored)
+  /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
+  /// Results are reproducible for a given seed and thread count.
+  int pool_threads = 2;
 };
 
 struct RunResult {
