@@ -15,6 +15,7 @@
 #include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
+#include "twincal/kinematics/seed_mixing.h"
 
 namespace twincal::app {
 namespace {
@@ -25,13 +26,6 @@ std::string JoinProblems(const std::vector<std::string>& problems) {
   std::string s;
   for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
   return s;
-}
-
-std::uint64_t SplitMix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
 }
 
 // What a node holds, for "got ..." in messages.
@@ -270,14 +264,14 @@ bool DistortionSpec::NeedsDynamics() const {
   return bending_on || backlash_on || payload.mass > 0;
 }
 
-std::uint64_t Scenario::DistortionSeed() const { return SplitMix64(seed ^ 0x1001); }
-std::uint64_t Scenario::SensorSeed() const { return SplitMix64(seed ^ 0x2002); }
-std::uint64_t Scenario::PoolSeed() const { return SplitMix64(seed ^ 0x3003); }
+std::uint64_t Scenario::DistortionSeed() const { return kinematics::MixSeed(seed ^ 0x1001); }
+std::uint64_t Scenario::SensorSeed() const { return kinematics::MixSeed(seed ^ 0x2002); }
+std::uint64_t Scenario::PoolSeed() const { return kinematics::MixSeed(seed ^ 0x3003); }
 std::uint64_t Scenario::TestSetSeed() const {
-  return test_set.seed != 0 ? test_set.seed : SplitMix64(seed ^ 0x4004);
+  return test_set.seed != 0 ? test_set.seed : kinematics::MixSeed(seed ^ 0x4004);
 }
-std::uint64_t Scenario::StrategySeed() const { return SplitMix64(seed ^ 0x5005); }
-std::uint64_t Scenario::HyperparameterSeed() const { return SplitMix64(seed ^ 0x6006); }
+std::uint64_t Scenario::StrategySeed() const { return kinematics::MixSeed(seed ^ 0x5005); }
+std::uint64_t Scenario::HyperparameterSeed() const { return kinematics::MixSeed(seed ^ 0x6006); }
 
 void Scenario::ApplySeeds() {
   calibrator.pool.seed = PoolSeed();

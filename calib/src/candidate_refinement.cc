@@ -8,16 +8,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "twincal/kinematics/seed_mixing.h"
+
 namespace twincal::calib {
 namespace {
-
-// SplitMix64 finaliser: a well-mixed stream seed per (seed, round).
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 constexpr std::uint64_t kRefineStream = 0x7265666e65ULL;  // "refne": apart from the Halton shift
 
@@ -73,7 +67,8 @@ RefinedCandidates RefineCandidates(const Eigen::MatrixXd& pool, const Eigen::Vec
   RefinedCandidates out;
   out.centers = BestUntaken(score, taken, o.centers);
   const Eigen::VectorXd sigma = o.radius * (box.col(1) - box.col(0));
-  std::mt19937_64 rng(Mix(Mix(seed ^ kRefineStream) + static_cast<std::uint64_t>(round)));
+  std::mt19937_64 rng(kinematics::MixSeed(kinematics::MixSeed(seed ^ kRefineStream) +
+                                          static_cast<std::uint64_t>(round)));
   std::normal_distribution<double> normal(0.0, 1.0);
   out.q.resize(n, static_cast<Eigen::Index>(out.centers.size()) * o.per_center);
   Eigen::Index kept = 0;

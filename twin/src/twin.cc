@@ -5,20 +5,13 @@
 #include <sstream>
 
 #include "twincal/kinematics/pose.h"
+#include "twincal/kinematics/seed_mixing.h"
 #include "twincal/twin/collision_shapes.h"
 #include "twincal/twin/multibody_builder.h"
 #include "twincal/twin/perturbation.h"
 
 namespace twincal::twin {
 namespace {
-
-/// SplitMix64 finaliser: independent streams from one seed.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
                    const std::vector<btCollisionShape*>& shapes) {
@@ -69,10 +62,10 @@ BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
 }  // namespace
 
 Twin::Twin(const kinematics::RobotModel& nominal, const TwinOptions& options, std::uint64_t seed)
-    : nominal_(nominal), options_(options), noise_rng_(Mix(seed ^ 0x5e5e5e5eULL)) {
+    : nominal_(nominal), options_(options), noise_rng_(kinematics::MixSeed(seed ^ 0x5e5e5e5eULL)) {
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument(error);
-  std::mt19937_64 draw_rng(Mix(seed));
+  std::mt19937_64 draw_rng(kinematics::MixSeed(seed));
   actual_ = PerturbGeometry(nominal_, options.geometric, &draw_rng, &geometric_delta_);
   encoder_offsets_ =
       ResolveEncoderOffsets(nominal_.num_joints(), options.encoder_offsets, &draw_rng);
