@@ -587,11 +587,26 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   if (const YAML::Node ca = root["calibrator"]) {
     const std::string cp = "calibrator";
     if (c.CheckMap(ca, cp,
-                   {"model", "outputs", "kernel", "ard", "shared_kernel", "refit_every",
-                    "refit_until", "parametric_every", "hyperparameter_starts",
-                    "initial_lengthscale", "initial_noise_std", "stop_position_rms",
-                    "metrics_every", "pool", "estimate_encoder_offsets", "estimate_tracker_frame",
-                    "estimate_marker", "huber_delta", "parametric_method"})) {
+                   {"model",
+                    "outputs",
+                    "kernel",
+                    "ard",
+                    "shared_kernel",
+                    "refit_every",
+                    "refit_until",
+                    "parametric_every",
+                    "hyperparameter_starts",
+                    "initial_lengthscale",
+                    "lengthscale_bounds",
+                    "initial_noise_std",
+                    "stop_position_rms",
+                    "metrics_every",
+                    "pool",
+                    "estimate_encoder_offsets",
+                    "estimate_tracker_frame",
+                    "estimate_marker",
+                    "huber_delta",
+                    "parametric_method"})) {
       auto& o = s.calibrator;
       if (ca["model"]) {
         if (auto v = c.Enum(ca["model"], cp + ".model", {"nonparametric", "hybrid", "parametric"}))
@@ -667,6 +682,21 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (auto v = c.Number(ca["initial_lengthscale"], cp + ".initial_lengthscale",
                               "a positive lengthscale in rad", kPositive))
           o.residual.initial_lengthscale = *v;
+      }
+      if (ca["lengthscale_bounds"]) {
+        const std::string path = cp + ".lengthscale_bounds";
+        if (auto v = c.Numbers(ca["lengthscale_bounds"], path, "a positive lengthscale in rad",
+                               kPositive, 2)) {
+          if ((*v)[0] > (*v)[1]) {
+            std::ostringstream got;
+            got << "expected [min, max] with min <= max, got [" << (*v)[0] << ", " << (*v)[1]
+                << "]";
+            c.Error(ca["lengthscale_bounds"], path, got.str());
+          } else {
+            o.residual.fit.bounds.lengthscale_min = (*v)[0];
+            o.residual.fit.bounds.lengthscale_max = (*v)[1];
+          }
+        }
       }
       if (ca["initial_noise_std"]) {
         if (auto v = c.Number(ca["initial_noise_std"], cp + ".initial_noise_std",

@@ -7,6 +7,12 @@
 
 namespace twincal::calib {
 
+HyperparameterFitOptions ResidualFitDefaults() {
+  HyperparameterFitOptions fit;
+  fit.bounds.lengthscale_min = kResidualLengthscaleMin;
+  return fit;
+}
+
 int NumOutputs(ResidualOutputs outputs) {
   switch (outputs) {
     case ResidualOutputs::kPositionRotation:

@@ -190,6 +190,27 @@ TEST(ScenarioTest, BadPoolRefinementNamesTheField) {
                           "each joint's pool range in (0, 1], got \"1.5\""));
 }
 
+// The residual GPs' lengthscale floor is the residual model's (0.3 rad), not the generic
+// GP's; calibrator.lengthscale_bounds overrides both bounds and is checked.
+TEST(ScenarioTest, LengthscaleBoundsDefaultAndOverride) {
+  const auto& fit = LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.residual.fit;
+  EXPECT_EQ(fit.bounds.lengthscale_min, calib::kResidualLengthscaleMin);
+  EXPECT_EQ(fit.bounds.lengthscale_max, calib::HyperparameterBounds{}.lengthscale_max);
+  const auto& given = LoadScenarioString(Base() + "calibrator: {lengthscale_bounds: [0.05, 20]}\n",
+                                         "s.yaml", kUrdfDir)
+                          .calibrator.residual.fit.bounds;
+  EXPECT_EQ(given.lengthscale_min, 0.05);
+  EXPECT_EQ(given.lengthscale_max, 20.0);
+  EXPECT_THAT(Problems(Base() + "calibrator: {lengthscale_bounds: [2, 1]}\n"),
+              Contains("s.yaml:7: calibrator.lengthscale_bounds: expected [min, max] with min "
+                       "<= max, got [2, 1]"));
+  EXPECT_THAT(Problems(Base() + "calibrator: {lengthscale_bounds: [0.3]}\n"),
+              Contains("s.yaml:7: calibrator.lengthscale_bounds: expected 2 values, got 1"));
+  EXPECT_THAT(Problems(Base() + "calibrator: {lengthscale_bounds: [0, 1]}\n"),
+              Contains("s.yaml:7: calibrator.lengthscale_bounds[0]: expected a positive "
+                       "lengthscale in rad, got \"0\""));
+}
+
 TEST(ScenarioTest, PoolRefinementNeedsAStrategyWithAnAcquisition) {
   for (const std::string name : {"random", "d-optimal"}) {
     const auto p = Problems(Base() +

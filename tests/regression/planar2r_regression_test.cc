@@ -2,6 +2,8 @@
 // Accuracy regression: the paper's 2R arm (scenarios/planar2r.yaml: Table I DH errors, pose
 // sensor, nonparametric GP, 30 measurements, Bullet twin), GP-UCB against random selection on
 // the same seeds (paired: same twin, pool and test set per seed).
+#include <algorithm>
+
 #include "regression_support.h"
 
 namespace twincal::regression {
@@ -11,14 +13,19 @@ namespace {
 // as shipped.
 const std::vector<int> kSeeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
 
-// Measured (twincal 2026-12, seeds 1..10): GP-UCB median hold-out position RMS 3.41 mm
-// (per seed 2.99 7.79 3.99 2.56 1.07 3.82 1.76 168.8 2.03 114.0 mm; seeds 11..20 give a
-// median of 4.15 mm). Random on seeds 1..10: median 10.44 mm (seeds 11..20: 9.35 mm).
-// Threshold: 1.76 x the measured 3.41 mm, well below random's 9.35-10.44 mm.
+// Measured (twincal 2026-12-15, seeds 1..10, residual lengthscale floor 0.3 rad): GP-UCB
+// median hold-out position RMS 3.51 mm (per seed 2.99 7.87 5.74 2.56 1.19 4.03 1.35 8.98
+// 2.03 7.92 mm; seeds 11..20: median 4.09 mm, worst 7.98 mm). Random on seeds 1..10: median
+// 10.44 mm (seeds 11..20: 9.35 mm). Threshold: 1.7 x the measured 3.51 mm, well below
+// random's 9.35-10.44 mm.
 constexpr double kMaxGpUcbMedianM = 6.0e-3;
-// Measured: GP-UCB beats random on 8 of seeds 1..10 (10 of seeds 11..20).
-constexpr int kMinPairedWins = 7;
-// Measured: the median of the per-seed ratio GP-UCB / random is 0.48 (seeds 1..10).
+// The worst seed: 8.98 mm measured. Without the lengthscale floor the marginal likelihood's
+// memorising optimum (lengthscale 0.06-0.1 rad) left seeds 8 and 10 at 169 and 114 mm.
+constexpr double kMaxGpUcbWorstM = 20e-3;
+// Measured: GP-UCB beats random on 10 of seeds 1..10 (10 of seeds 11..20).
+constexpr int kMinPairedWins = 8;
+// Measured: the median of the per-seed ratio GP-UCB / random is 0.39 (seeds 1..10; 0.44
+// on seeds 11..20).
 constexpr double kMaxMedianRatio = 0.7;
 
 TEST(Planar2rRegression, GpUcbBeatsRandomAndReachesMillimetres) {
@@ -37,6 +44,8 @@ TEST(Planar2rRegression, GpUcbBeatsRandomAndReachesMillimetres) {
             << " mm, paired wins " << wins << "/" << u.size() << ", median ratio " << Median(ratio)
             << "\n";
   EXPECT_LE(med, kMaxGpUcbMedianM) << "GP-UCB median hold-out position RMS (m)";
+  EXPECT_LE(*std::max_element(u.begin(), u.end()), kMaxGpUcbWorstM)
+      << "GP-UCB worst seed's hold-out position RMS (m)";
   EXPECT_GE(wins, kMinPairedWins) << "seeds on which GP-UCB beats random";
   EXPECT_LE(Median(ratio), kMaxMedianRatio) << "median per-seed ratio GP-UCB / random";
 }

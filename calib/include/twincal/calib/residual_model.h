@@ -36,12 +36,25 @@ Eigen::VectorXd ResidualOf(ResidualOutputs outputs, const Eigen::Isometry3d& X_m
 Eigen::Isometry3d ApplyResidual(ResidualOutputs outputs, const Eigen::Isometry3d& X_meas_model,
                                 const Eigen::Ref<const Eigen::VectorXd>& r);
 
+/// Lower bound of the residual GPs' lengthscales (rad). A forward-kinematics residual is a
+/// sum of products of sines and cosines of the joint angles (geometric errors, offsets) plus
+/// smooth load effects, so it varies on scales of a radian. A marginal-likelihood optimum at
+/// a lengthscale of 0.06 to 0.1 rad is the GP memorising a few dozen points, not structure.
+/// On the 2R arm (30 GP-UCB measurements, seeds 1..10) this optimum left two seeds at 114
+/// and 169 mm; with the floor at 0.3 rad they end at 7.9 and 9.0 mm (docs/calibration.md).
+inline constexpr double kResidualLengthscaleMin = 0.3;
+
+/// HyperparameterFitOptions with bounds.lengthscale_min = kResidualLengthscaleMin.
+HyperparameterFitOptions ResidualFitDefaults();
+
 struct ResidualModelOptions {
   ResidualOutputs outputs = ResidualOutputs::kPositionRotation;
   KernelType kernel = KernelType::kSquaredExponential;
   bool ard = false;
   MultiOutputGpOptions gp;
-  HyperparameterFitOptions fit;
+  /// Marginal-likelihood fit. Its lengthscale floor defaults to kResidualLengthscaleMin
+  /// rather than the generic GP's 1e-2 rad.
+  HyperparameterFitOptions fit = ResidualFitDefaults();
   /// Initial kernel hyperparameters, in normalised output units.
   double initial_lengthscale = 1.0;  ///< rad
   double initial_signal_std = 1.0;
