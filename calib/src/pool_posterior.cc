@@ -75,6 +75,26 @@ __attribute__((target_clones("avx2", "default"))) void SubtractRows(const float*
   SubtractRowsImpl(V, m, l, n, c0, w, acc);
 }
 
+// Replaces *buffer by one of `count` elements holding its first `rows` rows: `cols` values
+// of each, from row stride `old_stride` to `new_stride`. LargeBuffer leaves the rest of the
+// memory untouched, so the resident set grows only as rows are written.
+template <typename T>
+void Regrow(LargeBuffer<T>* buffer, std::size_t count, Eigen::Index rows, Eigen::Index old_stride,
+            Eigen::Index new_stride, Eigen::Index cols) {
+  LargeBuffer<T> fresh(count);
+  if (*buffer && cols > 0) {
+    if (old_stride == new_stride && cols == old_stride) {
+      std::memcpy(fresh.get(), buffer->get(), static_cast<std::size_t>(rows * cols) * sizeof(T));
+    } else {
+      for (Eigen::Index i = 0; i < rows; ++i) {
+        std::memcpy(fresh.get() + i * new_stride, buffer->get() + i * old_stride,
+                    static_cast<std::size_t>(cols) * sizeof(T));
+      }
+    }
+  }
+  *buffer = std::move(fresh);
+}
+
 }  // namespace
 
 PoolPosterior::PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates,
@@ -111,16 +131,11 @@ void PoolPosterior::Reserve(Eigen::Index rows) {
     Eigen::Index cap = std::max<Eigen::Index>(rows, options_.capacity);
     if (g.capacity > 0) cap = std::max(cap, g.capacity + g.capacity / 2 + 16);
     const std::size_t count = static_cast<std::size_t>(cap) * m;
-    const std::size_t keep = static_cast<std::size_t>(std::min(n_, g.capacity)) * m;
-    // LargeBuffer leaves the memory untouched: RSS grows only as rows are written.
+    const Eigen::Index rows_kept = std::min(n_, g.capacity);
     if (options_.storage == PoolStorage::kFloat32) {
-      LargeBuffer<float> fresh(count);
-      if (g.v32 && keep > 0) std::memcpy(fresh.get(), g.v32.get(), keep * sizeof(float));
-      g.v32 = std::move(fresh);
+      Regrow(&g.v32, count, rows_kept, m, m, m);
     } else {
-      LargeBuffer<double> fresh(count);
-      if (g.v64 && keep > 0) std::memcpy(fresh.get(), g.v64.get(), keep * sizeof(double));
-      g.v64 = std::move(fresh);
+      Regrow(&g.v64, count, rows_kept, m, m, m);
     }
     g.capacity = cap;
   }
@@ -136,15 +151,9 @@ void PoolPosterior::ReserveColumns(Eigen::Index cols) {
     const Eigen::Index rows = std::min(n_, g.capacity);
     const Eigen::Index keep = std::min(m, stride_);
     if (options_.storage == PoolStorage::kFloat32) {
-      LargeBuffer<float> fresh(count);
-      for (Eigen::Index i = 0; i < rows; ++i)
-        std::memcpy(fresh.get() + i * stride, g.v32.get() + i * stride_, keep * sizeof(float));
-      g.v32 = std::move(fresh);
+      Regrow(&g.v32, count, rows, stride_, stride, keep);
     } else {
-      LargeBuffer<double> fresh(count);
-      for (Eigen::Index i = 0; i < rows; ++i)
-        std::memcpy(fresh.get() + i * stride, g.v64.get() + i * stride_, keep * sizeof(double));
-      g.v64 = std::move(fresh);
+      Regrow(&g.v64, count, rows, stride_, stride, keep);
     }
   }
   stride_ = stride;
