@@ -79,35 +79,54 @@ Eigen::VectorXd UcbFromVariance(const SelectionContext& ctx, const Eigen::Matrix
   return score;
 }
 
-class GpUcb : public Strategy {
+// A strategy that ranks candidates by a pointwise acquisition (larger is better). Before the
+// model has data it picks at random from its own seeded stream.
+class AcquisitionStrategy : public Strategy {
  public:
-  explicit GpUcb(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
-  std::string name() const override { return "gp-ucb"; }
-  std::vector<int> Select(const SelectionContext& ctx, int k) override {
-    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
-    const Eigen::VectorXd score = UcbScores(ctx, options_.beta, options_.mean_term);
-    return TopUntaken(score, *ctx.taken, k);
-  }
-  bool has_acquisition() const override { return true; }
-  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
+  explicit AcquisitionStrategy(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  bool has_acquisition() const final { return true; }
+  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const final {
     if (!HasData(ctx)) return std::nullopt;
-    return UcbScores(ctx, options_.beta, options_.mean_term);
+    return Scores(ctx);
   }
 
- private:
+ protected:
+  // The acquisition of every candidate (size M); the model has data.
+  virtual Eigen::VectorXd Scores(const SelectionContext& ctx) const = 0;
+  std::vector<int> RandomPicks(const SelectionContext& ctx, int k) {
+    return RandomUntaken(*ctx.taken, k, &rng_);
+  }
+
   StrategyOptions options_;
+
+ private:
   std::mt19937_64 rng_;
+};
+
+class GpUcb : public AcquisitionStrategy {
+ public:
+  using AcquisitionStrategy::AcquisitionStrategy;
+  std::string name() const override { return "gp-ucb"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    if (!HasData(ctx)) return RandomPicks(ctx, k);
+    return TopUntaken(Scores(ctx), *ctx.taken, k);
+  }
+
+ protected:
+  Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
+    return UcbScores(ctx, options_.beta, options_.mean_term);
+  }
 };
 
 // GP-BUCB: after each pick, the pool variance is conditioned on a hallucinated observation
 // at the pick (its mean, so the posterior mean is unchanged), through the posterior
 // covariance columns c(x, x_j) = k(x, x_j) - V(:, x)^T V(:, x_j).
-class BatchUcb : public Strategy {
+class BatchUcb : public AcquisitionStrategy {
  public:
-  explicit BatchUcb(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  using AcquisitionStrategy::AcquisitionStrategy;
   std::string name() const override { return "batch-ucb"; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
-    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
+    if (!HasData(ctx)) return RandomPicks(ctx, k);
     const MultiOutputGp& gp = *ctx.model->gp();
     const Eigen::MatrixXd& pool = *ctx.pool;
     const Eigen::Index M = pool.cols();
@@ -146,38 +165,30 @@ class BatchUcb : public Strategy {
     }
     return out;
   }
+
+ protected:
   // The batch's first pick maximises this; later picks condition on the earlier ones.
-  bool has_acquisition() const override { return true; }
-  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
-    if (!HasData(ctx)) return std::nullopt;
+  Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
     return UcbScores(ctx, options_.beta, options_.mean_term);
   }
-
- private:
-  StrategyOptions options_;
-  std::mt19937_64 rng_;
 };
 
 double NormalPdf(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI); }
 double NormalCdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 
-class ExpectedImprovement : public Strategy {
+class ExpectedImprovement : public AcquisitionStrategy {
  public:
-  explicit ExpectedImprovement(const StrategyOptions& o) : options_(o), rng_(o.seed) {}
+  using AcquisitionStrategy::AcquisitionStrategy;
   std::string name() const override { return "ei"; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
-    if (!HasData(ctx)) return RandomUntaken(*ctx.taken, k, &rng_);
-    return TopUntaken(EiScores(ctx, options_.ei_xi), *ctx.taken, k);
-  }
-  bool has_acquisition() const override { return true; }
-  std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const override {
-    if (!HasData(ctx)) return std::nullopt;
-    return EiScores(ctx, options_.ei_xi);
+    if (!HasData(ctx)) return RandomPicks(ctx, k);
+    return TopUntaken(Scores(ctx), *ctx.taken, k);
   }
 
- private:
-  StrategyOptions options_;
-  std::mt19937_64 rng_;
+ protected:
+  Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
+    return EiScores(ctx, options_.ei_xi);
+  }
 };
 
 class RandomSelection : public Strategy {
