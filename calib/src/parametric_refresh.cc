@@ -26,7 +26,7 @@ kinematics::RobotModel IdentifyParametric(const kinematics::RobotModel& nominal,
     const LinearCalibrationResult lin = CalibrateLinearized(nominal, measurements, lo);
     return lin.summary.IsSolutionUsable() ? lin.model : current;
   }
-  const NonlinearCalibrationResult r = CalibrateNonlinear(nominal, measurements, o);
+  const NonlinearCalibrationResult r = CalibrateNonlinear(current, measurements, o);
   if (!r.summary.IsSolutionUsable()) return current;
   if (!o.estimate_X_meas_base && !o.estimate_p_tool_marker) return r.model;
   // Fold X_meas_base into joint 1's origin and the marker into the tool transform.

@@ -3,6 +3,9 @@
 // hybrid model, GP-UCB, reduced to 40 measurements, a pool of 2000 and 100 hold-out poses:
 // compliant links sagging under gravity (scenarios/lander_bending.yaml) and a position-only
 // laser tracker at an unknown placement with encoder offsets (scenarios/lander_tracker.yaml).
+#include <algorithm>
+#include <iostream>
+
 #include "regression_support.h"
 
 namespace twincal::regression {
@@ -12,27 +15,39 @@ namespace {
 // the twin report the OceanWATERS line's first point as self-colliding (link2 / link4).
 const std::vector<int> kSeeds = {1, 3, 4, 5, 6, 7, 9, 10, 11, 13};
 
-// Bending. Measured (seeds above): 0.52 1.03 3.40 9.42 0.85 15.0 1.55 7.26 3.58 12.2 mm,
-// median 3.49 mm; initial (nominal) 132-159 mm. The spread between seeds is wide (a budget of
-// 80 does not narrow it: 1.19 0.96 2.52 7.29 0.74 mm on seeds 1 3 4 5 6). Threshold ~1.7 x.
-constexpr double kMaxBendingMedianM = 6.0e-3;
+// Bending. Measured (seeds above, 2026-12-15, parametric step warm-started from the previous
+// identification): 0.180 0.119 0.171 0.271 0.118 0.166 0.146 0.157 0.139 0.152 mm, median
+// 0.155 mm; initial (nominal) 132-159 mm. Restarting every identification from the nominal
+// gave a median of 3.49 mm and a worst seed of 15.0 mm. Thresholds ~3 x the median and worst.
+constexpr double kMaxBendingMedianM = 0.5e-3;
+constexpr double kMaxBendingWorstM = 0.8e-3;
 
-// Tracker. Measured (seeds above): 0.98 0.68 2.74 7.31 0.93 2.07 0.91 0.33 6.61 5.90 mm,
-// median 1.52 mm; initial ~2.1 m (the tracker frame is unknown). Threshold ~2 x.
-constexpr double kMaxTrackerMedianM = 3.0e-3;
+// Tracker. Measured (seeds above): 7.4 10.4 7.1 10.4 8.3 9.9 7.9 9.4 8.9 6.6 um, median
+// 8.6 um; initial ~2.1 m (the tracker frame is unknown). Restarting from the nominal gave a
+// median of 1.52 mm and a worst seed of 7.3 mm. Thresholds ~3.5 x the median and worst.
+constexpr double kMaxTrackerMedianM = 30e-6;
+constexpr double kMaxTrackerWorstM = 40e-6;
+
+// Median and worst seed of one scenario, printed per seed (mm) for the record.
+void ExpectWithin(const std::string& tag, const RunSpec& spec, double max_median_m,
+                  double max_worst_m) {
+  const std::vector<double> v = FinalPositionRms(tag, spec, kSeeds);
+  std::cout << tag << " per seed (mm):";
+  for (double x : v) std::cout << " " << x * 1e3;
+  const double med = Median(v), worst = *std::max_element(v.begin(), v.end());
+  std::cout << "\n" << tag << " median " << med * 1e3 << " mm, worst " << worst * 1e3 << " mm\n";
+  EXPECT_LE(med, max_median_m) << tag << ": median hold-out position RMS (m)";
+  EXPECT_LE(worst, max_worst_m) << tag << ": worst seed's hold-out position RMS (m)";
+}
 
 TEST(LanderHybridRegression, BendingLinks) {
-  const RunSpec spec{"scenarios/lander_bending.yaml", "gp-ucb", 40, 2000, 100};
-  const double med = Median(FinalPositionRms("lander_bending", spec, kSeeds));
-  std::cout << "bending median " << med * 1e3 << " mm\n";
-  EXPECT_LE(med, kMaxBendingMedianM) << "median hold-out position RMS (m)";
+  ExpectWithin("lander_bending", {"scenarios/lander_bending.yaml", "gp-ucb", 40, 2000, 100},
+               kMaxBendingMedianM, kMaxBendingWorstM);
 }
 
 TEST(LanderHybridRegression, PositionOnlyTracker) {
-  const RunSpec spec{"scenarios/lander_tracker.yaml", "gp-ucb", 40, 2000, 100};
-  const double med = Median(FinalPositionRms("lander_tracker", spec, kSeeds));
-  std::cout << "tracker median " << med * 1e3 << " mm\n";
-  EXPECT_LE(med, kMaxTrackerMedianM) << "median hold-out position RMS (m)";
+  ExpectWithin("lander_tracker", {"scenarios/lander_tracker.yaml", "gp-ucb", 40, 2000, 100},
+               kMaxTrackerMedianM, kMaxTrackerWorstM);
 }
 
 }  // namespace
