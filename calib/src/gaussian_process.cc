@@ -66,11 +66,28 @@ FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
   return Factorize();
 }
 
+bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& options,
+                      Eigen::MatrixXd* A, double* jitter, int* attempts) {
+  *jitter = 0.0;
+  while (true) {
+    ++*attempts;
+    *A = K;
+    A->diagonal().array() += *jitter;
+    if (CholeskyLowerInPlace(*A)) {
+      const auto d = A->diagonal().array();
+      if (d.allFinite() && d.square().minCoeff() >= options.min_pivot_ratio * scale) return true;
+    }
+    const double next =
+        *jitter == 0.0 ? options.jitter_initial * scale : *jitter * options.jitter_factor;
+    if (next > options.jitter_max * scale * (1.0 + 1e-12)) return false;
+    *jitter = next;
+  }
+}
+
 FactorReport GaussianProcess::Factorize() {
   ++factor_version_;
   FactorReport report;
   const double scale = kernel_.signal_variance() + kernel_.noise_variance();
-  const double min_pivot = options_.min_pivot_ratio * scale;
   if (n_ == 0) {
     jitter_ = 0.0;
     ok_ = true;
@@ -79,28 +96,14 @@ FactorReport GaussianProcess::Factorize() {
   const Eigen::MatrixXd K = kernel_.Gram(X_.leftCols(n_));
   double jitter = 0.0;
   Eigen::MatrixXd A;  // lower triangle: the factor
-  while (true) {
-    ++report.attempts;
-    A = K;
-    A.diagonal().array() += jitter;
-    bool good = CholeskyLowerInPlace(A);
-    if (good) {
-      const auto d = A.diagonal().array();
-      good = d.allFinite() && d.square().minCoeff() >= min_pivot;
-    }
-    if (good) break;
-    const double next =
-        jitter == 0.0 ? options_.jitter_initial * scale : jitter * options_.jitter_factor;
-    if (next > options_.jitter_max * scale * (1.0 + 1e-12)) {
-      ok_ = false;
-      jitter_ = jitter;
-      report.ok = false;
-      report.jitter = jitter;
-      report.message = "Cholesky failed with jitter up to " + std::to_string(jitter) +
-                       " at N = " + std::to_string(n_);
-      return report;
-    }
-    jitter = next;
+  if (!JitteredCholesky(K, scale, options_, &A, &jitter, &report.attempts)) {
+    ok_ = false;
+    jitter_ = jitter;
+    report.ok = false;
+    report.jitter = jitter;
+    report.message = "Cholesky failed with jitter up to " + std::to_string(jitter) +
+                     " at N = " + std::to_string(n_);
+    return report;
   }
   jitter_ = jitter;
   ok_ = true;

@@ -92,17 +92,8 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
   const Eigen::MatrixXd K = kernel.Gram(X);
   Eigen::MatrixXd A;  // its lower triangle: the factor L, then A^-1, then W
   double jitter = 0.0;
-  while (true) {
-    A = K;
-    A.diagonal().array() += jitter;
-    bool good = CholeskyLowerInPlace(A);
-    if (good) good = A.diagonal().array().square().minCoeff() >= options.min_pivot_ratio * scale;
-    if (good) break;
-    const double next =
-        jitter == 0.0 ? options.jitter_initial * scale : jitter * options.jitter_factor;
-    if (next > options.jitter_max * scale * (1.0 + 1e-12)) return out;
-    jitter = next;
-  }
+  int attempts = 0;
+  if (!JitteredCholesky(K, scale, options, &A, &jitter, &attempts)) return out;
   out.jitter = jitter;
   Eigen::MatrixXd alpha = Y;
   A.triangularView<Eigen::Lower>().solveInPlace(alpha);

@@ -34,6 +34,14 @@ struct GpOptions {
   double min_pivot_ratio = 1e-12;  ///< a pivot L_ii^2 below this (relative) counts as singular
 };
 
+/// Cholesky factor of K + jitter I with the GpOptions escalation: jitter 0, then
+/// jitter_initial * scale growing by jitter_factor up to jitter_max * scale, until every pivot
+/// L_ii^2 is finite and at least min_pivot_ratio * scale (scale: signal + noise variance).
+/// On success the lower triangle of *A holds L and *jitter the absolute jitter used; on
+/// failure *jitter is the last one tried. *attempts counts the factorisations.
+bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& options,
+                      Eigen::MatrixXd* A, double* jitter, int* attempts);
+
 /// Outcome of a factorisation (Fit, SetKernel) or of adding one observation.
 struct FactorReport {
   bool ok = true;             ///< the factor is valid and finite
