@@ -310,7 +310,9 @@ std::optional<Eigen::VectorXd> Strategy::Acquisition(const SelectionContext& /*c
 }
 
 bool StrategyHasAcquisition(const std::string& name) {
-  return name == "gp-ucb" || name == "ei" || name == "batch-ucb";
+  StrategyOptions options;
+  options.name = name;
+  return MakeStrategy(options)->has_acquisition();  // the strategy's own answer
 }
 
 const std::vector<std::string>& StrategyNames() {

@@ -82,7 +82,8 @@ struct StrategyOptions {
 const std::vector<std::string>& StrategyNames();
 
 /// True for the strategies that have an acquisition (Strategy::has_acquisition): those
-/// that pool refinement (PoolRefinementOptions) works with.
+/// that pool refinement (PoolRefinementOptions) works with. Throws std::invalid_argument
+/// for an unknown name.
 bool StrategyHasAcquisition(const std::string& name);
 
 /// Makes a strategy; throws std::invalid_argument for an unknown name.
