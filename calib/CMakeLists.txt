@@ -19,6 +19,7 @@ twincal_add_library(calib
     src/strategy.cc
     src/calibrator.cc
     src/parametric_refresh.cc
+    src/physical_model.cc
     src/measurement_csv.cc
     src/corrected_model.cc
   PUBLIC_DEPS Eigen3::Eigen LBFGSpp::LBFGSpp Threads::Threads twincal::kinematics Ceres::ceres

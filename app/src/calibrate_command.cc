@@ -6,10 +6,12 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "q_parse.h"
+#include "results.h"
 #include "robot_args.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/corrected_model.h"
@@ -44,6 +46,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   struct Options {
     RobotArgs robot;
     std::string data, model = "hybrid", out = "calibration", outputs;
+    std::vector<std::string> physics;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
@@ -58,6 +61,11 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                   "Residual outputs: position-rotation | position-quaternion | position "
                   "(default: position for a position-only log, else position-rotation)")
       ->check(CLI::IsMember({"position-rotation", "position-quaternion", "position"}));
+  cmd->add_option("--physics", opt->physics,
+                  "Physical terms the parametric step estimates, comma-separated: "
+                  "joint_compliance, link_bending, payload, backlash (docs/calibration.md)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"joint_compliance", "link_bending", "payload", "backlash"}));
   cmd->add_option("--out", opt->out, "Output folder (created)");
   return [opt]() {
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
@@ -89,6 +97,13 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                               ? calib::ResidualOutputs::kPositionQuaternion
                               : calib::ResidualOutputs::kPositionRotation;
     co.budget = static_cast<int>(measurements.size());
+    for (const std::string& t : opt->physics) {
+      calib::PhysicalTerms& p = co.parametric.physics;
+      (t == "joint_compliance" ? p.joint_compliance
+       : t == "link_bending"   ? p.link_bending
+       : t == "payload"        ? p.payload
+                               : p.backlash) = true;
+    }
     calib::Calibrator calibrator(robot, co);
     calibrator.FitOffline(measurements);
     fs::create_directories(opt->out);
@@ -103,8 +118,12 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
     j["model_file"] = model_path;
     if (co.model != calib::ModelKind::kNonparametric) {
       const std::string urdf = (fs::path(opt->out) / "corrected.urdf").string();
-      calib::WriteCalibratedUrdf(calibrator.parametric(), urdf);
+      std::ofstream f(urdf);
+      f << calib::ExportCalibratedUrdf(calibrator.parametric(),
+                                       calib::UncarriedTerms(calibrator.estimate()));
+      if (!f) throw std::runtime_error(urdf + ": cannot write the corrected URDF");
       j["corrected_urdf"] = urdf;
+      j["parametric"] = ParametricJson(calibrator.estimate());
     }
     std::cout << j.dump(2) << "\n";
     return kExitOk;

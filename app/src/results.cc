@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "results.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +10,7 @@
 
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/calib/parametric_refresh.h"
 #include "twincal/kinematics/robot_io.h"
 #include "version.h"
 
@@ -44,6 +46,24 @@ std::string ShellQuote(const std::string& s) {
 }
 
 }  // namespace
+
+json ParametricJson(const calib::ParametricEstimate& e) {
+  json terms = json::array();
+  const int P = static_cast<int>(e.parameters.size());
+  for (int i = P; i < static_cast<int>(e.all_names.size()); ++i) {
+    if (i >= e.stddev.size() || !(e.stddev[i] > 0)) continue;  // not estimated
+    terms.push_back({{"name", e.all_names[i]}, {"value", e.all_values[i]}, {"stddev", e.stddev[i]}});
+  }
+  double geometry_max_stddev = 0;
+  for (int i = 0; i < P && i < e.stddev.size(); ++i)
+    geometry_max_stddev = std::max(geometry_max_stddev, e.stddev[i]);
+  return {{"termination", calib::ToString(e.summary.termination_type)},
+          {"message", e.summary.message},
+          {"estimated", e.summary.num_estimated},
+          {"fit_rms_position_m", e.summary.rms_position},
+          {"geometry_max_stddev", geometry_max_stddev},
+          {"terms", terms}};
+}
 
 void WriteResults(const std::string& dir_name, const RunRecord& r) {
   const fs::path dir(dir_name);
@@ -94,6 +114,9 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
   for (const auto& m : res.curve) curve.push_back(MetricsJson(m));
   j["curve"] = curve;
   j["final"] = res.curve.empty() ? MetricsJson(res.initial) : MetricsJson(res.curve.back());
+  if (r.calibrator && s.calibrator.model != calib::ModelKind::kNonparametric) {
+    j["parametric"] = ParametricJson(r.calibrator->estimate());
+  }
   j["stop_reason"] = res.stop_reason;
   j["measurements"] = res.measurements.size();
   j["timings"] = {{"setup_seconds", r.setup_seconds},
@@ -146,7 +169,8 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
   if (r.calibrator) calib::SaveCorrectedModel(*r.calibrator, (dir / "model.yaml").string());
   if (s.calibrator.model != calib::ModelKind::kNonparametric && r.calibrator) {
     auto f = OpenOut(dir / "corrected.urdf");
-    f << calib::ExportCalibratedUrdf(r.calibrator->parametric());
+    f << calib::ExportCalibratedUrdf(r.calibrator->parametric(),
+                                     calib::UncarriedTerms(r.calibrator->estimate()));
   }
 }
 

@@ -4,6 +4,7 @@
 // point), the corrected URDF when the model has a parametric part, and PNG plots.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "scenario.h"
@@ -25,6 +26,10 @@ struct RunRecord {
 
 /// Writes the result files into dir (which exists). Throws std::runtime_error on I/O errors.
 void WriteResults(const std::string& dir, const RunRecord& record);
+
+/// The parametric estimate's outcome and its non-geometric terms (physical terms, tracker
+/// frame, marker) with their posterior standard deviations, as in results.json "parametric".
+nlohmann::json ParametricJson(const calib::ParametricEstimate& estimate);
 
 /// The plotting script (scripts/plot_results.py), or "" when it cannot be found.
 std::string PlotScriptPath();

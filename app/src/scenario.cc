@@ -606,7 +606,10 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                     "estimate_tracker_frame",
                     "estimate_marker",
                     "huber_delta",
-                    "parametric_method"})) {
+                    "parametric_method",
+                    "physics",
+                    "priors",
+                    "payload_guess"})) {
       auto& o = s.calibrator;
       if (ca["model"]) {
         if (auto v = c.Enum(ca["model"], cp + ".model", {"nonparametric", "hybrid", "parametric"}))
@@ -654,6 +657,73 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                               "a non-negative Huber scale (whitened units, 0: squared loss)",
                               [](double v) { return v >= 0; }))
           o.parametric.huber_delta = *v;
+      }
+      if (const YAML::Node ph = ca["physics"]) {
+        const std::string pp = cp + ".physics";
+        if (!ph.IsSequence()) {
+          c.Error(ph, pp, "expected a list of physical terms, e.g. [link_bending, backlash]");
+        } else {
+          for (size_t i = 0; i < ph.size(); ++i) {
+            const auto v = c.Enum(ph[i], pp + "[" + std::to_string(i) + "]",
+                                  {"joint_compliance", "link_bending", "payload", "backlash"});
+            if (!v) continue;
+            calib::PhysicalTerms& t = o.parametric.physics;
+            (*v == "joint_compliance" ? t.joint_compliance
+             : *v == "link_bending"   ? t.link_bending
+             : *v == "payload"        ? t.payload
+                                      : t.backlash) = true;
+          }
+        }
+      }
+      if (const YAML::Node pr = ca["priors"]) {
+        const std::string pp = cp + ".priors";
+        auto& po = o.parametric.priors;
+        const std::pair<const char*, double*> sigmas[] = {
+            {"length", &po.length_m},
+            {"angle", &po.angle_rad},
+            {"encoder_offset", &po.encoder_offset_rad},
+            {"tracker_position", &po.tracker_position_m},
+            {"tracker_rotation", &po.tracker_rotation_rad},
+            {"marker", &po.marker_m},
+            {"compliance", &po.compliance},
+            {"payload_mass", &po.payload_mass_kg},
+            {"payload_moment", &po.payload_moment_kgm},
+            {"backlash", &po.backlash_rad}};
+        std::vector<std::string> keys = {"enabled", "bounds"};
+        for (const auto& [key, out] : sigmas) keys.push_back(key);
+        if (c.CheckMap(pr, pp, keys)) {
+          if (pr["enabled"]) {
+            if (auto v = c.Bool(pr["enabled"], pp + ".enabled")) o.parametric.use_priors = *v;
+          }
+          for (const auto& [key, out] : sigmas) {
+            if (!pr[key]) continue;
+            if (auto v = c.Number(pr[key], pp + "." + key,
+                                  "a positive standard deviation (SI units)", kPositive))
+              *out = *v;
+          }
+          if (pr["bounds"]) {
+            if (auto v = c.String(pr["bounds"], pp + ".bounds", "a bounds file path")) {
+              o.parametric.prior_bounds_file = resolve(*v);
+              if (!fs::exists(o.parametric.prior_bounds_file))
+                c.Error(pr["bounds"], pp + ".bounds",
+                        "no such file: " + o.parametric.prior_bounds_file);
+            }
+          }
+        }
+      }
+      if (const YAML::Node pg = ca["payload_guess"]) {
+        const std::string pp = cp + ".payload_guess";
+        if (c.CheckMap(pg, pp, {"mass", "com"})) {
+          if (pg["mass"]) {
+            if (auto v = c.Number(pg["mass"], pp + ".mass", "a non-negative mass in kg",
+                                  kNonNegative))
+              o.parametric.payload_guess_mass = *v;
+          }
+          if (pg["com"]) {
+            if (auto v = c.Vector3(pg["com"], pp + ".com", "a position in m (tool frame)"))
+              o.parametric.payload_guess_p_tool_com = *v;
+          }
+        }
       }
       if (ca["shared_kernel"]) {
         if (auto v = c.Bool(ca["shared_kernel"], cp + ".shared_kernel"))
@@ -926,6 +996,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   }
 
   if (!c.empty()) throw ScenarioError(c.Sorted());
+  s.calibrator.parametric.gravity_base = s.environment.gravity;
   s.ApplySeeds();
   return s;
 }

@@ -79,6 +79,8 @@ class TwinSource : public SimulatedSource {
  public:
   TwinSource(const Scenario& s, const kinematics::RobotModel& nominal)
       : twin_(nominal, ToTwinOptions(s, nominal), s.DistortionSeed()),
+        truth_(nominal, twin_.options(), s.DistortionSeed()),
+        lower_(nominal.LowerLimits()),
         position_only_(s.sensor.position_only),
         sigma_position_(s.sensor.position_noise),
         sigma_rotation_(s.sensor.position_only ? 0.0 : s.sensor.rotation_noise) {}
@@ -98,8 +100,15 @@ class TwinSource : public SimulatedSource {
     if (!r.safe && why) *why = r.reason;
     return r.safe;
   }
+  // The hold-out truth comes from a second twin with the same distortions, so that scoring
+  // draws nothing from the measurement twin's noise stream and leaves its command history
+  // alone; each pose is approached from below on every joint (a step of kApproach first),
+  // so that a joint with no static load rests on the side a fresh twin starts on (-b/2) and
+  // the truth does not depend on the order of the test set.
   Eigen::Isometry3d TruePose(const Eigen::VectorXd& q) override {
-    return twin_.Measure(q).X_tracker_marker_truth;
+    constexpr double kApproach = 1e-3;  // rad or m
+    truth_.Measure((q.array() - kApproach).max(lower_.array()).matrix());
+    return truth_.Measure(q).X_tracker_marker_truth;
   }
   // The twin is deterministic in its command sequence (noise stream, settle history): measure
   // the journaled commands again and drop the results.
@@ -117,6 +126,8 @@ class TwinSource : public SimulatedSource {
 
  private:
   twin::Twin twin_;
+  twin::Twin truth_;
+  Eigen::VectorXd lower_;  // joint lower limits
   bool position_only_;
   double sigma_position_, sigma_rotation_;
 };

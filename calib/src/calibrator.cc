@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "twincal/calib/candidate_refinement.h"
@@ -44,26 +45,45 @@ const char* ToString(ModelKind kind) {
 }
 
 Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options)
-    : nominal_(std::move(nominal)), parametric_(nominal_), options_(std::move(options)) {
+    : nominal_(std::move(nominal)),
+      parametric_(nominal_),
+      estimate_(NominalEstimate(nominal_, options.parametric)),
+      options_(std::move(options)) {
   if (options_.budget < 1 || options_.batch_size < 1) {
     throw std::invalid_argument("Calibrator: budget and batch_size must be >= 1, got " +
                                 std::to_string(options_.budget) + " and " +
                                 std::to_string(options_.batch_size));
   }
   CheckRefinementOptions(options_.pool.refine);
+  ParametricStepOptions& ps = options_.parametric;
+  if (!ps.prior_bounds_file.empty() && ps.priors.bounds.size() == 0) {
+    ps.priors.bounds = LoadDhBounds(ps.prior_bounds_file, nominal_);
+  }
   residual_.emplace(parametric_, options_.residual);
+}
+
+void Calibrator::ResetParametric() {
+  estimate_ = NominalEstimate(nominal_, options_.parametric);
+  parametric_ = nominal_;
 }
 
 void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements) {
   if (options_.model == ModelKind::kNonparametric) return;
-  parametric_ = IdentifyParametric(nominal_, parametric_, measurements, options_.parametric);
-  if (options_.model == ModelKind::kHybrid) residual_->SetBaseModel(parametric_);
+  estimate_ = IdentifyParametric(nominal_, estimate_, measurements, options_.parametric);
+  parametric_ = FoldedModel(estimate_);
+  if (options_.model == ModelKind::kHybrid) {
+    auto shared = std::make_shared<const ParametricEstimate>(estimate_);
+    residual_->SetBaseModel(parametric_,
+                            [shared](const Eigen::VectorXd& q, const Eigen::VectorXd* previous) {
+                              return shared->PredictMeasurement(q, previous);
+                            });
+  }
 }
 
 CorrectedPose Calibrator::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   if (options_.model == ModelKind::kParametric) {
     CorrectedPose out;
-    out.X_meas_tool = parametric_.ToolPose(q);
+    out.X_meas_tool = estimate_.PredictMeasurement(q);
     out.mean = Eigen::VectorXd::Zero(residual_->num_outputs());
     out.stddev = Eigen::VectorXd::Zero(residual_->num_outputs());
     return out;
@@ -108,12 +128,9 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
 
 void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   residual_.emplace(nominal_, options_.residual);
-  parametric_ = nominal_;
-  if (options_.model != ModelKind::kNonparametric) {
-    parametric_ = IdentifyParametric(nominal_, nominal_, measurements, options_.parametric);
-    residual_.emplace(parametric_, options_.residual);
-  }
+  ResetParametric();
   for (const Measurement& m : measurements) residual_->Add(m);
+  RefreshParametric(measurements);
   if (options_.model != ModelKind::kParametric) residual_->RefitHyperparameters();
   residual_->Finalize();
 }
@@ -145,7 +162,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
   const Eigen::MatrixXd box = PoolBox(nominal_, options_.pool.range_fraction);
   const double domain_side = (box.col(1) - box.col(0)).maxCoeff();
 
-  parametric_ = nominal_;
+  ResetParametric();
   residual_.emplace(parametric_, options_.residual);
   PoolPosteriorOptions ppo;
   ppo.capacity = options_.budget;
@@ -220,7 +237,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
       residual_->Add(m);
       const int n = static_cast<int>(result.measurements.size());
       if (options_.model != ModelKind::kNonparametric && options_.parametric_every > 0 &&
-          n % options_.parametric_every == 0) {
+          (n <= options_.parametric_every || n % options_.parametric_every == 0)) {
         RefreshParametric(result.measurements);
       }
       if (options_.refit_every > 0 && n % options_.refit_every == 0 && n <= options_.refit_until) {

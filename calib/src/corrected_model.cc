@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "twincal/kinematics/error.h"
+#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::calib {
@@ -21,6 +22,31 @@ std::string Num(double v) {
   os << std::setprecision(17) << v;
   return os.str();
 }
+
+template <typename Vector>
+std::string List(const Vector& v) {
+  std::string out = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) out += (i ? ", " : "") + Num(v[i]);
+  return out + "]";
+}
+
+void Indent(std::ostringstream& os, const std::string& text, const char* prefix) {
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) os << prefix << line << "\n";
+}
+
+// The physical terms' part of the base pose: PhysicalToolPose of the folded geometry (the
+// measurement frame and marker folded in) with the loads of the nominal model.
+struct PhysicalBase {
+  kinematics::RobotModel folded, nominal;
+  BeamGeometry beams;
+  Eigen::VectorXd phi;
+  Eigen::Vector3d gravity_base;
+  Eigen::Isometry3d Predict(const Eigen::VectorXd& q, const Eigen::VectorXd* previous) const {
+    return PhysicalToolPose(folded, beams, ComputeLoads(nominal, beams, q, gravity_base, previous),
+                            q, phi);
+  }
+};
 
 }  // namespace
 
@@ -42,8 +68,24 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
     os << "]\n";
   }
   os << "base_urdf: |\n";
-  std::istringstream urdf(kinematics::ExportUrdf(calibrator.parametric()));
-  for (std::string line; std::getline(urdf, line);) os << "  " << line << "\n";
+  Indent(os, kinematics::ExportUrdf(calibrator.parametric()), "  ");
+  const ParametricEstimate& e = calibrator.estimate();
+  if (calibrator.options().model != ModelKind::kNonparametric && e.physics.size() > 0 &&
+      !e.physics.isZero(0)) {
+    os << "physics:\n  gravity: " << List(e.gravity_base) << "\n  phi: " << List(e.physics)
+       << "\n  nominal_urdf: |\n";
+    Indent(os, kinematics::ExportUrdf(e.nominal), "    ");
+  }
+  if (calibrator.options().model != ModelKind::kNonparametric && e.covariance.size() > 0) {
+    // The parametric estimate and its posterior covariance (informative; not read back).
+    os << "parameters:\n  names: [";
+    for (size_t i = 0; i < e.all_names.size(); ++i) os << (i ? ", " : "") << e.all_names[i];
+    os << "]\n  values: " << List(e.all_values) << "\n  stddev: " << List(e.stddev)
+       << "\n  covariance:\n";
+    for (Eigen::Index i = 0; i < e.covariance.rows(); ++i) {
+      os << "    - " << List(e.covariance.row(i)) << "\n";
+    }
+  }
   os << "measurements:\n";
   for (const Measurement& m : r.measurements()) {
     os << "  - [";
@@ -104,6 +146,28 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
   const kinematics::RobotModel base =
       kinematics::LoadUrdfString(need("base_urdf").as<std::string>(), {}, path + " (base_urdf)");
   out.residual_ = std::make_shared<ResidualModel>(base, o);
+  if (const YAML::Node ph = root["physics"]) {
+    auto pb = std::make_shared<PhysicalBase>();
+    pb->folded = base;
+    pb->nominal = kinematics::LoadUrdfString(ph["nominal_urdf"].as<std::string>(), {},
+                                             path + " (physics.nominal_urdf)");
+    pb->beams = BeamGeometry::Of(pb->nominal);
+    const auto phi = ph["phi"].as<std::vector<double>>();
+    const auto g = ph["gravity"].as<std::vector<double>>();
+    const int size = PhysicalLayout{base.num_joints()}.size();
+    if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
+        pb->nominal.num_joints() != base.num_joints()) {
+      throw kinematics::ModelError(path, ph.Mark().line + 1, "physics",
+                                   "expected phi of " + std::to_string(size) +
+                                       " numbers, gravity of 3 and a nominal_urdf with " +
+                                       std::to_string(base.num_joints()) + " joints");
+    }
+    pb->phi = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
+    pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
+    out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {
+      return pb->Predict(q, prev);
+    });
+  }
   std::vector<Kernel> kernels = out.residual_->kernels();
   const YAML::Node ks = need("kernels");
   if (!ks.IsSequence() || ks.size() != kernels.size()) {
@@ -141,7 +205,7 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
 CorrectedPose CorrectedModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   if (kind_ == ModelKind::kParametric) {
     CorrectedPose p;
-    p.X_meas_tool = residual_->base_model().ToolPose(q);
+    p.X_meas_tool = residual_->BasePose(q);
     p.mean = Eigen::VectorXd::Zero(residual_->num_outputs());
     p.stddev = Eigen::VectorXd::Zero(residual_->num_outputs());
     return p;

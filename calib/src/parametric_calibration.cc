@@ -2,6 +2,7 @@
 #include "twincal/calib/parametric_calibration.h"
 
 #include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
 
 #include <Eigen/QR>
 #include <algorithm>
@@ -431,14 +432,22 @@ Eigen::Isometry3d FrameFromVector(const double* x) {
 }
 
 // One measurement's residual with analytic Jacobians for the blocks
-// [geometry (P), X_meas_base (6), p_tool_marker (3), compliance (n)].
+// [geometry (P), X_meas_base (6), p_tool_marker (3), physics (4 n + 4)]. With link bending in
+// play the geometry block is differentiated numerically (central differences of the deflected
+// chain): the rigid chain's analytic parameter Jacobian misses the hinge rotations between
+// joints; every other block is exact.
 class MeasurementCost final : public ceres::CostFunction {
  public:
-  MeasurementCost(SharedModel* shared, const Measurement& m, Eigen::VectorXd tau)
-      : shared_(shared), m_(m), tau_(std::move(tau)) {
+  MeasurementCost(SharedModel* shared, const BeamGeometry* beams, const Measurement& m,
+                  PoseLoads loads, bool numeric_geometry)
+      : shared_(shared),
+        beams_(beams),
+        m_(m),
+        loads_(std::move(loads)),
+        numeric_geometry_(numeric_geometry) {
     set_num_residuals(NumResiduals(m));
     *mutable_parameter_block_sizes() = {static_cast<int>(shared->params.size()), kFrameSize,
-                                        kMarkerSize, static_cast<int>(m.q.size())};
+                                        kMarkerSize, PhysicalLayout{static_cast<int>(m.q.size())}.size()};
   }
 
   /// Evaluate the identification Jacobian (EvaluateResidual) instead of the exact one.
@@ -449,12 +458,16 @@ class MeasurementCost final : public ceres::CostFunction {
     const RobotModel& model = shared_->model;
     const int P = static_cast<int>(shared_->params.size());
     const int n = static_cast<int>(m_.q.size());
+    const int nphi = PhysicalLayout{n}.size();
     const int k = num_residuals();
     const Eigen::Isometry3d X_meas_base = FrameFromVector(x[1]);
     const Eigen::Vector3d p_tool_marker(x[2][0], x[2][1], x[2][2]);
-    const Eigen::Map<const Eigen::VectorXd> c(x[3], n);
-    const Eigen::VectorXd q_eff = m_.q + c.cwiseProduct(tau_);
-    const Eigen::Isometry3d X_base_tool = model.ToolPose(q_eff);
+    const Eigen::Map<const Eigen::VectorXd> phi(x[3], nphi);
+    const bool want_phi = jacobians && jacobians[3];
+    Eigen::MatrixXd J_phi;
+    Eigen::VectorXd q_eff;
+    const Eigen::Isometry3d X_base_tool =
+        PhysicalToolPose(model, *beams_, loads_, m_.q, phi, want_phi ? &J_phi : nullptr, &q_eff);
     const ResidualAndMap e =
         EvaluateResidual(m_, X_base_tool, X_meas_base, p_tool_marker, identification_);
     Eigen::Map<Eigen::VectorXd>(residuals, k) = e.r;
@@ -462,7 +475,8 @@ class MeasurementCost final : public ceres::CostFunction {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     if (jacobians[0]) {
       Eigen::Map<RowMajor>(jacobians[0], k, P) =
-          e.T * GeometricParameterJacobian(model, shared_->set, q_eff);
+          e.T * (numeric_geometry_ ? NumericGeometryJacobian(x[0], phi)
+                                   : GeometricParameterJacobian(model, shared_->set, q_eff));
     }
     if (jacobians[1]) {
       Eigen::Map<RowMajor> J(jacobians[1], k, kFrameSize);
@@ -484,33 +498,185 @@ class MeasurementCost final : public ceres::CostFunction {
       J.setZero();
       J.topRows<3>() = PositionWeight(m_) * X_meas_base.linear() * X_base_tool.linear();
     }
-    if (jacobians[3]) {
-      Eigen::Map<RowMajor>(jacobians[3], k, n) =
-          e.T * model.GeometricJacobian(q_eff) * tau_.asDiagonal();
-    }
+    if (want_phi) Eigen::Map<RowMajor>(jacobians[3], k, nphi) = e.T * J_phi;
     return true;
   }
 
  private:
+  // d PoseError(X(p + dp), X(p)) / dp of the deflected chain by central differences, 6 x P.
+  Eigen::MatrixXd NumericGeometryJacobian(const double* p0,
+                                          const Eigen::Ref<const Eigen::VectorXd>& phi) const {
+    const int P = static_cast<int>(shared_->params.size());
+    constexpr double kStep = 1e-7;  // m or rad: truncation ~1e-14, rounding ~1e-9 relative
+    Eigen::VectorXd p = Eigen::Map<const Eigen::VectorXd>(p0, P);
+    Eigen::MatrixXd J(6, P);
+    for (int i = 0; i < P; ++i) {
+      const double v = p[i];
+      p[i] = v + kStep;
+      shared_->Update(p.data());
+      const Eigen::Isometry3d Xp = PhysicalToolPose(shared_->model, *beams_, loads_, m_.q, phi);
+      p[i] = v - kStep;
+      shared_->Update(p.data());
+      const Eigen::Isometry3d Xm = PhysicalToolPose(shared_->model, *beams_, loads_, m_.q, phi);
+      p[i] = v;
+      J.col(i) = PoseError(Xp, Xm) / (2 * kStep);
+    }
+    shared_->Update(p0);
+    return J;
+  }
+
   SharedModel* shared_;
+  const BeamGeometry* beams_;
   Measurement m_;
-  Eigen::VectorXd tau_;
+  PoseLoads loads_;
+  bool numeric_geometry_ = false;
   bool identification_ = false;
 };
 
 }  // namespace
 
-Eigen::Isometry3d NonlinearCalibrationResult::PredictMeasurement(const Eigen::VectorXd& q) const {
-  Eigen::VectorXd q_eff = q;
-  if (compliance.size() == q.size() && !compliance.isZero(0)) {
-    q_eff += compliance.cwiseProduct(GravityTorques(nominal, q, gravity_base));
+MeasurementResidual EvaluateMeasurementResidual(
+    const RobotModel& nominal, ParameterSet set, const Measurement& m,
+    const Eigen::VectorXd* q_previous, const Eigen::VectorXd& geometry,
+    const Eigen::Matrix<double, 6, 1>& frame, const Eigen::Vector3d& marker,
+    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base, bool numeric_geometry) {
+  const ParameterSet resolved = ResolveParameterSet(nominal, set);
+  const int P = NumGeometricParameters(nominal, resolved);
+  const int n = nominal.num_joints();
+  const int nphi = PhysicalLayout{n}.size();
+  if (geometry.size() != P || physics.size() != nphi || m.q.size() != n) {
+    throw std::invalid_argument("EvaluateMeasurementResidual: block sizes do not fit the model");
   }
-  Eigen::Isometry3d X = X_meas_base * model.ToolPose(q_eff);
+  const BeamGeometry beams = BeamGeometry::Of(nominal);
+  SharedModel shared{nominal, resolved,
+                     Eigen::VectorXd::Constant(P, std::numeric_limits<double>::quiet_NaN())};
+  MeasurementCost cost(&shared, &beams, m,
+                       ComputeLoads(nominal, beams, m.q, gravity_base, q_previous),
+                       numeric_geometry);
+  const int k = cost.num_residuals();
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor J0(k, P), J1(k, kFrameSize), J2(k, kMarkerSize), J3(k, nphi);
+  double* jac[] = {J0.data(), J1.data(), J2.data(), J3.data()};
+  const double* x[] = {geometry.data(), frame.data(), marker.data(), physics.data()};
+  MeasurementResidual out;
+  out.r.resize(k);
+  cost.Evaluate(x, out.r.data(), jac);
+  out.J_geometry = J0;
+  out.J_frame = J1;
+  out.J_marker = J2;
+  out.J_physics = J3;
+  return out;
+}
+
+Eigen::Isometry3d NonlinearCalibrationResult::PredictMeasurement(
+    const Eigen::VectorXd& q, const Eigen::VectorXd* q_previous) const {
+  Eigen::Isometry3d X_base_tool;
+  if (physics.size() == 0 || physics.isZero(0)) {
+    X_base_tool = model.ToolPose(q);
+  } else {
+    const PoseLoads loads = ComputeLoads(nominal, beams, q, gravity_base, q_previous);
+    X_base_tool = PhysicalToolPose(model, beams, loads, q, physics);
+  }
+  Eigen::Isometry3d X = X_meas_base * X_base_tool;
   X.translation() = X * p_tool_marker;
   return X;
 }
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Prior means of [geometry, X_meas_base, p_tool_marker, physics]: the nominal geometry, the
+// initial frame and marker, zero physical terms or the given mean.
+Eigen::VectorXd PriorMean(const Eigen::VectorXd& nominal_geometry, const double* frame,
+                          const Eigen::Vector3d& marker, const Eigen::VectorXd& physics_mean,
+                          int nphi) {
+  Eigen::VectorXd mu(nominal_geometry.size() + kFrameSize + kMarkerSize + nphi);
+  mu << nominal_geometry, Eigen::Map<const Eigen::VectorXd>(frame, kFrameSize), marker,
+      physics_mean.size() == nphi ? physics_mean : Eigen::VectorXd::Zero(nphi);
+  return mu;
+}
+
+// Prior standard deviations (NonlinearCalibrationOptions::PriorOptions).
+Eigen::VectorXd PriorSigma(const RobotModel& nominal, ParameterSet set,
+                           const ParameterBounds& solver_bounds,
+                           const NonlinearCalibrationOptions::PriorOptions& o, int nphi) {
+  const int P = NumGeometricParameters(nominal, set);
+  const int n = nominal.num_joints();
+  Eigen::VectorXd sigma(P + kFrameSize + kMarkerSize + nphi);
+  if (o.geometry_sigma.size() == P) {
+    sigma.head(P) = o.geometry_sigma;
+  } else {
+    const ParameterBounds& b = o.bounds.size() == P ? o.bounds : solver_bounds;
+    const std::vector<std::string> names = GeometricParameterNames(nominal, set);
+    const std::vector<bool> offsets = EncoderOffsetEntries(nominal, set);
+    for (int i = 0; i < P; ++i) {
+      const double width = b.size() == P ? b.upper_delta[i] - b.lower_delta[i] : kInf;
+      if (std::isfinite(width)) {
+        sigma[i] = width / std::sqrt(12.0);  // uniform on [lo, hi]; +-b gives b / sqrt(3)
+        continue;
+      }
+      const std::string suffix = names[i].substr(names[i].rfind('.') + 1);
+      const bool length = suffix == "d" || suffix == "a" || suffix == "x" || suffix == "y" ||
+                          suffix == "z";
+      sigma[i] = offsets[i] ? o.encoder_offset_rad : length ? o.length_m : o.angle_rad;
+    }
+  }
+  sigma.segment<3>(P).setConstant(o.tracker_position_m);
+  sigma.segment<3>(P + 3).setConstant(o.tracker_rotation_rad);
+  sigma.segment<3>(P + kFrameSize).setConstant(o.marker_m);
+  const PhysicalLayout lay{n};
+  Eigen::VectorXd phys(nphi);
+  for (int i = 0; i < n; ++i) {
+    phys[lay.joint_compliance(i)] = o.compliance;
+    phys[lay.bending(i, 0)] = phys[lay.bending(i, 1)] = o.compliance;
+    phys[lay.backlash(i)] = o.backlash_rad;
+  }
+  phys[lay.payload(0)] = o.payload_mass_kg;
+  for (int k = 1; k < 4; ++k) phys[lay.payload(k)] = o.payload_moment_kgm;
+  sigma.tail(nphi) = phys;
+  return sigma;
+}
+
+// Gauss-Newton posterior covariance over the estimated entries at the current blocks:
+// (sum_k J_k^T J_k + diag(1 / sigma^2))^-1 with whitened J_k; zero rows and columns for the
+// fixed entries.
+Eigen::MatrixXd PosteriorCovariance(const std::vector<MeasurementCost*>& costs,
+                                    const std::vector<double*>& blocks,
+                                    const std::vector<bool>& estimated,
+                                    const Eigen::VectorXd& prior_sigma, int P, int nphi) {
+  const int total = static_cast<int>(estimated.size());
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
+  for (MeasurementCost* cost : costs) {
+    const int k = cost->num_residuals();
+    RowMajor J0(k, P), J1(k, kFrameSize), J2(k, kMarkerSize), J3(k, nphi);
+    double* jac[] = {J0.data(), J1.data(), J2.data(), J3.data()};
+    Eigen::VectorXd r(k);
+    cost->Evaluate(blocks.data(), r.data(), jac);
+    Eigen::MatrixXd J(k, total);
+    J << J0, J1, J2, J3;
+    H.noalias() += J.transpose() * J;
+  }
+  std::vector<int> idx;
+  for (int i = 0; i < total; ++i) {
+    if (estimated[i]) idx.push_back(i);
+  }
+  const Eigen::Index m = static_cast<Eigen::Index>(idx.size());
+  Eigen::MatrixXd Hs(m, m);
+  for (Eigen::Index a = 0; a < m; ++a) {
+    for (Eigen::Index b = 0; b < m; ++b) Hs(a, b) = H(idx[a], idx[b]);
+    const double s = prior_sigma[idx[a]];
+    if (std::isfinite(s) && s > 0) Hs(a, a) += 1.0 / (s * s);
+  }
+  const Eigen::MatrixXd Cs =
+      Hs.completeOrthogonalDecomposition().pseudoInverse();
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(total, total);
+  for (Eigen::Index a = 0; a < m; ++a) {
+    for (Eigen::Index b = 0; b < m; ++b) C(idx[a], idx[b]) = Cs(a, b);
+  }
+  return C;
+}
 
 NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
                                                   const std::vector<Measurement>& measurements,
@@ -535,14 +701,27 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
     for (int i = 0; i < P; ++i) geometry_mask[i] = geometry_mask[i] && !offsets[i];
   }
   const ParameterBounds bounds = CheckBounds(options.bounds, P, "CalibrateNonlinear");
-  if (options.compliance_initial.size() != 0 && options.compliance_initial.size() != n) {
-    throw std::invalid_argument("CalibrateNonlinear: compliance_initial has " +
-                                std::to_string(options.compliance_initial.size()) +
-                                " entries, expected " + std::to_string(n));
-  }
+  const PhysicalLayout lay{n};
+  const int nphi = lay.size();
+  auto check_size = [](const Eigen::VectorXd& v, int size, const char* what) {
+    if (v.size() != 0 && v.size() != size) {
+      throw std::invalid_argument(std::string("CalibrateNonlinear: ") + what + " has " +
+                                  std::to_string(v.size()) + " entries, expected " +
+                                  std::to_string(size));
+    }
+  };
+  check_size(options.compliance_initial, n, "compliance_initial");
+  check_size(options.physics_initial, nphi, "physics_initial");
+  check_size(options.physics_prior_mean, nphi, "physics_prior_mean");
+  check_size(options.geometry_initial, P, "geometry_initial");
+  check_size(options.priors.geometry_sigma, P, "priors.geometry_sigma");
+  PhysicalTerms terms = options.physics;
+  terms.joint_compliance = terms.joint_compliance || options.estimate_compliance;
+  result.beams = BeamGeometry::Of(nominal);
 
   // Parameter blocks (owned here, Ceres works in place).
-  Eigen::VectorXd geometry = result.nominal_parameters;
+  Eigen::VectorXd geometry =
+      options.geometry_initial.size() == P ? options.geometry_initial : result.nominal_parameters;
   double frame[kFrameSize];
   {
     const Eigen::Vector3d t = options.X_meas_base_initial.translation();
@@ -553,35 +732,47 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
     }
   }
   Eigen::Vector3d marker = options.p_tool_marker_initial;
-  Eigen::VectorXd compliance = options.compliance_initial.size() == n ? options.compliance_initial
-                                                                      : Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd physics = Eigen::VectorXd::Zero(nphi);
+  if (options.physics_initial.size() == nphi) {
+    physics = options.physics_initial;
+  } else if (options.compliance_initial.size() == n) {
+    physics.head(n) = options.compliance_initial;
+  }
 
   // Names and candidate columns of the stacked Jacobian: [geometry, frame, marker, compliance].
   std::vector<std::string> names = result.parameter_names;
   for (const char* s : {"x", "y", "z", "rx", "ry", "rz"})
     names.push_back(std::string("X_meas_base.") + s);
   for (const char* s : {"x", "y", "z"}) names.push_back(std::string("p_tool_marker.") + s);
-  for (const auto& j : nominal.joints()) names.push_back("compliance." + j.name);
-  const int total = P + kFrameSize + kMarkerSize + n;
+  for (const std::string& name : PhysicalParameterNames(nominal)) names.push_back(name);
+  const int total = P + kFrameSize + kMarkerSize + nphi;
+  const std::vector<bool> physics_mask = PhysicalParameterMask(nominal, terms);
   std::vector<bool> candidate(total, false);
   for (int i = 0; i < P; ++i) candidate[i] = geometry_mask[i];
   for (int i = 0; i < kFrameSize; ++i) candidate[P + i] = options.estimate_X_meas_base;
   for (int i = 0; i < kMarkerSize; ++i)
     candidate[P + kFrameSize + i] = options.estimate_p_tool_marker;
-  for (int i = 0; i < n; ++i)
-    candidate[P + kFrameSize + kMarkerSize + i] = options.estimate_compliance;
+  for (int i = 0; i < nphi; ++i) candidate[P + kFrameSize + kMarkerSize + i] = physics_mask[i];
 
   SharedModel shared{nominal, set,
                      Eigen::VectorXd::Constant(P, std::numeric_limits<double>::quiet_NaN())};
   ceres::Problem problem;
   std::vector<MeasurementCost*> costs;
-  std::vector<double*> blocks = {geometry.data(), frame, marker.data(), compliance.data()};
+  std::vector<double*> blocks = {geometry.data(), frame, marker.data(), physics.data()};
+  // Loads in the measurements' order (the last-move side of unloaded joints).
+  std::vector<Eigen::VectorXd> qs;
+  for (const Measurement& m : measurements) qs.push_back(m.q);
+  std::vector<PoseLoads> loads = ComputeSequenceLoads(nominal, qs, options.gravity_base);
+  bool numeric_geometry = terms.link_bending;
+  for (int i = 0; i < n; ++i) {
+    numeric_geometry = numeric_geometry || physics[lay.bending(i, 0)] != 0.0 ||
+                       physics[lay.bending(i, 1)] != 0.0;
+  }
   int num_residuals = 0;
-  for (const Measurement& m : measurements) {
-    Eigen::VectorXd tau = options.estimate_compliance || !compliance.isZero(0)
-                              ? GravityTorques(nominal, m.q, options.gravity_base)
-                              : Eigen::VectorXd::Zero(n);
-    auto* cost = new MeasurementCost(&shared, m, std::move(tau));
+  for (size_t k = 0; k < measurements.size(); ++k) {
+    const Measurement& m = measurements[k];
+    auto* cost =
+        new MeasurementCost(&shared, &result.beams, m, std::move(loads[k]), numeric_geometry);
     costs.push_back(cost);
     num_residuals += NumResiduals(m);
     ceres::LossFunction* loss =
@@ -604,7 +795,7 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
     for (MeasurementCost* cost : costs) {
       const int k = cost->num_residuals();
       using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-      RowMajor J0(k, P), J1(k, kFrameSize), J2(k, kMarkerSize), J3(k, n);
+      RowMajor J0(k, P), J1(k, kFrameSize), J2(k, kMarkerSize), J3(k, nphi);
       double* jac[] = {J0.data(), J1.data(), J2.data(), J3.data()};
       Eigen::VectorXd r(k);
       cost->set_identification(true);
@@ -613,7 +804,7 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
       J_all.block(row, 0, k, P) = J0;
       J_all.block(row, P, k, kFrameSize) = J1;
       J_all.block(row, P + kFrameSize, k, kMarkerSize) = J2;
-      J_all.block(row, P + kFrameSize + kMarkerSize, k, n) = J3;
+      J_all.block(row, P + kFrameSize + kMarkerSize, k, nphi) = J3;
       row += k;
     }
     Eigen::MatrixXd J_cand(num_residuals, static_cast<Eigen::Index>(cand_idx.size()));
@@ -623,7 +814,7 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
     IdentifiabilityReport& id = summary.identifiability;
     for (int& k : id.identifiable) k = cand_idx[k];
     for (int& k : id.unidentifiable) k = cand_idx[k];
-    if (options.hold_unidentifiable_fixed) {
+    if (options.hold_unidentifiable_fixed && !options.priors.enabled) {
       for (const int k : id.identifiable) estimated[k] = true;
     } else {
       for (const int k : cand_idx) estimated[k] = true;
@@ -658,6 +849,30 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
     if (std::isfinite(bounds.upper_delta[i])) {
       problem.SetParameterUpperBound(geometry.data(), i,
                                      result.nominal_parameters[i] + bounds.upper_delta[i]);
+    }
+  }
+
+  // Priors: one whitened linear residual block per parameter block.
+  const Eigen::VectorXd prior_mean = PriorMean(result.nominal_parameters, frame, marker,
+                                               options.physics_prior_mean, nphi);
+  const Eigen::VectorXd prior_sigma =
+      options.priors.enabled ? PriorSigma(nominal, set, bounds, options.priors, nphi)
+                             : Eigen::VectorXd::Constant(total, kInf);
+  if (options.priors.enabled) {
+    for (int b = 0; b < 4; ++b) {
+      const int size = offsets[b + 1] - offsets[b];
+      std::vector<int> rows;
+      for (int i = 0; i < size; ++i) {
+        const int g = offsets[b] + i;
+        if (estimated[g] && std::isfinite(prior_sigma[g]) && prior_sigma[g] > 0) rows.push_back(i);
+      }
+      if (rows.empty()) continue;
+      ceres::Matrix A = ceres::Matrix::Zero(static_cast<Eigen::Index>(rows.size()), size);
+      for (size_t r = 0; r < rows.size(); ++r) {
+        A(static_cast<Eigen::Index>(r), rows[r]) = 1.0 / prior_sigma[offsets[b] + rows[r]];
+      }
+      const ceres::Vector mu = prior_mean.segment(offsets[b], size);
+      problem.AddResidualBlock(new ceres::NormalPrior(A, mu), nullptr, blocks[b]);
     }
   }
 
@@ -714,7 +929,14 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
   SetGeometricParameters(geometry, set, &result.model);
   result.X_meas_base = FrameFromVector(frame);
   result.p_tool_marker = marker;
-  result.compliance = compliance;
+  result.physics = physics;
+  result.compliance = physics.head(n);
+  result.all_names = names;
+  result.all_values.resize(total);
+  result.all_values << geometry, Eigen::Map<const Eigen::VectorXd>(frame, kFrameSize), marker,
+      physics;
+  result.covariance = PosteriorCovariance(costs, blocks, estimated, prior_sigma, P, nphi);
+  result.stddev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   const ResidualStatistics stats = Statistics(
       measurements, [&](const Eigen::VectorXd& q) { return result.PredictMeasurement(q); });
   summary.rms_position = stats.rms_position;
@@ -750,6 +972,29 @@ IdentifiabilityReport AnalyzeCalibrationIdentifiability(
 
 std::string ExportCalibratedUrdf(const RobotModel& calibrated) {
   return kinematics::ExportUrdf(calibrated);
+}
+
+std::string ExportCalibratedUrdf(const RobotModel& calibrated, const std::string& comment) {
+  std::string urdf = ExportCalibratedUrdf(calibrated);
+  if (comment.empty()) return urdf;
+  std::string safe = comment;  // "--" may not appear inside an XML comment
+  for (size_t k; (k = safe.find("--")) != std::string::npos;) safe.replace(k, 2, "- ");
+  const size_t at = urdf.rfind("?>", urdf.find('\n')) != std::string::npos ? urdf.find('\n') + 1 : 0;
+  urdf.insert(at, "<!-- " + safe + " -->\n");
+  return urdf;
+}
+
+std::string UncarriedTerms(const NonlinearCalibrationResult& e) {
+  if (e.physics.size() == 0 || e.physics.isZero(0)) return "";
+  std::ostringstream os;
+  os << "twincal: this URDF carries the calibrated geometry only; the calibration also "
+        "estimated physical terms a URDF cannot carry (the model file has them):";
+  const std::vector<std::string> names = PhysicalParameterNames(e.nominal);
+  for (Eigen::Index i = 0; i < e.physics.size(); ++i) {
+    if (e.physics[i] != 0.0) os << " " << names[i] << "=" << e.physics[i];
+  }
+  os << " (SI units: rad/(N m), kg, kg m, rad)";
+  return os.str();
 }
 
 void WriteCalibratedUrdf(const RobotModel& calibrated, const std::string& path) {

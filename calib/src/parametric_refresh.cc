@@ -1,42 +1,162 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/parametric_refresh.h"
 
-#include "twincal/calib/parametric_calibration.h"
+#include <Eigen/SVD>
+#include <algorithm>
+#include <optional>
 
 namespace twincal::calib {
+namespace {
 
-kinematics::RobotModel IdentifyParametric(const kinematics::RobotModel& nominal,
-                                          const kinematics::RobotModel& current,
-                                          const std::vector<Measurement>& measurements,
-                                          const ParametricStepOptions& options) {
+// Fit RMS (m) of the previous estimate above which a refresh with physical terms first fits
+// the rigid part alone.
+constexpr double kRigidFirstAboveM = 1e-3;
+// The physical terms correct a rigid fit by millimetres: a rigid fit worse than this (m)
+// leaves them at their prior mean (something larger is still wrong).
+constexpr double kPhysicsOnlyBelowM = 5e-3;
+
+// Least-squares rigid registration (Kabsch): X minimising sum |X a_i - b_i|^2, for >= 3
+// points not on a line; nullopt otherwise. a: base frame, b: measurement frame (m).
+std::optional<Eigen::Isometry3d> RegisterPoints(const std::vector<Eigen::Vector3d>& a,
+                                                const std::vector<Eigen::Vector3d>& b) {
+  const size_t n = a.size();
+  if (n < 3) return std::nullopt;
+  Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    ca += a[i] / static_cast<double>(n);
+    cb += b[i] / static_cast<double>(n);
+  }
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < n; ++i) H += (a[i] - ca) * (b[i] - cb).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (svd.singularValues()[1] < 1e-9 * std::max(1.0, svd.singularValues()[0])) return std::nullopt;
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = svd.matrixV() * D * svd.matrixU().transpose();
+  X.translation() = cb - X.linear() * ca;
+  return X;
+}
+
+}  // namespace
+
+Eigen::VectorXd PhysicsPriorMean(const kinematics::RobotModel& nominal,
+                                 const ParametricStepOptions& options) {
+  const PhysicalLayout lay{nominal.num_joints()};
+  if (options.physics_prior_mean.size() == lay.size()) return options.physics_prior_mean;
+  Eigen::VectorXd mu = Eigen::VectorXd::Zero(lay.size());
+  mu[lay.payload(0)] = options.payload_guess_mass;
+  mu.segment<3>(lay.payload(1)) = options.payload_guess_mass * options.payload_guess_p_tool_com;
+  return mu;
+}
+
+ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
+                                   const ParametricStepOptions& options) {
+  ParametricEstimate e;
+  e.model = nominal;
+  e.nominal = nominal;
+  e.parameter_set = ResolveParameterSet(nominal, ParameterSet::kAuto);
+  e.parameter_names = GeometricParameterNames(nominal, e.parameter_set);
+  e.nominal_parameters = e.parameters = GetGeometricParameters(nominal, e.parameter_set);
+  const int n = nominal.num_joints();
+  e.compliance = Eigen::VectorXd::Zero(n);
+  e.physics = PhysicsPriorMean(nominal, options);
+  e.gravity_base = options.gravity_base;
+  e.beams = BeamGeometry::Of(nominal);
+  return e;
+}
+
+ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
+                                      const ParametricEstimate& previous,
+                                      const std::vector<Measurement>& measurements,
+                                      const ParametricStepOptions& options, bool* ok) {
+  if (ok) *ok = false;
+  if (options.method == ParametricStepOptions::Method::kLinearized) {
+    LinearCalibrationOptions lo;
+    lo.method = LinearCalibrationOptions::Method::kPseudoInverse;
+    const LinearCalibrationResult lin = CalibrateLinearized(nominal, measurements, lo);
+    if (!lin.summary.IsSolutionUsable()) return previous;
+    ParametricEstimate e = NominalEstimate(nominal, options);
+    e.model = lin.model;
+    e.parameters = lin.parameters;
+    e.summary = lin.summary;
+    if (ok) *ok = true;
+    return e;
+  }
   NonlinearCalibrationOptions o;
   o.estimate_encoder_offsets = options.estimate_encoder_offsets;
   o.estimate_X_meas_base = options.estimate_X_meas_base;
   o.estimate_p_tool_marker = options.estimate_p_tool_marker;
   o.huber_delta = options.huber_delta;
   o.max_iterations = 50;
-  int residuals = 0;
-  for (const Measurement& m : measurements) residuals += m.position_only ? 3 : 6;
-  const int unknowns = NumGeometricParameters(nominal, o.parameter_set) +
-                       (o.estimate_X_meas_base ? 6 : 0) + (o.estimate_p_tool_marker ? 3 : 0);
-  if (residuals < 2 * unknowns) return current;
-  if (options.method == ParametricStepOptions::Method::kLinearized) {
-    LinearCalibrationOptions lo;
-    lo.method = LinearCalibrationOptions::Method::kPseudoInverse;
-    const LinearCalibrationResult lin = CalibrateLinearized(nominal, measurements, lo);
-    return lin.summary.IsSolutionUsable() ? lin.model : current;
+  o.physics = options.physics;
+  o.gravity_base = options.gravity_base;
+  o.priors = options.priors;
+  o.priors.enabled = options.use_priors;
+  o.physics_prior_mean = PhysicsPriorMean(nominal, options);
+  // Warm start from the previous estimate (priors stay on the nominal).
+  o.geometry_initial = previous.parameters;
+  o.X_meas_base_initial = previous.X_meas_base;
+  o.p_tool_marker_initial = previous.p_tool_marker;
+  o.physics_initial = previous.physics;
+  if (!options.use_priors) {
+    int residuals = 0;
+    for (const Measurement& m : measurements) residuals += m.position_only ? 3 : 6;
+    int unknowns = NumGeometricParameters(nominal, o.parameter_set) +
+                   (o.estimate_X_meas_base ? 6 : 0) + (o.estimate_p_tool_marker ? 3 : 0);
+    for (const bool b : PhysicalParameterMask(nominal, o.physics)) unknowns += b;
+    if (residuals < 2 * unknowns) return previous;
   }
-  const NonlinearCalibrationResult r = CalibrateNonlinear(current, measurements, o);
-  if (!r.summary.IsSolutionUsable()) return current;
-  if (!o.estimate_X_meas_base && !o.estimate_p_tool_marker) return r.model;
-  // Fold X_meas_base into joint 1's origin and the marker into the tool transform.
-  kinematics::RobotModel folded = r.model;
+  // Physical terms are small corrections of a rigid fit: while the rigid part is still far
+  // off (the first refreshes, an unknown tracker placement), fit it first with the physical
+  // terms held, then everything from there. Started together, the bilinear terms (payload
+  // times compliance) wander to a distant minimum (WAM, tracker 1.6 m away: 0.27 m fit RMS).
+  const bool previous_good =
+      previous.summary.IsSolutionUsable() && previous.summary.rms_position < kRigidFirstAboveM;
+  // An unknown tracker placement far from the initial guess: register the measured points
+  // on the current model's first (closed form), so that Gauss-Newton starts in the right
+  // basin; a few points determine it.
+  if (o.estimate_X_meas_base && !previous_good) {
+    std::vector<Eigen::Vector3d> a, b;
+    for (const Measurement& m : measurements) {
+      a.push_back(previous.model.ToolPose(m.q) * previous.p_tool_marker);
+      b.push_back(m.X_meas_tool.translation());
+    }
+    if (const auto X = RegisterPoints(a, b)) o.X_meas_base_initial = *X;
+  }
+  if (o.physics.any() && !previous_good) {
+    NonlinearCalibrationOptions rigid = o;
+    rigid.physics = PhysicalTerms{};
+    rigid.physics_initial = PhysicsPriorMean(nominal, options);
+    const ParametricEstimate first = CalibrateNonlinear(nominal, measurements, rigid);
+    if (first.summary.IsSolutionUsable()) {
+      o.geometry_initial = first.parameters;
+      o.X_meas_base_initial = first.X_meas_base;
+      o.p_tool_marker_initial = first.p_tool_marker;
+      o.physics_initial = rigid.physics_initial;
+      if (first.summary.rms_position > kPhysicsOnlyBelowM) {
+        if (ok) *ok = true;
+        return first;
+      }
+    }
+  }
+  ParametricEstimate r = CalibrateNonlinear(nominal, measurements, o);
+  if (!r.summary.IsSolutionUsable()) return previous;
+  if (ok) *ok = true;
+  return r;
+}
+
+kinematics::RobotModel FoldedModel(const ParametricEstimate& e) {
+  if (e.X_meas_base.isApprox(Eigen::Isometry3d::Identity(), 0.0) && e.p_tool_marker.isZero(0)) {
+    return e.model;
+  }
+  kinematics::RobotModel folded = e.model;
   Eigen::VectorXd p = folded.OriginParameters();
-  const Eigen::Isometry3d X_first = r.X_meas_base * folded.joints().front().Origin();
+  const Eigen::Isometry3d X_first = e.X_meas_base * folded.joints().front().Origin();
   p.segment<3>(0) = X_first.translation();
   p.segment<3>(3) = kinematics::RpyFromRotation(X_first.linear());
   Eigen::Isometry3d X_tool = folded.X_last_tool();
-  X_tool.translate(r.p_tool_marker);
+  X_tool.translate(e.p_tool_marker);
   const int t = kinematics::RobotModel::kParamsPerJoint * folded.num_joints();
   p.segment<3>(t) = X_tool.translation();
   p.segment<3>(t + 3) = kinematics::RpyFromRotation(X_tool.linear());

@@ -75,8 +75,18 @@ ResidualModel::ResidualModel(kinematics::RobotModel base_model, ResidualModelOpt
   kernels_.assign(groups, prototype);
 }
 
-Eigen::VectorXd ResidualModel::Residual(const Measurement& m) const {
-  return ResidualOf(options_.outputs, m.X_meas_tool, base_model_.ToolPose(m.q));
+Eigen::Isometry3d ResidualModel::BasePose(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                          const Eigen::VectorXd* q_previous) const {
+  if (predictor_) return predictor_(q, q_previous);
+  return base_model_.ToolPose(q);
+}
+
+Eigen::VectorXd ResidualModel::Residual(int index) const {
+  const Measurement& m = measurements_[index];
+  // The first pose is reached from home (q = 0), as ComputeSequenceLoads takes it.
+  const Eigen::VectorXd home = Eigen::VectorXd::Zero(m.q.size());
+  const Eigen::VectorXd* previous = index > 0 ? &measurements_[index - 1].q : &home;
+  return ResidualOf(options_.outputs, m.X_meas_tool, BasePose(m.q, previous));
 }
 
 FactorReport ResidualModel::FitAll() {
@@ -85,7 +95,7 @@ FactorReport ResidualModel::FitAll() {
   Eigen::MatrixXd Y(n, num_outputs());
   for (int i = 0; i < n; ++i) {
     X.col(i) = measurements_[i].q;
-    Y.row(i) = Residual(measurements_[i]).transpose();
+    Y.row(i) = Residual(i).transpose();
   }
   // One GP object for the model's lifetime: its factor version then grows monotonically,
   // which is how a PoolPosterior tells an appended row from a refactorisation.
@@ -104,7 +114,7 @@ FactorReport ResidualModel::Add(const Measurement& m) {
   measurements_.push_back(m);
   // Renormalise while the data set is tiny; afterwards append in O(N^2).
   if (!gp_ || size() <= 3) return FitAll();
-  return gp_->Add(m.q, Residual(m));
+  return gp_->Add(m.q, Residual(size() - 1));
 }
 
 std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
@@ -129,15 +139,17 @@ FactorReport ResidualModel::SetKernels(std::vector<Kernel> kernels) {
   return FitAll();
 }
 
-FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model) {
+FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model,
+                                         BasePredictor predictor) {
   base_model_ = std::move(base_model);
+  predictor_ = std::move(predictor);
   if (measurements_.empty()) return {};
   return FitAll();
 }
 
 CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   CorrectedPose out;
-  const Eigen::Isometry3d X_model = base_model_.ToolPose(q);
+  const Eigen::Isometry3d X_model = BasePose(q);
   if (!gp_) {
     out.mean = Eigen::VectorXd::Zero(num_outputs());
     out.stddev = Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());

@@ -285,10 +285,9 @@ Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi) {
   const Eigen::MatrixXd& variance = ctx.posterior->variance();
   const Eigen::VectorXd s = Scales(ctx);
   // Best observed residual per output (the incumbent of a maximisation).
-  const auto& ms = ctx.model->measurements();
   Eigen::VectorXd best =
       Eigen::VectorXd::Constant(mean.cols(), -std::numeric_limits<double>::infinity());
-  for (const Measurement& m : ms) best = best.cwiseMax(ctx.model->Residual(m));
+  for (int k = 0; k < ctx.model->size(); ++k) best = best.cwiseMax(ctx.model->Residual(k));
   Eigen::VectorXd score = Eigen::VectorXd::Zero(mean.rows());
   for (Eigen::Index o = 0; o < mean.cols(); ++o) {
     for (Eigen::Index i = 0; i < mean.rows(); ++i) {

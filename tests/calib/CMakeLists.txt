@@ -20,3 +20,10 @@ twincal_add_test(calib_identifiability_test SOURCES identifiability_test.cc LIBS
 target_include_directories(calib_identifiability_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 twincal_add_test(calib_measurement_csv_test SOURCES measurement_csv_test.cc LIBS twincal::calib
                  LABELS calib)
+twincal_add_test(calib_physical_model_test SOURCES physical_model_test.cc LIBS twincal::calib
+                 LABELS calib)
+target_include_directories(calib_physical_model_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+# The twin stands in for the real arm here: the test links both halves (the libraries do not).
+twincal_add_test(calib_physical_recovery_test SOURCES physical_recovery_test.cc
+                 LIBS twincal::calib twincal::twin LABELS calib TIMEOUT 600)
+target_include_directories(calib_physical_recovery_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -57,7 +57,10 @@ struct CalibratorOptions {
   int batch_size = 1;            ///< poses chosen per round (batch-ucb)
   int refit_every = 5;           ///< hyperparameter refit period (measurements); 0: never
   int refit_until = 200;         ///< no periodic refits past this many measurements
-  int parametric_every = 10;     ///< hybrid/parametric refresh period (measurements)
+  /// Hybrid/parametric refresh period (measurements): after each of the first
+  /// parametric_every measurements (the MAP step needs no minimum count), then every
+  /// parametric_every.
+  int parametric_every = 10;
   double stop_position_rms = 0;  ///< stop when the hold-out position RMS (m) is below; 0: off
   int metrics_every = 1;         ///< hold-out scoring period (the last one always scored)
   /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
@@ -106,16 +109,21 @@ class Calibrator {
   Metrics Score(const TestSet& test_set, TestErrors* errors = nullptr) const;
 
   const kinematics::RobotModel& nominal() const { return nominal_; }
-  /// The parametric part (nominal for a nonparametric model).
+  /// The parametric part's rigid geometry with the measurement frame and marker folded in
+  /// (nominal for a nonparametric model): what a URDF can carry.
   const kinematics::RobotModel& parametric() const { return parametric_; }
+  /// The parametric part in full: geometry, frame, marker, physical terms, covariance.
+  const ParametricEstimate& estimate() const { return estimate_; }
   const ResidualModel* residual() const { return residual_ ? &*residual_ : nullptr; }
   const CalibratorOptions& options() const { return options_; }
 
  private:
   void RefreshParametric(const std::vector<Measurement>& measurements);
+  void ResetParametric();
 
   kinematics::RobotModel nominal_;
   kinematics::RobotModel parametric_;
+  ParametricEstimate estimate_;
   CalibratorOptions options_;
   std::optional<ResidualModel> residual_;
 };

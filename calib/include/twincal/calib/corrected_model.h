@@ -2,15 +2,23 @@
 // A calibrated model for use at run time: the parametric part (a corrected URDF) plus the GP
 // residual, saved to and loaded from one YAML file.
 //
-// File format (docs/corrected_model.md):
+// File format (docs/calibration.md, "Model file"):
 //   format: twincal-corrected-model
 //   version: 1
 //   model: nonparametric | hybrid | parametric
 //   outputs: position-rotation | position-quaternion | position
 //   kernel: {type: squared-exponential | matern52, ard: bool, shared: bool}
 //   kernels: [[log lengthscale(s)..., log signal std, log noise std], ...]   one per group
-//   base_urdf: |            the parametric (or nominal) model as URDF
-//   measurements:           [q..., x, y, z, qw, qx, qy, qz, position_only] per row
+//   base_urdf: |            the parametric (or nominal) model as URDF, measurement frame
+//                           and marker folded in
+//   physics:                optional: the physical terms (physical_model.h) of the base pose
+//     gravity: [gx, gy, gz]   m/s^2, base frame
+//     phi: [...]              4 n + 4 physical parameters (PhysicalLayout)
+//     nominal_urdf: |         the nominal model whose inertials and beams give the loads
+//   parameters:             optional, informative (not read back): names, values, stddev and
+//                           posterior covariance of the parametric estimate
+//   measurements:           [q..., x, y, z, qw, qx, qy, qz, position_only] per row, in the
+//                           order taken (the base pose of each depends on the one before)
 // Loading refits the GP on the saved measurements with the saved hyperparameters, which
 // reproduces the saved model's predictions (Calibrator leaves its model in that state).
 #pragma once

@@ -13,12 +13,23 @@
 // and the cost 0.5 * sum of squared residuals (Ceres' convention). The tracked point of a
 // full-pose measurement is the marker, its orientation the tool frame's.
 //
-// Compliance model (nonlinear calibrator, optional): each joint deflects in proportion to
-// the gravity torque it carries, q_eff_i = q_i + c_i * tau_i(q), with tau_i the static
-// gravity torque (N m; force N for a prismatic joint) about joint i of the nominal model at
-// the commanded q (GravityTorques), precomputed once per measurement, and c_i in rad/(N m)
-// (m/N for a prismatic joint). The corrected URDF cannot carry compliance: it is returned
-// separately.
+// Physical terms (nonlinear calibrator, optional, physical_model.h): joint compliance
+// q_eff_i = q_i + c_i tau_i(q) (tau_i the static gravity torque about joint i, N m or N, of
+// the nominal model plus payload at the commanded q; c_i in rad/(N m) or m/N), link bending
+// about two axes at a hinge one third along each link, an unknown payload (mass and first
+// moment) and backlash (half-width beta_i on the side of the gravity torque, or of the last
+// move for an unloaded joint). The prediction becomes X_meas_base * PhysicalToolPose(...).
+// The measurements are taken to be in the order the arm visited them (the last-move side).
+// The corrected URDF cannot carry these terms: they are returned separately.
+//
+// Priors (maximum a posteriori, optional): with PriorOptions::enabled, each estimated entry
+// x_k of [geometry, X_meas_base, p_tool_marker, physics] gets a Gaussian prior N(mu_k,
+// sigma_k^2): the cost gains 0.5 sum_k ((x_k - mu_k) / sigma_k)^2, the fit runs from one
+// measurement on, and unidentifiable directions stay at the prior mean instead of being held
+// by rank analysis. mu is the nominal geometry, the initial frame and marker, zero physical
+// terms (payload: physics_prior_mean). The posterior covariance is the Gauss-Newton
+// (J^T W J + Sigma_0^-1)^-1 at the solution over the estimated entries (zero rows and
+// columns for the fixed ones).
 #pragma once
 
 #include <Eigen/Core>
@@ -30,6 +41,7 @@
 #include "twincal/calib/identifiability.h"
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/parameter_bounds.h"
+#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/robot_model.h"
 
 namespace twincal::calib {
@@ -139,10 +151,41 @@ struct NonlinearCalibrationOptions {
   bool estimate_p_tool_marker = false;
   Eigen::Vector3d p_tool_marker_initial = Eigen::Vector3d::Zero();
   /// Per-joint compliance c (n parameters; file comment), from compliance_initial (empty:
-  /// zeros). gravity_base: gravity acceleration in the base frame (m/s^2).
+  /// zeros). The same as physics.joint_compliance. gravity_base: gravity acceleration in the
+  /// base frame (m/s^2).
   bool estimate_compliance = false;
   Eigen::VectorXd compliance_initial;
   Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
+  /// Physical terms to estimate (physical_model.h) and their starting values phi (size
+  /// 4 n + 4, PhysicalLayout; empty: zeros, then compliance_initial).
+  PhysicalTerms physics;
+  Eigen::VectorXd physics_initial;
+  /// Starting geometry (size NumGeometricParameters; empty: the nominal's). With priors the
+  /// prior stays centred on the nominal: a warm start moves only the initial point.
+  Eigen::VectorXd geometry_initial;
+
+  struct PriorOptions {
+    bool enabled = false;
+    /// Standard deviations per block; an empty vector takes the defaults below, a +inf entry
+    /// leaves that entry without prior. Geometry (size P): from `bounds` where finite (a
+    /// uniform +-b has sigma b / sqrt(3)), else length_m, angle_rad, encoder_offset_rad.
+    Eigen::VectorXd geometry_sigma;
+    double length_m = 1e-3;
+    double angle_rad = 2e-3;
+    double encoder_offset_rad = 5e-3;
+    double tracker_position_m = 10.0;    ///< X_meas_base translation: nearly uninformative
+    double tracker_rotation_rad = 3.14;  ///< X_meas_base rotation vector
+    double marker_m = 0.1;               ///< p_tool_marker
+    double compliance = 1e-4;            ///< rad/(N m), joint and bending
+    double payload_mass_kg = 2.0;
+    double payload_moment_kgm = 0.2;     ///< first moment m p (kg m)
+    double backlash_rad = 1e-3;          ///< half-width
+    /// Geometric bounds that set geometry sigmas only (not hard bounds); empty: `bounds`.
+    ParameterBounds bounds;
+  };
+  PriorOptions priors;
+  /// Prior mean of phi (size 4 n + 4; empty: zeros), e.g. a known nominal payload.
+  Eigen::VectorXd physics_prior_mean;
 
   /// > 0: Huber loss with this scale on each measurement's whitened residual norm.
   double huber_delta = 0;
@@ -172,20 +215,48 @@ struct NonlinearCalibrationResult {
   Eigen::VectorXd parameters;
   Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
   Eigen::Vector3d p_tool_marker = Eigen::Vector3d::Zero();
-  Eigen::VectorXd compliance;  ///< size n (zeros unless estimated)
+  Eigen::VectorXd compliance;  ///< size n (zeros unless estimated): physics.head(n)
+  Eigen::VectorXd physics;     ///< phi, size 4 n + 4 (PhysicalLayout)
   Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
-  /// Torques of the nominal model (for compliance).
+  /// Loads come from the nominal model.
   kinematics::RobotModel nominal;
+  BeamGeometry beams;
   CalibrationSummary summary;
+  /// The whole parameter vector [geometry (P), X_meas_base (6), p_tool_marker (3), physics
+  /// (4 n + 4)] with names, posterior covariance (zero where not estimated; filled when
+  /// priors are on, else the Gauss-Newton inverse of J^T W J on the estimated entries) and
+  /// standard deviations.
+  std::vector<std::string> all_names;
+  Eigen::VectorXd all_values;
+  Eigen::MatrixXd covariance;
+  Eigen::VectorXd stddev;
 
-  /// Predicted measured pose at commanded q: X_meas_base * X_base_tool(q_eff), with its
-  /// translation moved to the marker (m, measurement frame).
-  Eigen::Isometry3d PredictMeasurement(const Eigen::VectorXd& q) const;
+  /// Predicted measured pose at commanded q reached from q_previous (nullptr: approached from
+  /// below): X_meas_base * PhysicalToolPose, translation moved to the marker (m, measurement
+  /// frame).
+  Eigen::Isometry3d PredictMeasurement(const Eigen::VectorXd& q,
+                                       const Eigen::VectorXd* q_previous = nullptr) const;
 };
 
 NonlinearCalibrationResult CalibrateNonlinear(const kinematics::RobotModel& nominal,
                                               const std::vector<Measurement>& measurements,
                                               const NonlinearCalibrationOptions& options = {});
+
+/// One measurement's whitened residual (file comment) and its Jacobians with respect to the
+/// blocks geometry (P), X_meas_base (6: translation m, rotation vector rad), p_tool_marker
+/// (3) and physics (4 n + 4), evaluated exactly as CalibrateNonlinear's cost does (for
+/// gradient checks). q_previous: the command before (nullptr: approached from below).
+/// numeric_geometry: the geometry block by central differences (what CalibrateNonlinear uses
+/// when link bending is in play).
+struct MeasurementResidual {
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J_geometry, J_frame, J_marker, J_physics;
+};
+MeasurementResidual EvaluateMeasurementResidual(
+    const kinematics::RobotModel& nominal, ParameterSet set, const Measurement& m,
+    const Eigen::VectorXd* q_previous, const Eigen::VectorXd& geometry,
+    const Eigen::Matrix<double, 6, 1>& frame, const Eigen::Vector3d& marker,
+    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base, bool numeric_geometry);
 
 /// The identifiability analysis a calibration with these options would run (at the initial
 /// point, on the identification Jacobian: rotation rows at zero rotation error, so it does not
@@ -212,6 +283,13 @@ Eigen::VectorXd GravityTorques(const kinematics::RobotModel& model,
 /// URDF consumer reproduces the calibrated FK (within 1e-9 m / rad); no <calibration> tags.
 /// Compliance and the measurement frame are not part of it.
 std::string ExportCalibratedUrdf(const kinematics::RobotModel& calibrated);
+/// Same with an XML comment after the declaration, e.g. what the URDF cannot carry
+/// (UncarriedTerms); an empty comment adds nothing.
+std::string ExportCalibratedUrdf(const kinematics::RobotModel& calibrated,
+                                 const std::string& comment);
+/// What a URDF of the estimate leaves out: its non-zero physical terms (names and values) and
+/// that the tracker frame and marker are folded in. Empty for a rigid estimate.
+std::string UncarriedTerms(const NonlinearCalibrationResult& estimate);
 /// Writes ExportCalibratedUrdf to `path`; throws std::runtime_error if it cannot be written.
 void WriteCalibratedUrdf(const kinematics::RobotModel& calibrated, const std::string& path);
 

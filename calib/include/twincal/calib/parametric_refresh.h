@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The parametric step of the hybrid and parametric calibrators: identify the geometric
-// parameters from the measurements so far.
+// parameters (and, when asked, the physical terms of physical_model.h) from the
+// measurements so far.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "twincal/calib/measurement.h"
-#include "twincal/calib/residual_model.h"
+#include "twincal/calib/parametric_calibration.h"
 #include "twincal/kinematics/robot_model.h"
 
 namespace twincal::calib {
@@ -22,24 +24,55 @@ struct ParametricStepOptions {
   bool estimate_X_meas_base = false;    ///< the tracker's pose, unknown to the calibrator
   bool estimate_p_tool_marker = false;  ///< the marker's offset on the tool
   double huber_delta = 0.0;             ///< Huber loss scale (whitened units); 0: squared loss
+  /// Physical terms (kNonlinear only): joint compliance, link bending, payload, backlash.
+  PhysicalTerms physics;
+  /// Maximum a posteriori (kNonlinear): Gaussian priors on every estimated entry, so that the
+  /// step runs from the first measurement. Off: least squares with rank analysis, skipped
+  /// while there are fewer residuals than twice the unknowns.
+  bool use_priors = true;
+  NonlinearCalibrationOptions::PriorOptions priors;
+  Eigen::VectorXd physics_prior_mean;  ///< size 4 n + 4 or empty (zeros)
+  /// A known payload (kg; m, tool frame): the payload's prior mean and starting point, and
+  /// part of the loads when the payload is not estimated.
+  double payload_guess_mass = 0.0;
+  Eigen::Vector3d payload_guess_p_tool_com = Eigen::Vector3d::Zero();
+  /// A urdf/*.bounds.yaml file for the geometry priors (sigma b / sqrt(3)); read by the
+  /// Calibrator into priors.bounds.
+  std::string prior_bounds_file;
+  Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
 };
 
-/// Geometric identification (Ceres nonlinear least squares over the identifiable DH or origin
-/// parameters, calibrate_nonlinear in parametric_calibration.h) on `measurements`, started
-/// from `current`: the previous identification in a loop (`nominal` the first time), so that
-/// each refresh continues from the last solution as data come in. Restarting every refresh
-/// from the nominal fell into distant local minima: on the lander hybrid (budget 60, seeds
-/// 1..10) the median hold-out error was 1.2 to 1.6 mm with worst seeds of 12 to 14 mm, against
-/// 0.008 to 0.98 mm and at most 1.2 mm warm-started (docs/reproduction.md). The estimated
-/// measurement frame and marker offset are folded into the first joint's origin and the tool
-/// transform, so that ToolPose of the result predicts the measurement X_meas_tool directly
-/// (and the next refresh estimates what remains of them). Returns `current` unchanged when
-/// the measurements are too few to determine the parameters (fewer residuals than twice the
-/// parameter count) or the solver fails. `nominal` sets the parameter count. The linearized
-/// method (the Kalibrot-style baseline) restarts from `nominal` every time, as Kalibrot does.
-kinematics::RobotModel IdentifyParametric(const kinematics::RobotModel& nominal,
-                                          const kinematics::RobotModel& current,
-                                          const std::vector<Measurement>& measurements,
-                                          const ParametricStepOptions& options = {});
+/// The parametric step's estimate: geometry, measurement frame, marker, physical terms and
+/// (with priors) their posterior covariance (NonlinearCalibrationResult::PredictMeasurement
+/// predicts the measured pose).
+using ParametricEstimate = NonlinearCalibrationResult;
+
+/// The prior mean of the physical parameters: physics_prior_mean, else zeros with the payload
+/// guess.
+Eigen::VectorXd PhysicsPriorMean(const kinematics::RobotModel& nominal,
+                                 const ParametricStepOptions& options);
+
+/// The estimate of no measurement: the nominal geometry, identity frame, zero terms.
+ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
+                                   const ParametricStepOptions& options);
+
+/// Identification on `measurements` (in the order they were taken), started from `previous`
+/// (the last identification in a loop), so that each refresh continues from the last
+/// solution as data come in: restarting every refresh from the nominal fell into distant
+/// local minima (on the lander hybrid at budget 60, seeds 1..10, median hold-out error 1.2 to
+/// 1.6 mm with worst seeds of 12 to 14 mm, against 0.008 to 0.98 mm warm-started;
+/// docs/reproduction.md). With priors their means stay the nominal: only the starting point
+/// moves. Returns `previous` unchanged when the solver fails, or (without priors) when the
+/// measurements are too few (fewer residuals than twice the unknowns); *ok (if given) tells
+/// which. The linearized method restarts from `nominal` every time, as Kalibrot does.
+ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
+                                      const ParametricEstimate& previous,
+                                      const std::vector<Measurement>& measurements,
+                                      const ParametricStepOptions& options, bool* ok = nullptr);
+
+/// The estimate's geometry with the measurement frame folded into the first joint's origin
+/// and the marker into the tool transform: its ToolPose predicts X_meas_tool of the rigid
+/// part (no physical terms). For export and for what needs a RobotModel.
+kinematics::RobotModel FoldedModel(const ParametricEstimate& estimate);
 
 }  // namespace twincal::calib

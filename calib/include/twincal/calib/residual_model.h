@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -68,21 +69,32 @@ struct CorrectedPose {
   Eigen::VectorXd stddev;         ///< residual standard deviation, size P (m, rad)
 };
 
+/// A base model richer than a RobotModel's FK (the hybrid's MAP model with physical terms):
+/// the measured pose X_meas_tool predicted at commanded q reached from q_previous (nullptr:
+/// a pose with no history, approached from below).
+using BasePredictor =
+    std::function<Eigen::Isometry3d(const Eigen::VectorXd& q, const Eigen::VectorXd* q_previous)>;
+
 class ResidualModel {
  public:
   /// \param[in] base_model the model whose FK the residual corrects (copied).
   ResidualModel(kinematics::RobotModel base_model, ResidualModelOptions options);
 
-  /// Residual of a measurement against the current base model.
-  Eigen::VectorXd Residual(const Measurement& m) const;
+  /// Residual of measurement `index` (of measurements()) against the current base model.
+  Eigen::VectorXd Residual(int index) const;
 
   /// Appends one measurement: an O(N^2) incremental update of every output's GP.
   FactorReport Add(const Measurement& m);
   /// Refits the hyperparameters by marginal likelihood (warm-started) on all data so far and
   /// refactorises. Returns one result per output group.
   std::vector<HyperparameterFitResult> RefitHyperparameters();
-  /// Replaces the base model (hybrid refresh) and refits the GP targets to it.
-  FactorReport SetBaseModel(kinematics::RobotModel base_model);
+  /// Replaces the base model (hybrid refresh) and refits the GP targets to it. With a
+  /// predictor, the base pose is the predictor's (base_model stays the rigid geometry that
+  /// strategies and exports read); without, base_model's FK.
+  FactorReport SetBaseModel(kinematics::RobotModel base_model, BasePredictor predictor = {});
+  /// The base model's prediction of X_meas_tool at q from q_previous (BasePredictor).
+  Eigen::Isometry3d BasePose(const Eigen::Ref<const Eigen::VectorXd>& q,
+                             const Eigen::VectorXd* q_previous = nullptr) const;
 
   /// Refits every output on all data at the current hyperparameters (fresh normalisation):
   /// the state that Save/Load reproduce exactly.
@@ -106,6 +118,7 @@ class ResidualModel {
   FactorReport FitAll();
 
   kinematics::RobotModel base_model_;
+  BasePredictor predictor_;
   ResidualModelOptions options_;
   std::vector<Measurement> measurements_;
   std::vector<Kernel> kernels_;  // per output group, kept across refits (warm start)

@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: MIT
+// Each physical term of the parametric model recovered from the Bullet twin with that term
+// alone injected (the way the twin's distortions are tested): link bending, backlash (on a
+// loaded and on an unloaded joint) and an unknown payload on bending links. The WAM (DH, its
+// nominal inertials), a position-only sensor with 1 um noise, measurements in sequence.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "parametric_test_util.h"
+#include "twincal/calib/physical_model.h"
+#include "twincal/twin/twin.h"
+
+namespace twincal::calib {
+namespace {
+
+using testing::LoadDhArm;
+using testing::RandomConfigurations;
+
+constexpr double kSensorSigma = 1e-6;  // m per axis
+constexpr int kMeasurements = 60;
+constexpr int kHoldout = 60;
+// Hold-out position RMS the recovered model must reach (m): a few sensor sigmas, against
+// 0.1 to 1 mm for the rigid model.
+constexpr double kHoldoutRmsM = 5e-6;
+
+struct Recovery {
+  NonlinearCalibrationResult result;
+  double holdout_rms = 0, rigid_rms = 0;  // m
+};
+
+// Measures kMeasurements poses in sequence with `twin`, fits with `options` (the geometry
+// held at the nominal: only the physical terms are estimated), and scores kHoldout new
+// poses, each approached from below (as the model predicts a pose with no history).
+Recovery Recover(const kinematics::RobotModel& wam, const twin::TwinOptions& twin_options,
+                 NonlinearCalibrationOptions options) {
+  twin::Twin twin(wam, twin_options, 11);
+  std::mt19937_64 rng(12);
+  std::vector<Measurement> ms;
+  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kMeasurements, rng)) {
+    const twin::Measurement t = twin.Measure(q);
+    Measurement m;
+    m.q = q;
+    m.X_meas_tool = t.X_tracker_marker_measured;
+    m.position_only = true;
+    m.sigma_position = kSensorSigma;
+    ms.push_back(m);
+  }
+  options.mask.assign(NumGeometricParameters(wam, ParameterSet::kDh), false);
+  options.estimate_encoder_offsets = false;
+  options.priors.enabled = true;
+  options.gravity_base = twin_options.simulation.gravity;
+  Recovery r;
+  r.result = CalibrateNonlinear(wam, ms, options);
+  double s = 0, s_rigid = 0;
+  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kHoldout, rng)) {
+    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
+    const Eigen::Vector3d p_true = twin.Measure(q).X_tracker_marker_truth.translation();
+    s += (r.result.PredictMeasurement(q).translation() - p_true).squaredNorm();
+    s_rigid += (wam.ToolPose(q).translation() - p_true).squaredNorm();
+  }
+  r.holdout_rms = std::sqrt(s / kHoldout);
+  r.rigid_rms = std::sqrt(s_rigid / kHoldout);
+  std::printf("%s\n  hold-out RMS %.3g m (rigid model %.3g m)\n",
+              r.result.summary.BriefReport().c_str(), r.holdout_rms, r.rigid_rms);
+  return r;
+}
+
+twin::TwinOptions PositionSensor() {
+  twin::TwinOptions o;
+  o.sensor.kind = twin::SensorOptions::Kind::kPosition;
+  o.sensor.sigma_position = kSensorSigma;
+  return o;
+}
+
+// Bending stiffness (N m/rad) of the WAM links with a beam (bodies 3, 4, 5, 7).
+const std::vector<std::pair<int, double>> kStiffness = {{3, 3e4}, {4, 2e4}, {5, 1e4}, {7, 5e3}};
+
+void AddBending(const kinematics::RobotModel& wam, twin::TwinOptions* o) {
+  for (const auto& [body, k] : kStiffness) {
+    twin::LinkBending b;
+    b.link = wam.bodies()[body].name;
+    b.stiffness = k;
+    o->bending.push_back(b);
+  }
+}
+
+TEST(PhysicalRecovery, LinkBendingFromTheTwin) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  twin::TwinOptions o = PositionSensor();
+  AddBending(wam, &o);
+  NonlinearCalibrationOptions nl;
+  nl.physics.link_bending = true;
+  const Recovery r = Recover(wam, o, nl);
+  ASSERT_TRUE(r.result.summary.IsSolutionUsable());
+  EXPECT_GT(r.rigid_rms, 1e-4);  // the injected sag matters
+  EXPECT_LT(r.holdout_rms, kHoldoutRmsM);
+  // Each well-determined compliance (posterior sigma below 2 % of 1/k) within 5 % of 1/k.
+  const PhysicalLayout lay{7};
+  const int base = static_cast<int>(r.result.parameters.size()) + 9;
+  int checked = 0;
+  for (const auto& [body, k] : kStiffness) {
+    for (int a = 0; a < 2; ++a) {
+      const int i = lay.bending(body - 1, a);
+      if (r.result.stddev[base + i] > 0.02 / k) continue;
+      ++checked;
+      EXPECT_NEAR(r.result.physics[i], 1.0 / k, 0.05 / k) << r.result.all_names[base + i];
+    }
+  }
+  EXPECT_GE(checked, 4);
+}
+
+TEST(PhysicalRecovery, BacklashOnLoadedAndUnloadedJointsFromTheTwin) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  twin::TwinOptions o = PositionSensor();
+  constexpr double kWidth = 2e-3;  // rad, total play
+  for (const char* j : {"j1", "j2", "j4"}) {  // j1's axis is vertical: no static load
+    twin::JointBacklash b;
+    b.joint = j;
+    b.width = kWidth;
+    o.backlash.push_back(b);
+  }
+  NonlinearCalibrationOptions nl;
+  nl.physics.backlash = true;
+  const Recovery r = Recover(wam, o, nl);
+  ASSERT_TRUE(r.result.summary.IsSolutionUsable());
+  EXPECT_GT(r.rigid_rms, 2e-4);
+  EXPECT_LT(r.holdout_rms, kHoldoutRmsM);
+  const PhysicalLayout lay{7};
+  for (const int j : {0, 1, 3}) {
+    EXPECT_NEAR(r.result.physics[lay.backlash(j)], kWidth / 2, 0.02 * kWidth / 2) << "joint " << j;
+  }
+  EXPECT_NEAR(r.result.physics[lay.backlash(2)], 0.0, 0.02 * kWidth / 2);
+}
+
+TEST(PhysicalRecovery, UnknownPayloadOnBendingLinksFromTheTwin) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  twin::TwinOptions o = PositionSensor();
+  AddBending(wam, &o);
+  o.payload.mass = 2.0;
+  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.1);
+  NonlinearCalibrationOptions nl;
+  nl.physics.link_bending = true;
+  nl.physics.payload = true;
+  const Recovery r = Recover(wam, o, nl);
+  ASSERT_TRUE(r.result.summary.IsSolutionUsable());
+  EXPECT_LT(r.holdout_rms, kHoldoutRmsM);
+  const PhysicalLayout lay{7};
+  EXPECT_NEAR(r.result.physics[lay.payload(0)], 2.0, 0.2) << "payload mass (kg)";
+}
+
+}  // namespace
+}  // namespace twincal::calib
