@@ -27,7 +27,7 @@ calibrator:
   outputs: position
   estimate_tracker_frame: true
   physics: [link_bending, payload, backlash]
-  priors: {bounds: ../urdf/wam7.bounds.yaml}
+  priors: {enabled: true, bounds: ../urdf/wam7.bounds.yaml}
   payload_guess: {mass: 1.5, com: [0, 0, 0.08]}
   parametric_every: 5
   refit_every: 10

@@ -27,9 +27,12 @@ struct ParametricStepOptions {
   /// Physical terms (kNonlinear only): joint compliance, link bending, payload, backlash.
   PhysicalTerms physics;
   /// Maximum a posteriori (kNonlinear): Gaussian priors on every estimated entry, so that the
-  /// step runs from the first measurement. Off: least squares with rank analysis, skipped
-  /// while there are fewer residuals than twice the unknowns.
-  bool use_priors = true;
+  /// step runs from the first measurement. Off (the default): least squares with rank
+  /// analysis, skipped while there are fewer residuals than twice the unknowns. Off by
+  /// default because on the 2R arm (calibrator_test, 30 GP-UCB measurements, seeds 1-2) the
+  /// MAP step warm-started from measurement 1 ended at 7.9 and 2.0 mm hybrid, against 1e-6 m
+  /// for the least-squares step; scenarios/wam7_real.yaml turns it on.
+  bool use_priors = false;
   NonlinearCalibrationOptions::PriorOptions priors;
   Eigen::VectorXd physics_prior_mean;  ///< size 4 n + 4 or empty (zeros)
   /// A known payload (kg; m, tool frame): the payload's prior mean and starting point, and
