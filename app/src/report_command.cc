@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// twincal report: summarise a run (or sweep) directory and draw its plots.
+// twincal report: summarise a run (or sweep) directory, draw its plots and its HTML page.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "report_html.h"
 #include "results.h"
 
 namespace twincal::app {
@@ -15,6 +16,7 @@ CommandRunner RegisterReport(CLI::App* app) {
   struct Options {
     std::string dir;
     bool no_plots = false;
+    bool html = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
@@ -26,7 +28,10 @@ CommandRunner RegisterReport(CLI::App* app) {
                   "(sweep.json)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  cmd->add_flag("--no-plots", opt->no_plots, "Only print the summary");
+  cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots");
+  cmd->add_flag("--html", opt->html,
+                "Also write DIR/report.html: the arm in 3D at each measurement, the hold-out "
+                "errors and the curves, one self-contained page (docs/report.md)");
   return [opt]() {
     namespace fs = std::filesystem;
     const fs::path dir(opt->dir);
@@ -63,6 +68,7 @@ CommandRunner RegisterReport(CLI::App* app) {
       std::printf("  paper norm %.6g, run time %.3g s\n", fin.value("paper_norm", 0.0),
                   j["timings"].value("total_seconds", 0.0));
     }
+    if (opt->html) std::cout << "  report: " << WriteHtmlReport(opt->dir) << "\n";
     if (opt->no_plots) return kExitOk;
     std::string msg;
     if (!DrawPlots(opt->dir, &msg)) {

@@ -45,6 +45,13 @@ std::string ShellQuote(const std::string& s) {
 
 }  // namespace
 
+std::vector<std::string> RobotLinkNames(const kinematics::RobotModel& model) {
+  std::vector<std::string> names;
+  for (const auto& b : model.bodies()) names.push_back(b.name);
+  if (model.tool_link() != model.bodies().back().name) names.push_back(model.tool_link());
+  return names;
+}
+
 void WriteResults(const std::string& dir_name, const RunRecord& r) {
   const fs::path dir(dir_name);
   const Scenario& s = *r.scenario;
@@ -70,6 +77,12 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                 {"test_set", s.TestSetSeed()},
                 {"strategy", s.StrategySeed()},
                 {"hyperparameters", s.HyperparameterSeed()}};
+  if (r.nominal) {
+    json joints = json::array();
+    for (const auto& jt : r.nominal->joints()) joints.push_back(jt.name);
+    j["robot"] = {{"name", r.nominal->name()}, {"links", RobotLinkNames(*r.nominal)},
+                  {"joints", joints}};
+  }
   j["source"] = r.source_description;
   j["journal"] = {{"identity", r.journal_hash}, {"replayed", r.replayed}};
   j["test_set"] = {{"size", r.holdout->set.q.size()},

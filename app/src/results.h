@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "scenario.h"
 #include "test_set.h"
@@ -17,11 +18,16 @@ struct RunRecord {
   const HoldOutSet* holdout = nullptr;
   const calib::RunResult* result = nullptr;
   const calib::Calibrator* calibrator = nullptr;
+  const kinematics::RobotModel* nominal = nullptr;  ///< for results.json "robot"
   std::string source_description;
   std::string journal_hash;  ///< identity key of the journal
   int replayed = 0;          ///< measurements taken from the journal (resumed run)
   double setup_seconds = 0, run_seconds = 0, total_seconds = 0;
 };
+
+/// The URDF link names of the model as kinematics::ExportUrdf writes them: the bodies, then
+/// the tool link when it is not the last body.
+std::vector<std::string> RobotLinkNames(const kinematics::RobotModel& model);
 
 /// Writes the result files into dir (which exists). Throws std::runtime_error on I/O errors.
 void WriteResults(const std::string& dir, const RunRecord& record);

@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "journal.h"
 #include "progress.h"
+#include "report_html.h"
 #include "results.h"
 #include "run_options.h"
 #include "scenario.h"
@@ -150,6 +151,7 @@ int RunScenario(const RunRequest& req) {
   record.holdout = &holdout;
   record.result = &result;
   record.calibrator = &calibrator;
+  record.nominal = &nominal;
   record.source_description = source->Describe();
   record.journal_hash = identity.Key();
   record.replayed = static_cast<int>(recorded.size());
@@ -176,6 +178,8 @@ int RunScenario(const RunRequest& req) {
     } else if (!req.quiet) {
       std::printf("  plots:   none (%s)\n", msg.c_str());
     }
+    const bool html = TryWriteHtmlReport(run_dir, &msg);
+    if (!req.quiet) std::printf("  report:  %s%s\n", html ? "" : "none: ", msg.c_str());
   }
   std::fflush(stdout);
   return kExitOk;
@@ -208,7 +212,7 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_option("--test-size", req->overrides.test_size,
                   "Override test_set.size (random hold-out configurations)")
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots");
+  cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };
 }

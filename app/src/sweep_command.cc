@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "report_html.h"
 #include "results.h"
 #include "scenario.h"
 #include "twincal/calib/strategy.h"
@@ -77,7 +78,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
   cmd->add_option("--out", opt->out, "Sweep directory (default runs/sweep-NAME)");
   cmd->add_option("--budget", opt->budget, "Override the scenario's budget")
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots");
+  cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->add_flag("--quiet,-q", opt->quiet, "Only errors");
   return [opt]() {
     const Scenario s = LoadScenario(opt->scenario);
@@ -205,6 +206,8 @@ CommandRunner RegisterSweep(CLI::App* app) {
       } else if (!opt->quiet) {
         std::printf("plots: none (%s)\n", msg.c_str());
       }
+      const bool html = TryWriteHtmlReport(out, &msg);
+      if (!opt->quiet) std::printf("report: %s%s\n", html ? "" : "none: ", msg.c_str());
     }
     return failures == 0 ? kExitOk : kExitRuntimeFailure;
   };
