@@ -5,6 +5,8 @@
 //   - the page finished (window.twincalReport.ready) with no console error, no page error
 //     and no request other than file: / data: / blob: (no network, no server);
 //   - the robot urdf-loader built has exactly the links results.json lists (robot.links);
+//   - posed at the first and the last measurement's q, the page's tool link is where
+//     `twincal fk` puts the tool;
 //   - the drawn measurement points are results.json's `measurements` and the drawn test
 //     points are the rows of errors.csv;
 //   - the three plots were drawn;
@@ -41,6 +43,8 @@ try {
 }
 
 const PAGE_TIMEOUT_MS = 90000;
+// three.js composes the link transforms in doubles; rounding over 8 links stays < 1e-12 m.
+const FK_TOLERANCE_M = 1e-9;
 const failures = [];
 const check = (ok, what) => {
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
@@ -79,6 +83,17 @@ async function checkPage(browser, dir, expect) {
   check(st.testPoints === expect.testPoints,
         `${dir}: test points ${st.testPoints} = errors.csv rows ${expect.testPoints}`);
   check(st.plots === expect.plots, `${dir}: plots drawn ${st.plots} = ${expect.plots}`);
+  // The arm urdf-loader poses at a measurement's q puts the tool where twincal's FK does.
+  const nq = st.measurementQ.length;
+  for (const k of [0, nq - 1]) {
+    const q = st.measurementQ[k];
+    const fk = JSON.parse(execFileSync(twincal, ['fk', '--robot', expect.robot, '--q',
+                                                 q.join(' ')]).toString());
+    const page_p = await page.evaluate((i) => window.twincalReport.toolAt(i), k);
+    const d = Math.hypot(...fk.position.map((v, i) => v - page_p[i]));
+    check(d < FK_TOLERANCE_M, `${dir}: page tool at measurement ${k + 1} is ${d.toExponential(2)} m ` +
+          `from twincal fk (< ${FK_TOLERANCE_M})`);
+  }
   // The 3D view must not be blank: some pixels of the canvas differ from the background.
   const painted = await page.evaluate(() => {
     const c = document.querySelector('#view canvas');
@@ -103,7 +118,8 @@ function expectFromRun(runDir) {
   const r = JSON.parse(readFileSync(join(runDir, 'results.json'), 'utf8'));
   const rows = readFileSync(join(runDir, 'errors.csv'), 'utf8').trim().split('\n').length - 1;
   return { links: r.robot.links, joints: r.robot.joints.length, measurements: r.measurements,
-           testPoints: rows, plots: r.test_set.line_points > 0 ? 3 : 2 };
+           testPoints: rows, plots: r.test_set.line_points > 0 ? 3 : 2,
+           robot: r.scenario.robot };
 }
 
 rmSync(work, { recursive: true, force: true });

@@ -10,7 +10,8 @@
 // Everything is in the robot base frame, metres and radians; the URDF is z-up, three.js
 // y-up, so the whole scene hangs under one group rotated -90 degrees about x.
 // For the browser test (tests/browser) the page publishes window.twincalReport:
-//   {ready, error, links: [names], joints, measurementPoints, testPoints, plots}.
+//   {ready, error, links: [names], joints, measurementPoints, testPoints, plots,
+//    measurementQ, toolAt(k) -> tool link position at measurement k}.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { STLLoader } from 'three/examples/jsm/loaders/STLLoader.js';
@@ -42,16 +43,21 @@ function lengthUnit(maxMetres) {
   return maxMetres < 1e-3 ? { name: 'µm', scale: 1e6 } : { name: 'mm', scale: 1e3 };
 }
 
-// Viridis-like ramp, t in [0, 1] (five control points, linear in between).
-const RAMP = [[0.267, 0.005, 0.329], [0.230, 0.322, 0.546], [0.128, 0.567, 0.551],
-              [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]];
-function ramp(t) {
-  const x = Math.min(1, Math.max(0, t)) * (RAMP.length - 1);
-  const i = Math.min(RAMP.length - 2, Math.floor(x));
+// Colour ramps, t in [0, 1], linear between control points: viridis-like for the order of
+// the measurements, blue-white-red for the hold-out errors.
+const ORDER_RAMP = [[0.267, 0.005, 0.329], [0.230, 0.322, 0.546], [0.128, 0.567, 0.551],
+                    [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]];
+const ERROR_RAMP = [[0.230, 0.299, 0.754], [0.552, 0.690, 0.996], [0.865, 0.865, 0.865],
+                    [0.958, 0.604, 0.482], [0.706, 0.016, 0.150]];
+function ramp(t, stops = ORDER_RAMP) {
+  const x = Math.min(1, Math.max(0, t)) * (stops.length - 1);
+  const i = Math.min(stops.length - 2, Math.floor(x));
   const f = x - i;
-  return RAMP[i].map((c, k) => c + f * (RAMP[i + 1][k] - c));
+  return stops[i].map((c, k) => c + f * (stops[i + 1][k] - c));
 }
-const rampCss = (t) => `rgb(${ramp(t).map((c) => Math.round(255 * c)).join(',')})`;
+const rampCss = (t, stops) => `rgb(${ramp(t, stops).map((c) => Math.round(255 * c)).join(',')})`;
+const gradientCss = (stops) =>
+  `linear-gradient(to right, ${[0, 0.25, 0.5, 0.75, 1].map((t) => rampCss(t, stops)).join(',')})`;
 
 function quantile(sorted, p) {
   if (sorted.length === 0) return NaN;
@@ -83,12 +89,30 @@ function loadMesh(meshes, path, manager, material, done) {
   }
 }
 
+// A white disc with a dark rim, tinted per point by the vertex colours.
+let discTexture = null;
+function disc() {
+  if (discTexture) return discTexture;
+  const c = document.createElement('canvas');
+  c.width = c.height = 64;
+  const ctx = c.getContext('2d');
+  ctx.beginPath();
+  ctx.arc(32, 32, 28, 0, 2 * Math.PI);
+  ctx.fillStyle = '#fff';
+  ctx.fill();
+  ctx.lineWidth = 5;
+  ctx.strokeStyle = '#333';
+  ctx.stroke();
+  discTexture = new THREE.CanvasTexture(c);
+  return discTexture;
+}
+
 function pointsObject(positions, colors, sizePx) {
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.Float32BufferAttribute(positions.flat(), 3));
   g.setAttribute('color', new THREE.Float32BufferAttribute(colors.flat(), 3));
   const mat = new THREE.PointsMaterial({ size: sizePx, sizeAttenuation: false,
-                                         vertexColors: true });
+                                         vertexColors: true, map: disc(), alphaTest: 0.5 });
   return new THREE.Points(g, mat);
 }
 
@@ -127,12 +151,12 @@ function buildScene(run, container, slider, sliderLabel, colorbar) {
   // Ground plane (or a reference grid at z = 0) and keep-out boxes.
   const env = run.environment;
   const gz = env.ground_height ?? 0;
-  const grid = new THREE.GridHelper(4 * reach, 20, 0x9099a8, 0xc8ccd4);
+  const grid = new THREE.GridHelper(2.5 * reach, 10, 0x9099a8, 0xc8ccd4);
   grid.rotation.x = Math.PI / 2;
   grid.position.z = gz;
   world.add(grid);
   if (env.ground_height !== null && env.ground_height !== undefined) {
-    const plane = new THREE.Mesh(new THREE.PlaneGeometry(4 * reach, 4 * reach),
+    const plane = new THREE.Mesh(new THREE.PlaneGeometry(2.5 * reach, 2.5 * reach),
                                  new THREE.MeshLambertMaterial({ color: 0xb9a27c,
                                    transparent: true, opacity: 0.45, side: THREE.DoubleSide }));
     plane.position.z = gz - 1e-4;
@@ -154,7 +178,7 @@ function buildScene(run, container, slider, sliderLabel, colorbar) {
   // Measured tool positions coloured by order; hold-out positions coloured by final error.
   const nMeas = run.measurements.p_base.length;
   const measColors = run.measurements.p_base.map((_, i) => ramp(nMeas > 1 ? i / (nMeas - 1) : 0));
-  const measPoints = pointsObject(run.measurements.p_base, measColors, 9);
+  const measPoints = pointsObject(run.measurements.p_base, measColors, 12);
   world.add(measPoints);
   state.measurementPoints = measPoints.geometry.getAttribute('position').count;
 
@@ -162,21 +186,30 @@ function buildScene(run, container, slider, sliderLabel, colorbar) {
   const emax = Math.max(...err, 1e-12);
   const emin = Math.min(...err, emax);
   const unit = lengthUnit(emax);
-  const testColors = err.map((e) => ramp((e - emin) / Math.max(emax - emin, 1e-15)));
-  const testPoints = pointsObject(run.test.p_base, testColors, 4);
+  const testColors = err.map((e) => ramp((e - emin) / Math.max(emax - emin, 1e-15), ERROR_RAMP));
+  const testPoints = pointsObject(run.test.p_base, testColors, 6);
   world.add(testPoints);
   state.testPoints = testPoints.geometry.getAttribute('position').count;
-  colorbar.querySelector('.bar').style.background =
-    `linear-gradient(to right, ${[0, 0.25, 0.5, 0.75, 1].map(rampCss).join(',')})`;
-  colorbar.querySelector('.lo').textContent = (emin * unit.scale).toPrecision(3);
-  colorbar.querySelector('.hi').textContent = `${(emax * unit.scale).toPrecision(3)} ${unit.name}`;
+  const [orderBar, errorBar] = colorbar.querySelectorAll('.scale');
+  orderBar.querySelector('.bar').style.background = gradientCss(ORDER_RAMP);
+  orderBar.querySelector('.lo').textContent = 'measurement 1';
+  orderBar.querySelector('.hi').textContent = String(nMeas);
+  errorBar.querySelector('.bar').style.background = gradientCss(ERROR_RAMP);
+  errorBar.querySelector('.lo').textContent = (emin * unit.scale).toPrecision(3);
+  errorBar.querySelector('.hi').textContent = `${(emax * unit.scale).toPrecision(3)} ${unit.name}`;
 
   const marker = new THREE.Mesh(new THREE.SphereGeometry(0.012 * reach, 16, 12),
                                 new THREE.MeshBasicMaterial({ color: 0xe8590c }));
   world.add(marker);
 
-  camera.position.set(1.6 * reach, 1.4 * reach, 2.2 * reach);
-  controls.target.set(0, 0.25 * reach, 0);
+  // Looking from the front right and above at the middle of everything drawn.
+  const box = new THREE.Box3();
+  for (const p of all) box.expandByPoint(new THREE.Vector3(p[0], p[2], -p[1]));
+  box.expandByPoint(new THREE.Vector3(0, 0, 0));
+  const centre = box.getCenter(new THREE.Vector3());
+  const size = box.getSize(new THREE.Vector3()).length();
+  controls.target.copy(centre);
+  camera.position.copy(centre).add(new THREE.Vector3(0.35, 0.75, 0.55).multiplyScalar(size));
   controls.update();
 
   // The robot: URDF text with mesh file names rewritten to keys of run.robot.meshes.
@@ -229,6 +262,17 @@ function buildScene(run, container, slider, sliderLabel, colorbar) {
   slider.max = String(Math.max(0, nMeas - 1));
   slider.addEventListener('input', () => pose(Number(slider.value)));
 
+  // For the browser test: the commanded q of each measurement and the tool link's
+  // position (base frame, m) at measurement k.
+  state.measurementQ = run.measurements.q;
+  state.toolAt = (k) => {
+    pose(k);
+    robot.updateMatrixWorld(true);
+    const p = world.worldToLocal(robot.links[run.robot.links[run.robot.links.length - 1]]
+      .getWorldPosition(new THREE.Vector3()));
+    return [p.x, p.y, p.z];
+  };
+
   return new Promise((resolve) => {
     const finish = () => {
       state.links = Object.keys(robot.links);
@@ -246,11 +290,11 @@ function buildScene(run, container, slider, sliderLabel, colorbar) {
 
 // ---------- plots ----------
 const plotLayout = (title, xTitle, yTitle, logY) => ({
-  title: { text: title, font: { size: 14 } },
+  title: { text: title, font: { size: 14 }, x: 0.02, xanchor: 'left' },
   margin: { l: 60, r: 12, t: 36, b: 44 },
   xaxis: { title: { text: xTitle } },
-  yaxis: { title: { text: yTitle }, type: logY ? 'log' : 'linear' },
-  legend: { orientation: 'h', y: -0.25 },
+  yaxis: { title: { text: yTitle }, type: logY ? 'log' : 'linear', ...(logY ? { dtick: 1 } : {}) },
+  legend: { x: 1, xanchor: 'right', y: 1, bgcolor: 'rgba(255,255,255,0.7)', font: { size: 11 } },
   paper_bgcolor: 'rgba(0,0,0,0)',
 });
 const PALETTE = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b', '#17becf'];
