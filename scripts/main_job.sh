@@ -15,4 +15,4 @@ echo
 echo "twincal run: twin-in-the-loop GP-UCB calibration of the 2R arm (scenarios/planar2r.yaml)"
 out="runs/main_job-planar2r-$(date +%Y%m%d-%H%M%S)"
 "$build/app/twincal" run scenarios/planar2r.yaml --out "$out"
-echo "results: $out/results.json, curve.csv, line.csv, errors.csv; plots: $out/*.png"
+echo "results: $out/results.json, curve.csv, line.csv, errors.csv; plots: $out/*.png; page: $out/report.html"
