@@ -161,9 +161,9 @@ json RunJson(const fs::path& dir, const std::string& label) {
   const std::string text = Field(sj, "text", results_file).get<std::string>();
   const fs::path scenario_file = Field(sj, "file", results_file).get<std::string>();
   // The scenario as the run read it: its relative paths resolve against its folder.
-  const Scenario s = LoadScenarioString(text, scenario_file.string(),
-                                        scenario_file.parent_path().string(),
-                                        /*check_robot=*/false);
+  const Scenario s =
+      LoadScenarioString(text, scenario_file.string(), scenario_file.parent_path().string(),
+                         /*check_robot=*/false);
   const kinematics::RobotModel model = kinematics::LoadRobot(s.robot_file, s.load);
   results["scenario"].erase("text");
 
@@ -209,10 +209,10 @@ json RunJson(const fs::path& dir, const std::string& label) {
   json boxes = json::array();
   for (const auto& b : s.environment.keep_out)
     boxes.push_back({{"min", Vec3(b.min)}, {"max", Vec3(b.max)}});
-  run["environment"] = {{"ground_height", s.environment.ground_height
-                                              ? json(*s.environment.ground_height)
-                                              : json(nullptr)},
-                        {"keep_out", boxes}};
+  run["environment"] = {
+      {"ground_height",
+       s.environment.ground_height ? json(*s.environment.ground_height) : json(nullptr)},
+      {"keep_out", boxes}};
   return run;
 }
 
@@ -287,8 +287,8 @@ std::string WriteHtmlReport(const std::string& dir_name) {
     data["sweep"] = nullptr;
     data["run"] = RunJson(dir, "this run");
     const json& sc = data["run"]["results"]["scenario"];
-    data["title"] = sc.value("name", "?") + " — " + sc.value("strategy", "?") + ", " +
-                    sc.value("model", "?");
+    data["title"] =
+        sc.value("name", "?") + " — " + sc.value("strategy", "?") + ", " + sc.value("model", "?");
   }
   // "</" inside the JSON would close the script element: escape the slash (valid JSON).
   std::string payload = data.dump();

@@ -19,8 +19,8 @@ namespace twincal::app {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 
 constexpr int kBudget = 5;
 constexpr int kTestSize = 20;
@@ -74,8 +74,8 @@ class ReportHtmlTest : public ::testing::Test {
     fs::create_directories(run_->parent_path());
     const std::string cmd = std::string(TWINCAL_EXE) + " run " + TWINCAL_SOURCE_DIR +
                             "/scenarios/planar2r.yaml --quiet --no-plots --budget " +
-                            std::to_string(kBudget) + " --test-size " +
-                            std::to_string(kTestSize) + " --out " + run_->string();
+                            std::to_string(kBudget) + " --test-size " + std::to_string(kTestSize) +
+                            " --out " + run_->string();
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   }
   static void TearDownTestSuite() { delete run_; }
