@@ -1,11 +1,20 @@
 // SPDX-License-Identifier: MIT
 #include "journal.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <map>
 
+#include "run_limits.h"
 #include "version.h"
 
 namespace twincal::app {
@@ -48,6 +57,14 @@ struct Db {
   }
 };
 
+// fsync of a directory, so that a rename or link in it survives a power loss (best effort).
+void SyncDirectory(const std::string& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
 JournalError Refuse(const std::string& path, const std::string& why) {
   return JournalError(path + ": " + why + "; the journal is left untouched");
 }
@@ -84,22 +101,42 @@ Journal::~Journal() {
   if (db_) sqlite3_close(db_);
 }
 
+// Test hook for kill -9 durability (tests/app/journal_kill_test.cc): with
+// TWINCAL_FAULT_JOURNAL_CREATE=N in the environment, the process kills itself (SIGKILL) at
+// step N of Create. Off (a no-op) when the variable is unset.
+static void FaultPoint(int step) {
+  static const int kill_at = [] {
+    const char* v = std::getenv("TWINCAL_FAULT_JOURNAL_CREATE");
+    return v ? std::atoi(v) : 0;
+  }();
+  if (kill_at == step) ::raise(SIGKILL);
+}
+
 Journal Journal::Create(const std::string& path, const JournalIdentity& identity,
                         const std::string& scenario_name, const std::string& scenario_text,
                         const std::string& scenario_path) {
-  if (std::filesystem::exists(path))
+  namespace fs = std::filesystem;
+  if (fs::exists(path))
     throw Refuse(path,
                  "a journal already exists (resume it with --resume, or choose another "
                  "--out)");
+  // Atomic creation: the schema and the header are built in one transaction under a
+  // temporary name, synced, then linked to `path` (link fails if `path` appeared meanwhile:
+  // never clobbered). A kill at any moment leaves either no journal (a new run works) or a
+  // complete one with its header (--resume works); a stale temporary is replaced.
+  const std::string tmp = path + ".creating";
+  std::error_code ec;
+  fs::remove(tmp, ec);
+  fs::remove(tmp + "-journal", ec);
   sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+  if (sqlite3_open_v2(tmp.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
       SQLITE_OK) {
     const std::string msg = SqliteMessage(db);
     sqlite3_close(db);
     throw std::runtime_error(path + ": cannot create the journal: " + msg);
   }
+  FaultPoint(1);
   try {
-    Exec(db, "PRAGMA journal_mode=WAL", path);
     Exec(db, "PRAGMA synchronous=FULL", path);
     Exec(db,
          "BEGIN; CREATE TABLE header (key TEXT PRIMARY KEY, value TEXT NOT NULL);"
@@ -107,6 +144,7 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
          "NOT NULL, position_only INTEGER NOT NULL, sigma_position REAL NOT NULL, sigma_rotation "
          "REAL NOT NULL);",
          path);
+    FaultPoint(2);
     sqlite3_stmt* st = nullptr;
     sqlite3_prepare_v2(db, "INSERT INTO header (key, value) VALUES (?1, ?2)", -1, &st, nullptr);
     const std::time_t now = std::time(nullptr);
@@ -136,16 +174,47 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
       sqlite3_reset(st);
     }
     sqlite3_finalize(st);
+    FaultPoint(3);
     Exec(db, "COMMIT", path);
+    FaultPoint(4);
+  } catch (...) {
+    sqlite3_close(db);
+    fs::remove(tmp, ec);
+    throw;
+  }
+  sqlite3_close(db);  // rollback journal mode, synchronous=FULL: the file is on disk
+  if (::link(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    fs::remove(tmp, ec);
+    if (err == EEXIST)
+      throw Refuse(path, "a journal already exists (another run created it meanwhile)");
+    throw std::runtime_error(path + ": cannot create the journal: " + std::strerror(err));
+  }
+  FaultPoint(5);
+  fs::remove(tmp, ec);
+  SyncDirectory(fs::path(path).parent_path().string());
+  FaultPoint(6);
+  db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
+    const std::string msg = SqliteMessage(db);
+    sqlite3_close(db);
+    throw std::runtime_error(path + ": cannot open the new journal: " + msg);
+  }
+  try {
+    Exec(db, "PRAGMA journal_mode=WAL", path);
+    Exec(db, "PRAGMA synchronous=FULL", path);
   } catch (...) {
     sqlite3_close(db);
     throw;
   }
+  FaultPoint(7);
   return Journal(db, path, 0);
 }
 
 JournalContents Journal::Inspect(const std::string& path) {
   if (!std::filesystem::exists(path)) throw JournalError(path + ": no journal here");
+  if (::access(path.c_str(), R_OK) != 0)
+    throw Refuse(path, std::string("cannot read the journal: ") + std::strerror(errno));
   Db d;
   if (sqlite3_open_v2(path.c_str(), &d.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
     throw Refuse(path, "cannot open the journal read-only: " + SqliteMessage(d.db));
@@ -171,34 +240,37 @@ JournalContents Journal::Inspect(const std::string& path) {
     sqlite3_stmt* st = nullptr;
     if (sqlite3_prepare_v2(d.db, "SELECT key, value FROM header", -1, &st, nullptr) != SQLITE_OK)
       throw fail("no header table: " + SqliteMessage(d.db));
-    std::string format;
+    std::map<std::string, std::string> header;
     while (sqlite3_step(st) == SQLITE_ROW) {
-      const std::string k = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+      const auto* kt = sqlite3_column_text(st, 0);
       const auto* vt = sqlite3_column_text(st, 1);
-      const std::string v = vt ? reinterpret_cast<const char*>(vt) : "";
-      if (k == "format")
-        format = v;
-      else if (k == "scenario_hash")
-        out.identity.scenario_hash = v;
-      else if (k == "seed")
-        out.identity.seed = std::stoull(v);
-      else if (k == "budget")
-        out.identity.budget = std::stoi(v);
-      else if (k == "strategy")
-        out.identity.strategy = v;
-      else if (k == "pool_size")
-        out.identity.pool_size = std::stoi(v);
-      else if (k == "test_size")
-        out.identity.test_size = std::stoi(v);
-      else if (k == "scenario_name")
-        out.scenario_name = v;
-      else if (k == "scenario_text")
-        out.scenario_text = v;
-      else if (k == "scenario_path")
-        out.scenario_path = v;
+      header[kt ? reinterpret_cast<const char*>(kt) : ""] =
+          vt ? reinterpret_cast<const char*>(vt) : "";
     }
     sqlite3_finalize(st);
+    const std::string format = header["format"];
     if (format != kFormat) throw fail("format '" + format + "', expected '" + kFormat + "'");
+    // A header integer inside [lo, hi], or the journal is refused naming the field.
+    auto integer = [&](const std::string& key, long long lo, long long hi) {
+      const std::string& v = header[key];
+      errno = 0;
+      char* end = nullptr;
+      const long long x = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || end != v.c_str() + v.size() || errno == ERANGE || x < lo || x > hi) {
+        throw fail("header field " + key + ": expected an integer in [" + std::to_string(lo) +
+                   ", " + std::to_string(hi) + "], got '" + v.substr(0, 40) + "'");
+      }
+      return x;
+    };
+    out.identity.scenario_hash = header["scenario_hash"];
+    out.identity.seed = static_cast<std::uint64_t>(integer("seed", 1, kMaxSeed));
+    out.identity.budget = static_cast<int>(integer("budget", 1, kMaxBudget));
+    out.identity.strategy = header["strategy"];
+    out.identity.pool_size = static_cast<int>(integer("pool_size", 0, kMaxPoolSize));
+    out.identity.test_size = static_cast<int>(integer("test_size", 0, kMaxTestSize));
+    out.scenario_name = header["scenario_name"];
+    out.scenario_text = header["scenario_text"];
+    out.scenario_path = header["scenario_path"];
   }
   {
     sqlite3_stmt* st = nullptr;
@@ -224,6 +296,15 @@ JournalContents Journal::Inspect(const std::string& path) {
       m.position_only = sqlite3_column_int(st, 3) != 0;
       m.sigma_position = sqlite3_column_double(st, 4);
       m.sigma_rotation = sqlite3_column_double(st, 5);
+      const bool same_size = out.measurements.empty() || out.measurements[0].q.size() == m.q.size();
+      if (!m.q.allFinite() || !m.X_meas_tool.matrix().allFinite() ||
+          !std::isfinite(m.sigma_position) || !std::isfinite(m.sigma_rotation) ||
+          m.sigma_position < 0 || m.sigma_rotation < 0 || !same_size) {
+        sqlite3_finalize(st);
+        throw fail("measurement row " + std::to_string(idx) +
+                   (same_size ? ": a non-finite or negative value"
+                              : ": a joint vector of another size than row 0"));
+      }
       out.measurements.push_back(std::move(m));
       ++expected;
     }
@@ -235,6 +316,12 @@ JournalContents Journal::Inspect(const std::string& path) {
 
 Journal Journal::Resume(const std::string& path, const JournalIdentity& identity,
                         std::vector<calib::Measurement>* recorded) {
+  // A journal that cannot be appended to is read-only, not corrupt: say so first.
+  for (const std::string& p : {path, std::filesystem::path(path).parent_path().string()}) {
+    if (::access(p.empty() ? "." : p.c_str(), W_OK) != 0)
+      throw Refuse(path, "the journal is read-only (" + (p == path ? p : "its folder " + p) +
+                             ": " + std::strerror(errno) + "); make it writable to resume");
+  }
   JournalContents c = Inspect(path);
   if (c.identity.Key() != identity.Key())
     throw Refuse(path, "the journal belongs to another run (" + c.identity.Key() +

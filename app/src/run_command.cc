@@ -13,6 +13,7 @@
 #include "journal.h"
 #include "progress.h"
 #include "results.h"
+#include "run_limits.h"
 #include "run_options.h"
 #include "scenario.h"
 #include "sim_source.h"
@@ -39,7 +40,17 @@ std::string Timestamp() {
 
 }  // namespace
 
+void CheckOverrideRange(const char* flag, long long value, long long hi, const char* unit) {
+  if (value < 0 || value > hi)
+    throw std::invalid_argument(std::string(flag) + ": expected 1 to " + std::to_string(hi) +
+                                " " + unit + ", got " + std::to_string(value));
+}
+
 void ApplyOverrides(const RunOverrides& o, Scenario* s) {
+  // The scenario parser's caps (run_limits.h) hold for the command line too.
+  CheckOverrideRange("--budget", o.budget, kMaxBudget, "measurements");
+  CheckOverrideRange("--pool-size", o.pool_size, kMaxPoolSize, "candidates");
+  CheckOverrideRange("--test-size", o.test_size, kMaxTestSize, "configurations");
   if (o.budget > 0) s->calibrator.budget = o.budget;
   if (o.seed > 0) s->seed = o.seed;
   if (!o.strategy.empty()) {
@@ -197,17 +208,17 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_flag("--quiet,-q", req->quiet, "No progress and no summary");
   cmd->add_option("--budget", req->overrides.budget,
                   "Override the scenario's budget (measurements)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxBudget));
   cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxSeed));
   cmd->add_option("--strategy", req->overrides.strategy,
                   "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb");
   cmd->add_option("--pool-size", req->overrides.pool_size,
                   "Override calibrator.pool.size (candidates)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxPoolSize));
   cmd->add_option("--test-size", req->overrides.test_size,
                   "Override test_set.size (random hold-out configurations)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxTestSize));
   cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots");
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };

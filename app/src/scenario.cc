@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "scenario.h"
 
+#include "run_limits.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -359,7 +361,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   }
   if (root["budget"]) {
     if (auto v =
-            c.Integer(root["budget"], "budget", "a positive number of measurements", 1, 1000000))
+            c.Integer(root["budget"], "budget", "a positive number of measurements", 1, kMaxBudget))
       s.calibrator.budget = static_cast<int>(*v);
   } else {
     c.Error(1, "budget", "required (the number of measurements)");
@@ -712,7 +714,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (c.CheckMap(pool, cp + ".pool", {"size", "range_fraction", "refine"})) {
           if (pool["size"]) {
             if (auto v = c.Integer(pool["size"], cp + ".pool.size",
-                                   "a positive number of candidates", 1, 10000000))
+                                   "a positive number of candidates", 1, kMaxPoolSize))
               o.pool.size = static_cast<int>(*v);
           }
           if (pool["range_fraction"]) {
@@ -825,7 +827,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
     if (c.CheckMap(ts, tp, {"size", "seed", "line"})) {
       if (ts["size"]) {
         if (auto v =
-                c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0, 1000000))
+                c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0, kMaxTestSize))
           s.test_set.random_size = static_cast<int>(*v);
       }
       if (ts["seed"]) {
@@ -839,7 +841,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         } else if (c.CheckMap(ln, lp, {"points", "length", "direction", "center_q"})) {
           auto& l = s.test_set.line;
           if (ln["points"]) {
-            if (auto v = c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, 100000))
+            if (auto v = c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, kMaxLinePoints))
               l.points = static_cast<int>(*v);
           }
           if (ln["length"]) {

@@ -18,6 +18,7 @@
 
 #include "commands.h"
 #include "results.h"
+#include "run_limits.h"
 #include "scenario.h"
 #include "twincal/calib/strategy.h"
 
@@ -70,13 +71,13 @@ CommandRunner RegisterSweep(CLI::App* app) {
                   "Comma-separated strategies (gp-ucb, ei, random, d-optimal, batch-ucb)")
       ->capture_default_str();
   cmd->add_option("--seeds", opt->seeds, "Number of seeds (1..N), shared by every strategy")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--jobs,-j", opt->jobs, "Parallel runs (default: the number of cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 4096));
   cmd->add_option("--out", opt->out, "Sweep directory (default runs/sweep-NAME)");
   cmd->add_option("--budget", opt->budget, "Override the scenario's budget")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxBudget));
   cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots");
   cmd->add_flag("--quiet,-q", opt->quiet, "Only errors");
   return [opt]() {

@@ -69,6 +69,12 @@ FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
 bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& options,
                       Eigen::MatrixXd* A, double* jitter, int* attempts) {
   *jitter = 0.0;
+  // A non-finite or non-positive scale (kernel variances of +-1e308 or 0) would keep the
+  // jitter at 0 or inf forever; so would a non-finite Gram matrix. Refuse them up front.
+  if (!(std::isfinite(scale) && scale > 0.0) || !K.allFinite()) {
+    ++*attempts;
+    return false;
+  }
   while (true) {
     ++*attempts;
     *A = K;

@@ -38,6 +38,19 @@ struct XmlIndex {
   std::map<std::string, int> joint_line;
 };
 
+// A joint's ends, for the graph check.
+struct JointEnds {
+  std::string name;
+  std::string parent;
+  std::string child;
+  int line = 0;
+};
+
+// Links and joints above this are refused before urdfdom sees the file (a serial arm has
+// tens; the cap bounds the time and memory of the walks below). Documented in
+// docs/robot_formats.md.
+constexpr std::size_t kMaxUrdfElements = 10000;
+
 class XmlChecker {
  public:
   explicit XmlChecker(std::string source) : source_(std::move(source)) {}
@@ -54,6 +67,14 @@ class XmlChecker {
       throw ModelError(source_, robot ? robot->Row() : 0, "", "expected a <robot> root element");
     }
     XmlIndex index;
+    std::size_t elements = 0;
+    for (const TiXmlElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
+      if (++elements > kMaxUrdfElements) {
+        throw ModelError(source_, e->Row(), "",
+                         "more than " + std::to_string(kMaxUrdfElements) +
+                             " elements under <robot>; a serial arm needs far fewer");
+      }
+    }
     for (const TiXmlElement* e = robot->FirstChildElement("link"); e;
          e = e->NextSiblingElement("link")) {
       const std::string name = Attr(e, "name");
@@ -70,9 +91,13 @@ class XmlChecker {
       const std::string name = Attr(e, "name");
       const std::string what = "joint '" + name + "'";
       if (name.empty()) throw ModelError(source_, e->Row(), "joint", "missing attribute 'name'");
+      if (index.joint_line.count(name)) {
+        throw ModelError(source_, e->Row(), what, "defined twice");
+      }
       index.joint_line[name] = e->Row();
-      CheckJoint(e, what, index);
+      ends.push_back(CheckJoint(e, what, index));
     }
+    CheckTree(ends);
     return index;
   }
 
@@ -190,7 +215,54 @@ class XmlChecker {
     }
   }
 
-  void CheckJoint(const TiXmlElement* joint, const std::string& what, const XmlIndex& index) const {
+  // The joints must form a tree: no joint from a link to itself, no link with two parent
+  // joints, no cycle. Iterative (a chain may be as long as kMaxUrdfElements).
+  void CheckTree(const std::vector<JointEnds>& ends) const {
+    std::map<std::string, const JointEnds*> parent_joint;  // child link -> its joint
+    for (const JointEnds& j : ends) {
+      const std::string what = "joint '" + j.name + "'";
+      if (j.parent == j.child) {
+        throw ModelError(source_, j.line, what,
+                         "parent and child are the same link '" + j.child +
+                             "' (the joint graph must be a tree)");
+      }
+      const auto [it, added] = parent_joint.emplace(j.child, &j);
+      if (!added) {
+        throw ModelError(source_, j.line, what,
+                         "link '" + j.child + "' already has parent joint '" + it->second->name +
+                             "' (line " + std::to_string(it->second->line) +
+                             "); the joint graph must be a tree");
+      }
+    }
+    // Walk up from every link; 1 = on the current walk, 2 = known to reach a root.
+    std::map<std::string, int> state;
+    for (const JointEnds& start : ends) {
+      std::vector<std::string> walk;
+      std::string link = start.child;
+      while (true) {
+        int& st = state[link];
+        if (st == 2) break;
+        if (st == 1) {
+          const JointEnds* j = parent_joint.at(link);
+          throw ModelError(source_, j->line, "joint '" + j->name + "'",
+                           "closes a cycle in the joint graph through link '" + link +
+                               "' (the joint graph must be a tree)");
+        }
+        st = 1;
+        walk.push_back(link);
+        const auto it = parent_joint.find(link);
+        if (it == parent_joint.end()) break;
+        link = it->second->parent;
+      }
+      for (const auto& l : walk) state[l] = 2;
+    }
+  }
+
+  JointEnds CheckJoint(const TiXmlElement* joint, const std::string& what,
+                       const XmlIndex& index) const {
+    JointEnds ends;
+    ends.name = Attr(joint, "name");
+    ends.line = joint->Row();
     const std::string type = Attr(joint, "type");
     static const std::set<std::string> kTypes = {"revolute", "continuous", "prismatic",
                                                  "fixed",    "floating",   "planar"};
@@ -210,6 +282,7 @@ class XmlChecker {
         throw ModelError(source_, e->Row(), what,
                          std::string(end) + " link '" + link + "' is not defined");
       }
+      (std::string(end) == "parent" ? ends.parent : ends.child) = link;
     }
     CheckOrigin(joint, what);
     if (const TiXmlElement* axis = joint->FirstChildElement("axis")) {
@@ -232,6 +305,7 @@ class XmlChecker {
       throw ModelError(source_, joint->Row(), what,
                        "a " + type + " joint needs <limit lower upper effort velocity>");
     }
+    return ends;
   }
 
   std::string source_;
@@ -371,11 +445,13 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   std::string tool = options.tool_link;
   if (tool.empty()) {
     std::vector<std::string> leaves;
-    std::function<void(const urdf::LinkConstSharedPtr&)> walk = [&](const auto& l) {
+    std::vector<urdf::LinkConstSharedPtr> stack = {base_link};  // iterative: no recursion
+    while (!stack.empty()) {
+      const urdf::LinkConstSharedPtr l = stack.back();
+      stack.pop_back();
       if (l->child_links.empty()) leaves.push_back(l->name);
-      for (const auto& c : l->child_links) walk(c);
-    };
-    walk(base_link);
+      for (const auto& c : l->child_links) stack.push_back(c);
+    }
     if (leaves.size() != 1) {
       std::string list;
       for (const auto& l : leaves) list += (list.empty() ? "" : ", ") + l;
@@ -393,7 +469,7 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   // Path from the tool up to the base.
   std::vector<urdf::JointConstSharedPtr> path;
   for (urdf::LinkConstSharedPtr l = tool_link; l->name != base;) {
-    if (!l->parent_joint) {
+    if (!l->parent_joint || path.size() > urdf->joints_.size()) {
       throw ModelError(source_name, link_line(tool), "tool link '" + tool + "'",
                        "no serial path from base link '" + base +
                            "' to it (it is not below "
@@ -412,19 +488,26 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   for (const auto& j : path) on_path.insert(j->child_link_name);
 
   // Folds `link` (at X_body_link in body `b`) and every link rigidly attached to it off the
-  // path into body b.
-  std::function<void(const urdf::LinkConstSharedPtr&, const Eigen::Isometry3d&, int)> fold =
-      [&](const urdf::LinkConstSharedPtr& link, const Eigen::Isometry3d& X_body_link, int b) {
-        AddInertial(*link, X_body_link, &bodies[b].inertial);
-        AddGeometry(*link, X_body_link, ctx, &bodies[b]);
-        for (const auto& cj : link->child_joints) {
-          if (on_path.count(cj->child_link_name) || cj->type != urdf::Joint::FIXED) continue;
-          const Eigen::Isometry3d X =
-              X_body_link * ToIsometry(cj->parent_to_joint_origin_transform);
-          folded.push_back({cj->child_link_name, b, X});
-          fold(urdf->getLink(cj->child_link_name), X, b);
-        }
-      };
+  // path into body b. Iterative (depth-first, children in file order): no recursion on the
+  // file's tree.
+  auto fold = [&](const urdf::LinkConstSharedPtr& top, const Eigen::Isometry3d& X_body_top,
+                  int b) {
+    std::vector<std::pair<urdf::LinkConstSharedPtr, Eigen::Isometry3d>> stack = {
+        {top, X_body_top}};
+    while (!stack.empty()) {
+      const auto [link, X_body_link] = stack.back();
+      stack.pop_back();
+      AddInertial(*link, X_body_link, &bodies[b].inertial);
+      AddGeometry(*link, X_body_link, ctx, &bodies[b]);
+      for (auto it = link->child_joints.rbegin(); it != link->child_joints.rend(); ++it) {
+        const auto& cj = *it;
+        if (on_path.count(cj->child_link_name) || cj->type != urdf::Joint::FIXED) continue;
+        const Eigen::Isometry3d X = X_body_link * ToIsometry(cj->parent_to_joint_origin_transform);
+        stack.emplace_back(urdf->getLink(cj->child_link_name), X);
+      }
+      if (link != top) folded.push_back({link->name, b, X_body_link});
+    }
+  };
 
   bodies.push_back(Body{base, {}, {}, {}});
   fold(base_link, Eigen::Isometry3d::Identity(), 0);

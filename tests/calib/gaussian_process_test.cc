@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -148,6 +149,26 @@ TEST(GaussianProcessTest, HopelessMatrixIsAReportNotANaN) {
   EXPECT_FALSE(r.ok);
   EXPECT_FALSE(r.message.empty());
   EXPECT_THROW(gp.Predict(X), std::logic_error);
+}
+
+// Kernel variances of +-1e308 make scale = sf^2 + sn^2 infinite or zero (or NaN): the jitter
+// escalation must stop at once instead of looping with a jitter stuck at 0 or inf.
+TEST(GaussianProcessTest, JitterStopsForNonFiniteOrZeroScale) {
+  const Eigen::MatrixXd K = Eigen::MatrixXd::Ones(3, 3);  // singular
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double scale : {inf, 0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    Eigen::MatrixXd A;
+    double jitter = -1;
+    int attempts = 0;
+    EXPECT_FALSE(JitteredCholesky(K, scale, GpOptions{}, &A, &jitter, &attempts)) << scale;
+    EXPECT_EQ(attempts, 1) << scale;
+  }
+  Eigen::MatrixXd K_inf = Eigen::MatrixXd::Identity(2, 2);
+  K_inf(0, 1) = K_inf(1, 0) = inf;
+  Eigen::MatrixXd A;
+  double jitter = 0;
+  int attempts = 0;
+  EXPECT_FALSE(JitteredCholesky(K_inf, 1.0, GpOptions{}, &A, &jitter, &attempts));
 }
 
 TEST(GaussianProcessTest, WrongSizesThrowWithValues) {

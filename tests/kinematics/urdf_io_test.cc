@@ -113,6 +113,59 @@ TEST(UrdfIoTest, SeveralLeavesNeedAToolChoice) {
   EXPECT_NO_THROW(LoadUrdfString(xml, options));
 }
 
+TEST(UrdfIoTest, JointFromALinkToItselfIsRejected) {
+  const std::string xml =
+      Arm("", R"(<joint name="loop" type="fixed"><parent link="l2"/><child link="l2"/></joint>)");
+  EXPECT_THAT(ErrorOf(xml), HasSubstr("arm.urdf:10: joint 'loop': parent and child are the same"));
+}
+
+TEST(UrdfIoTest, JointBackToAnAncestorIsACycle) {
+  // base -> l1 -> l2, plus l2 -> a -> b -> a: a link with a second parent or a cycle.
+  const std::string xml = Arm("", R"(<link name="a"/><link name="b"/>
+<joint name="ja" type="fixed"><parent link="b"/><child link="a"/></joint>
+<joint name="jb" type="fixed"><parent link="a"/><child link="b"/></joint>
+)");
+  EXPECT_THAT(ErrorOf(xml), HasSubstr("(the joint graph must be a tree)"));
+  EXPECT_THAT(ErrorOf(xml), HasSubstr("closes a cycle"));
+  LoadOptions options;
+  options.tool_link = "a";
+  EXPECT_THAT(ErrorOf(xml, options), HasSubstr("closes a cycle"));
+}
+
+TEST(UrdfIoTest, SecondParentJointIsRejected) {
+  const std::string xml =
+      Arm("", R"(<joint name="j3" type="fixed"><parent link="base"/><child link="l2"/></joint>)");
+  EXPECT_THAT(ErrorOf(xml), HasSubstr("arm.urdf:10: joint 'j3': link 'l2' already has parent "
+                                      "joint 'j2' (line 7)"));
+}
+
+// A chain of `n` fixed links after the arm's tool, as one URDF.
+std::string LongChain(int n) {
+  std::string extra = "<link name=\"c0\"/><joint name=\"f0\" type=\"fixed\"><parent "
+                      "link=\"l2\"/><child link=\"c0\"/></joint>\n";
+  for (int i = 1; i < n; ++i) {
+    const std::string a = "c" + std::to_string(i - 1), b = "c" + std::to_string(i);
+    extra += "<link name=\"" + b + "\"/><joint name=\"f" + std::to_string(i) +
+             "\" type=\"fixed\"><parent link=\"" + a + "\"/><child link=\"" + b +
+             "\"/></joint>\n";
+  }
+  return Arm("", extra);
+}
+
+TEST(UrdfIoTest, DeepChainBelowTheCapLoadsWithoutRecursion) {
+  const int n = 4000;  // 8000 elements: near the cap, far past a recursive walk's comfort
+  const RobotModel model = LoadUrdfString(LongChain(n));
+  EXPECT_EQ(model.num_joints(), 2);
+  EXPECT_EQ(model.tool_link(), "c" + std::to_string(n - 1));
+  LoadOptions options;
+  options.tool_link = "l2";  // the chain folds into the last body instead
+  EXPECT_EQ(LoadUrdfString(LongChain(n), options).num_joints(), 2);
+}
+
+TEST(UrdfIoTest, HugeChainIsCappedWithTheLine) {
+  EXPECT_THAT(ErrorOf(LongChain(100000)), HasSubstr("more than 10000 elements under <robot>"));
+}
+
 TEST(UrdfIoTest, UnreadableFile) {
   try {
     LoadUrdfFile("/nonexistent/arm.urdf");

@@ -38,7 +38,8 @@ struct GpOptions {
 /// jitter_initial * scale growing by jitter_factor up to jitter_max * scale, until every pivot
 /// L_ii^2 is finite and at least min_pivot_ratio * scale (scale: signal + noise variance).
 /// On success the lower triangle of *A holds L and *jitter the absolute jitter used; on
-/// failure *jitter is the last one tried. *attempts counts the factorisations.
+/// failure *jitter is the last one tried. *attempts counts the factorisations. Fails at once
+/// (false, no loop) when scale is not finite and positive or K has a non-finite entry.
 bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& options,
                       Eigen::MatrixXd* A, double* jitter, int* attempts);
 
