@@ -2,7 +2,8 @@
 # twincal_app_core: scenario files, journal, simulated sources, test sets, results (also
 # linked by tests/app).
 add_library(twincal_app_core STATIC src/scenario.cc src/journal.cc src/progress.cc
-            src/results.cc src/sim_source.cc src/test_set.cc src/twin_source.cc)
+            src/results.cc src/run_memory.cc src/sim_source.cc src/test_set.cc
+            src/twin_source.cc)
 target_include_directories(twincal_app_core PUBLIC src)
 target_link_libraries(twincal_app_core PUBLIC twincal_options twincal::kinematics twincal::calib
                       yaml-cpp::yaml-cpp SQLite::SQLite3 nlohmann_json::nlohmann_json

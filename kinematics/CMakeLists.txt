@@ -8,5 +8,6 @@ twincal_add_library(kinematics
     src/dh_yaml.cc
     src/mesh_uri.cc
     src/yaml_diagnostics.cc
+    src/atomic_file.cc
   PUBLIC_DEPS Eigen3::Eigen yaml-cpp::yaml-cpp
   PRIVATE_DEPS urdfdom::urdfdom_model PkgConfig::TINYXML)

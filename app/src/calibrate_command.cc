@@ -11,10 +11,12 @@
 #include "commands.h"
 #include "q_parse.h"
 #include "robot_args.h"
+#include "run_memory.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/measurement_csv.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::app {
@@ -66,6 +68,16 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
       std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
       return kExitBadInput;
     }
+    if (measurements.size() > calib::kMaxModelMeasurements) {
+      std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
+                << " measurement rows, more than the " << calib::kMaxModelMeasurements
+                << " a model (a GP over every row) can hold; calibrate from a subset\n";
+      return kExitBadInput;
+    }
+    if (fs::exists(opt->out) && !fs::is_directory(opt->out)) {
+      std::cerr << "twincal: error: --out: " << opt->out << " exists and is not a directory\n";
+      return kExitBadInput;
+    }
     for (size_t i = 0; i < measurements.size(); ++i) {
       if (const std::string e = robot.CheckLimits(measurements[i].q); !e.empty()) {
         std::cerr << "twincal: error: " << opt->data << ": row " << i + 1 << ": " << e << "\n";
@@ -89,9 +101,26 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                               ? calib::ResidualOutputs::kPositionQuaternion
                               : calib::ResidualOutputs::kPositionRotation;
     co.budget = static_cast<int>(measurements.size());
+    {
+      // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
+      const double n = static_cast<double>(measurements.size());
+      const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
+      if (co.model != calib::ModelKind::kParametric && need > AvailableMemoryBytes()) {
+        std::cerr << "twincal: error: " << opt->data << ": a GP over " << measurements.size()
+                  << " rows would need about " << FormatBytes(need) << " of memory, more than the "
+                  << FormatBytes(AvailableMemoryBytes()) << " available\n";
+        return kExitBadInput;
+      }
+    }
     calib::Calibrator calibrator(robot, co);
     calibrator.FitOffline(measurements);
-    fs::create_directories(opt->out);
+    std::error_code ec;
+    fs::create_directories(opt->out, ec);
+    if (ec) {
+      std::cerr << "twincal: error: --out: cannot create " << opt->out << ": " << ec.message()
+                << "\n";
+      return kExitBadInput;
+    }
     const std::string model_path = (fs::path(opt->out) / "model.yaml").string();
     calib::SaveCorrectedModel(calibrator, model_path);
     nlohmann::json j;
@@ -103,7 +132,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
     j["model_file"] = model_path;
     if (co.model != calib::ModelKind::kNonparametric) {
       const std::string urdf = (fs::path(opt->out) / "corrected.urdf").string();
-      calib::WriteCalibratedUrdf(calibrator.parametric(), urdf);
+      kinematics::WriteFileAtomically(urdf, calib::ExportCalibratedUrdf(calibrator.parametric()));
       j["corrected_urdf"] = urdf;
     }
     std::cout << j.dump(2) << "\n";

@@ -10,6 +10,75 @@
 #include "results.h"
 
 namespace twincal::app {
+namespace {
+
+using nlohmann::json;
+
+// Checks the fields `report` reads; throws std::invalid_argument "FILE: field F: expected
+// ..." (exit 2) instead of printing defaults or a raw json exception.
+class JsonShape {
+ public:
+  explicit JsonShape(std::string file) : file_(std::move(file)) {}
+  const json& Object(const json& parent, const std::string& key, const std::string& path) const {
+    if (!parent.contains(key) || !parent[key].is_object())
+      throw Bad(path + key, "expected an object", parent, key);
+    return parent[key];
+  }
+  void Number(const json& parent, const std::string& key, const std::string& path) const {
+    if (!parent.contains(key) || !(parent[key].is_number() || parent[key].is_null()))
+      throw Bad(path + key, "expected a number", parent, key);
+  }
+  void String(const json& parent, const std::string& key, const std::string& path) const {
+    if (!parent.contains(key) || !parent[key].is_string())
+      throw Bad(path + key, "expected a string", parent, key);
+  }
+
+ private:
+  std::invalid_argument Bad(const std::string& field, const std::string& expected,
+                            const json& parent, const std::string& key) const {
+    const std::string got =
+        parent.contains(key) ? std::string(parent[key].type_name()) : std::string("nothing");
+    return std::invalid_argument(file_ + ": field " + field + ": " + expected + ", got " + got +
+                                 " (not a twincal " + "run or sweep folder?)");
+  }
+  std::string file_;
+};
+
+void CheckSweep(const json& j, const std::string& file) {
+  const JsonShape c(file);
+  if (!j.is_object()) throw std::invalid_argument(file + ": expected a JSON object at the top");
+  c.String(j, "scenario", "");
+  if (!j.contains("seeds") || !j["seeds"].is_array())
+    throw std::invalid_argument(file + ": field seeds: expected an array");
+  const json& st = c.Object(j, "strategies", "");
+  for (const auto& [name, e] : st.items()) {
+    const std::string p = "strategies." + name + ".";
+    if (!e.is_object()) throw std::invalid_argument(file + ": field " + p + ": expected an object");
+    c.Number(e, "runs_ok", p);
+    for (const char* k : {"final_position_rms_mean", "final_position_rms_median"})
+      if (e.contains(k)) c.Number(e, k, p);
+  }
+}
+
+void CheckResults(const json& j, const std::string& file) {
+  const JsonShape c(file);
+  if (!j.is_object()) throw std::invalid_argument(file + ": expected a JSON object at the top");
+  const json& sc = c.Object(j, "scenario", "");
+  for (const char* k : {"name", "strategy", "model"}) c.String(sc, k, "scenario.");
+  for (const char* part : {"initial", "final"}) {
+    const json& m = c.Object(j, part, "");
+    for (const char* k : {"num_measurements", "position_rms", "position_max", "rotation_rms",
+                          "paper_norm"})
+      c.Number(m, k, std::string(part) + ".");
+  }
+  c.String(j, "stop_reason", "");
+  c.Number(c.Object(j, "timings", ""), "total_seconds", "timings.");
+}
+
+// A number, or 0 for null (a metric never computed).
+double Num(const json& j) { return j.is_number() ? j.get<double>() : 0.0; }
+
+}  // namespace
 
 CommandRunner RegisterReport(CLI::App* app) {
   struct Options {
@@ -41,27 +110,33 @@ CommandRunner RegisterReport(CLI::App* app) {
       throw std::invalid_argument(file.string() + ": not valid JSON: " + e.what());
     }
     if (sweep) {
+      CheckSweep(j, file.string());
+    } else {
+      CheckResults(j, file.string());
+    }
+    if (sweep) {
       std::cout << "sweep of " << j.value("scenario", "?") << " over " << j["seeds"].size()
                 << " seeds\n";
       for (const auto& [name, st] : j["strategies"].items()) {
         std::printf("  %-10s final position RMS mean %.6g mm, median %.6g mm (%d runs ok)\n",
-                    name.c_str(), st.value("final_position_rms_mean", 0.0) * 1e3,
-                    st.value("final_position_rms_median", 0.0) * 1e3, st.value("runs_ok", 0));
+                    name.c_str(), Num(st.value("final_position_rms_mean", json())) * 1e3,
+                    Num(st.value("final_position_rms_median", json())) * 1e3,
+                    static_cast<int>(Num(st["runs_ok"])));
       }
     } else {
       const auto& fin = j["final"];
       const auto& ini = j["initial"];
-      std::printf("%s (%s, %s): %d measurements, %s\n", j["scenario"].value("name", "?").c_str(),
-                  j["scenario"].value("strategy", "?").c_str(),
-                  j["scenario"].value("model", "?").c_str(), fin.value("num_measurements", 0),
-                  j.value("stop_reason", "").c_str());
+      const std::string name = j["scenario"]["name"], strategy = j["scenario"]["strategy"],
+                        model = j["scenario"]["model"], stop = j["stop_reason"];
+      std::printf("%s (%s, %s): %d measurements, %s\n", name.c_str(), strategy.c_str(),
+                  model.c_str(), static_cast<int>(Num(fin["num_measurements"])), stop.c_str());
       std::printf("  position RMS %.6g mm -> %.6g mm (max %.6g mm)\n",
-                  ini.value("position_rms", 0.0) * 1e3, fin.value("position_rms", 0.0) * 1e3,
-                  fin.value("position_max", 0.0) * 1e3);
-      std::printf("  rotation RMS %.6g mrad -> %.6g mrad\n", ini.value("rotation_rms", 0.0) * 1e3,
-                  fin.value("rotation_rms", 0.0) * 1e3);
-      std::printf("  paper norm %.6g, run time %.3g s\n", fin.value("paper_norm", 0.0),
-                  j["timings"].value("total_seconds", 0.0));
+                  Num(ini["position_rms"]) * 1e3, Num(fin["position_rms"]) * 1e3,
+                  Num(fin["position_max"]) * 1e3);
+      std::printf("  rotation RMS %.6g mrad -> %.6g mrad\n", Num(ini["rotation_rms"]) * 1e3,
+                  Num(fin["rotation_rms"]) * 1e3);
+      std::printf("  paper norm %.6g, run time %.3g s\n", Num(fin["paper_norm"]),
+                  Num(j["timings"]["total_seconds"]));
     }
     if (opt->no_plots) return kExitOk;
     std::string msg;

@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/robot_io.h"
 #include "version.h"
 
@@ -30,12 +32,15 @@ json MetricsJson(const calib::Metrics& m) {
           {"seconds", m.seconds}};
 }
 
-std::ofstream OpenOut(const fs::path& p) {
-  std::ofstream f(p);
-  if (!f) throw std::runtime_error(p.string() + ": cannot write");
-  f.precision(17);
-  return f;
-}
+// A file built in memory and written atomically by Commit (kinematics/atomic_file.h).
+class OutFile : public std::ostringstream {
+ public:
+  explicit OutFile(fs::path path) : path_(std::move(path)) { precision(17); }
+  void Commit() { kinematics::WriteFileAtomically(path_.string(), str()); }
+
+ private:
+  fs::path path_;
+};
 
 std::string ShellQuote(const std::string& s) {
   std::string q = "'";
@@ -100,11 +105,12 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                   {"run_seconds", r.run_seconds},
                   {"total_seconds", r.total_seconds}};
   {
-    auto f = OpenOut(dir / "results.json");
+    OutFile f(dir / "results.json");
     f << j.dump(2) << "\n";
+    f.Commit();
   }
   {
-    auto f = OpenOut(dir / "curve.csv");
+    OutFile f(dir / "curve.csv");
     f << "num_measurements,position_rms_m,position_median_m,position_max_m,rotation_rms_rad,"
          "rotation_median_rad,rotation_max_rad,paper_norm,seconds\n";
     auto row = [&](const calib::Metrics& m) {
@@ -114,10 +120,11 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
     };
     row(res.initial);
     for (const auto& m : res.curve) row(m);
+    f.Commit();
   }
   const auto& fe = res.final_errors;
   {
-    auto f = OpenOut(dir / "errors.csv");
+    OutFile f(dir / "errors.csv");
     f << "index,kind,ex_m,ey_m,ez_m,position_error_m,rotation_error_rad";
     const int n = r.holdout->set.q.empty() ? 0 : static_cast<int>(r.holdout->set.q[0].size());
     for (int k = 0; k < n; ++k) f << ",q" << (k + 1);
@@ -130,9 +137,10 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
       for (int k = 0; k < n; ++k) f << ',' << r.holdout->set.q[i][k];
       f << '\n';
     }
+    f.Commit();
   }
   if (r.holdout->line_count > 0) {
-    auto f = OpenOut(dir / "line.csv");
+    OutFile f(dir / "line.csv");
     f << "s_m,target_x_m,target_y_m,target_z_m,position_error_m,rotation_error_rad\n";
     for (int k = 0; k < r.holdout->line_count; ++k) {
       const size_t i = r.holdout->line_begin + k;
@@ -142,11 +150,13 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
         << fe.position_error[i].norm() << ','
         << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0) << '\n';
     }
+    f.Commit();
   }
   if (r.calibrator) calib::SaveCorrectedModel(*r.calibrator, (dir / "model.yaml").string());
   if (s.calibrator.model != calib::ModelKind::kNonparametric && r.calibrator) {
-    auto f = OpenOut(dir / "corrected.urdf");
+    OutFile f(dir / "corrected.urdf");
     f << calib::ExportCalibratedUrdf(r.calibrator->parametric());
+    f.Commit();
   }
 }
 

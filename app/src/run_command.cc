@@ -14,12 +14,14 @@
 #include "progress.h"
 #include "results.h"
 #include "run_limits.h"
+#include "run_memory.h"
 #include "run_options.h"
 #include "scenario.h"
 #include "sim_source.h"
 #include "test_set.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/atomic_file.h"
 
 namespace twincal::app {
 namespace {
@@ -112,12 +114,22 @@ int RunScenario(const RunRequest& req) {
   identity.pool_size = s.calibrator.pool.size;
   identity.test_size = s.test_set.random_size;
 
+  // The robot and the run's memory are checked before the run folder or journal exist.
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  CheckRunFitsInMemory(s, nominal.num_joints());
+
   if (!resume) {
     run_dir = !req.out.empty() ? req.out
                                : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
                                                       std::to_string(s.seed) + "-" + Timestamp()))
                                      .string();
-    fs::create_directories(run_dir);
+    if (fs::exists(run_dir) && !fs::is_directory(run_dir))
+      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
+    std::error_code ec;
+    fs::create_directories(run_dir, ec);
+    if (ec)
+      throw std::invalid_argument("--out: cannot create the run directory " + run_dir + ": " +
+                                  ec.message());
   }
   const std::string journal_path = (fs::path(run_dir) / Journal::kFileName).string();
 
@@ -127,7 +139,7 @@ int RunScenario(const RunRequest& req) {
     journal.emplace(Journal::Resume(journal_path, identity, &recorded));
   } else {
     journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
-    std::ofstream(fs::path(run_dir) / "scenario.yaml") << s.text;
+    kinematics::WriteFileAtomically((fs::path(run_dir) / "scenario.yaml").string(), s.text);
   }
 
   Progress progress(Progress::DetectMode(stderr, req.quiet), s.calibrator.budget);
@@ -135,7 +147,6 @@ int RunScenario(const RunRequest& req) {
     progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.size()) +
                   " journaled measurements");
 
-  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
   std::unique_ptr<SimulatedSource> source = MakeSource(s, nominal);
   const HoldOutSet holdout = BuildHoldOutSet(s, nominal, *source);
   {

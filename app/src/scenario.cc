@@ -18,6 +18,8 @@
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/seed_mixing.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
+#include "twincal/twin/twin_options.h"
 
 namespace twincal::app {
 namespace {
@@ -330,8 +332,16 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   } catch (const YAML::ParserException& e) {
     throw ScenarioError(
         {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(
+        {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
   }
   if (!root.IsMap()) throw ScenarioError({source_name + ": expected a mapping at the top"});
+  try {
+    kinematics::CheckNoDuplicateKeys(root, source_name);
+  } catch (const kinematics::ModelError& e) {
+    throw ScenarioError({e.what()});
+  }
 
   auto resolve = [&](const std::string& f) {
     fs::path fp(f);
@@ -487,8 +497,9 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (c.CheckMap(b, bp, {"joints"})) {
           if (!b["joints"]) {
             c.Error(b, bp + ".joints", "required (total play per joint in rad)");
-          } else if (auto v = c.Numbers(b["joints"], bp + ".joints", "a non-negative angle in rad",
-                                        kNonNegative)) {
+          } else if (auto v = c.Numbers(
+                         b["joints"], bp + ".joints", "an angle in [0, 0.5) rad (the twin's range)",
+                         [](double x) { return x >= 0 && x < twin::kMaxBacklashWidth; })) {
             s.distortions.backlash = *v;
             joint_list(b["joints"], bp + ".joints", v->size());
           }

@@ -21,6 +21,7 @@
 #include "run_limits.h"
 #include "scenario.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/atomic_file.h"
 
 namespace twincal::app {
 namespace {
@@ -151,7 +152,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
     sweep["scenario_file"] = scenario_abs;
     sweep["seeds"] = nlohmann::json::array();
     for (int seed = 1; seed <= opt->seeds; ++seed) sweep["seeds"].push_back(seed);
-    std::ofstream curve(fs::path(out) / "sweep_curve.csv");
+    std::ostringstream curve;  // written atomically below
     curve.precision(17);
     curve << "strategy,seed,num_measurements,position_rms_m,rotation_rms_rad,paper_norm\n";
     int failures = 0;
@@ -191,8 +192,9 @@ CommandRunner RegisterSweep(CLI::App* app) {
       }
       sweep["strategies"][st] = entry;
     }
-    curve.close();
-    std::ofstream(fs::path(out) / "sweep.json") << sweep.dump(2) << "\n";
+    kinematics::WriteFileAtomically((fs::path(out) / "sweep_curve.csv").string(), curve.str());
+    kinematics::WriteFileAtomically((fs::path(out) / "sweep.json").string(),
+                                    sweep.dump(2) + "\n");
     if (!opt->quiet) {
       for (const auto& [name, e] : sweep["strategies"].items())
         std::printf("%-10s final position RMS mean %.6g mm over %d runs\n", name.c_str(),

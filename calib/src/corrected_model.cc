@@ -3,18 +3,27 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 
+#include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
 
 namespace twincal::calib {
 namespace {
 
 constexpr char kFormat[] = "twincal-corrected-model";
 constexpr int kVersion = 1;
+// Load's ranges (docs/calibration.md): |log-hyperparameter| (exp(+-50) stays far from
+// overflow in the kernel), |joint value or position| (rad, m) and the shortest quaternion
+// that is not "zero"; the row cap kMaxModelMeasurements is in the header.
+constexpr double kMaxLogHyperparameter = 50.0;
+constexpr double kMaxModelValue = 1e6;
+constexpr double kMinQuaternionNorm = 1e-9;
 
 std::string Num(double v) {
   std::ostringstream os;
@@ -54,33 +63,56 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
        << Num(q.x()) << ", " << Num(q.y()) << ", " << Num(q.z()) << ", "
        << (m.position_only ? 1 : 0) << "]\n";
   }
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << os.str();
-  if (!out) throw std::runtime_error(path + ": cannot write the model file");
+  kinematics::WriteFileAtomically(path, os.str());
 }
 
 CorrectedModel CorrectedModel::Load(const std::string& path) {
-  YAML::Node root;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw kinematics::ModelError(path, 0, "", "cannot open the file for reading");
+  std::stringstream text;
+  text << in.rdbuf();
+  return LoadString(text.str(), path);
+}
+
+CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::string& path) {
+  const YAML::Node root = kinematics::LoadYamlMapping(text, path);
+  // Every yaml-cpp conversion error below (a list where a number belongs, "abc" for a bool)
+  // becomes a ModelError naming the file and line.
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw kinematics::ModelError(path, 0, "", "cannot open the file for reading");
-  } catch (const YAML::ParserException& e) {
-    throw kinematics::ModelError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+    return Parse(root, path);
+  } catch (const YAML::Exception& e) {
+    throw kinematics::ModelError(path, e.mark.line + 1, "",
+                                 "unexpected value (" + e.msg + "); see docs/calibration.md");
   }
+}
+
+CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
+  auto line = [](const YAML::Node& n) { return n.IsDefined() ? n.Mark().line + 1 : 0; };
   auto need = [&](const char* key) {
     const YAML::Node n = root[key];
     if (!n) throw kinematics::ModelError(path, 0, key, "missing required field");
     return n;
   };
+  kinematics::CheckYamlKeys(path, root, "",
+                            {"format", "version", "model", "outputs", "kernel", "kernels",
+                             "base_urdf", "measurements"});
   if (need("format").as<std::string>() != kFormat || need("version").as<int>() != kVersion) {
-    throw kinematics::ModelError(path, root["format"].Mark().line + 1, "format",
+    throw kinematics::ModelError(path, line(root["format"]), "format",
                                  std::string("expected \"") + kFormat + "\" version 1");
   }
   CorrectedModel out;
   const std::string kind = need("model").as<std::string>();
+  bool kind_ok = false;
   for (ModelKind k : {ModelKind::kNonparametric, ModelKind::kHybrid, ModelKind::kParametric}) {
-    if (kind == ToString(k)) out.kind_ = k;
+    if (kind == ToString(k)) {
+      out.kind_ = k;
+      kind_ok = true;
+    }
+  }
+  if (!kind_ok) {
+    throw kinematics::ModelError(path, line(root["model"]), "model",
+                                 "expected nonparametric, hybrid or parametric, got \"" + kind +
+                                     "\"");
   }
   ResidualModelOptions o;
   const std::string outputs = need("outputs").as<std::string>();
@@ -93,12 +125,22 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
     }
   }
   if (!outputs_ok) {
-    throw kinematics::ModelError(path, root["outputs"].Mark().line + 1, "outputs",
+    throw kinematics::ModelError(path, line(root["outputs"]), "outputs",
                                  "expected position-rotation, position-quaternion or position");
   }
   const YAML::Node kernel = need("kernel");
-  o.kernel = kernel["type"].as<std::string>() == "matern52" ? KernelType::kMatern52
-                                                            : KernelType::kSquaredExponential;
+  if (!kernel.IsMap()) throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
+  kinematics::CheckYamlKeys(path, kernel, "kernel.", {"type", "ard", "shared"});
+  for (const char* k : {"type", "ard", "shared"}) {
+    if (!kernel[k]) throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
+                                                 "missing required field");
+  }
+  const std::string type = kernel["type"].as<std::string>();
+  if (type != "matern52" && type != "squared-exponential") {
+    throw kinematics::ModelError(path, line(kernel["type"]), "kernel.type",
+                                 "expected matern52 or squared-exponential, got \"" + type + "\"");
+  }
+  o.kernel = type == "matern52" ? KernelType::kMatern52 : KernelType::kSquaredExponential;
   o.ard = kernel["ard"].as<bool>();
   o.gp.shared_kernel = kernel["shared"].as<bool>();
   const kinematics::RobotModel base =
@@ -107,30 +149,58 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
   std::vector<Kernel> kernels = out.residual_->kernels();
   const YAML::Node ks = need("kernels");
   if (!ks.IsSequence() || ks.size() != kernels.size()) {
-    throw kinematics::ModelError(path, ks.Mark().line + 1, "kernels",
+    throw kinematics::ModelError(path, line(ks), "kernels",
                                  "expected " + std::to_string(kernels.size()) + " kernels");
   }
   for (size_t g = 0; g < kernels.size(); ++g) {
+    const std::string field = "kernels[" + std::to_string(g) + "]";
     const auto v = ks[g].as<std::vector<double>>();
     if (static_cast<int>(v.size()) != kernels[g].num_params()) {
       throw kinematics::ModelError(
-          path, ks[g].Mark().line + 1, "kernels[" + std::to_string(g) + "]",
+          path, line(ks[g]), field,
           "expected " + std::to_string(kernels[g].num_params()) + " log-hyperparameters");
+    }
+    for (double x : v) {
+      if (!std::isfinite(x) || std::abs(x) > kMaxLogHyperparameter) {
+        throw kinematics::ModelError(path, line(ks[g]), field,
+                                     "expected log-hyperparameters in [-" +
+                                         Num(kMaxLogHyperparameter) + ", " +
+                                         Num(kMaxLogHyperparameter) + "], got " + Num(x));
+      }
     }
     kernels[g].set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
   }
   const int n = base.num_joints();
-  for (const YAML::Node& row : need("measurements")) {
+  const YAML::Node rows = need("measurements");
+  if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
+    throw kinematics::ModelError(path, line(rows), "measurements",
+                                 "expected a list of 1 to " +
+                                     std::to_string(kMaxModelMeasurements) + " rows");
+  }
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const YAML::Node row = rows[i];
+    const std::string field = "measurements[" + std::to_string(i) + "]";
     const auto v = row.as<std::vector<double>>();
     if (static_cast<int>(v.size()) != n + 8) {
-      throw kinematics::ModelError(path, row.Mark().line + 1, "measurements",
+      throw kinematics::ModelError(path, line(row), field,
                                    "expected " + std::to_string(n + 8) + " numbers per row");
+    }
+    for (double x : v) {
+      if (!std::isfinite(x) || std::abs(x) > kMaxModelValue) {
+        throw kinematics::ModelError(path, line(row), field,
+                                     "expected finite values of at most " + Num(kMaxModelValue) +
+                                         " in magnitude (rad, m), got " + Num(x));
+      }
+    }
+    const Eigen::Quaterniond quat(v[n + 3], v[n + 4], v[n + 5], v[n + 6]);
+    if (!(quat.norm() > kMinQuaternionNorm)) {
+      throw kinematics::ModelError(path, line(row), field,
+                                   "expected a non-zero orientation quaternion (w, x, y, z)");
     }
     Measurement m;
     m.q = Eigen::Map<const Eigen::VectorXd>(v.data(), n);
     m.X_meas_tool.translation() = Eigen::Vector3d(v[n], v[n + 1], v[n + 2]);
-    m.X_meas_tool.linear() =
-        Eigen::Quaterniond(v[n + 3], v[n + 4], v[n + 5], v[n + 6]).normalized().toRotationMatrix();
+    m.X_meas_tool.linear() = quat.normalized().toRotationMatrix();
     m.position_only = v[n + 7] != 0.0;
     out.residual_->Add(m);
   }

@@ -11,6 +11,10 @@
 namespace twincal::calib {
 namespace {
 
+// Largest |value| of a cell (joint values in rad or m, positions in m, sigmas): far beyond
+// any arm, far below where squares overflow. Documented in docs/calibration.md.
+constexpr double kMaxCsvMagnitude = 1e6;
+
 std::vector<std::string> SplitCsv(const std::string& line) {
   std::vector<std::string> out;
   std::stringstream ss(line);
@@ -90,9 +94,14 @@ std::vector<Measurement> ParseMeasurementsCsv(const std::string& text, int num_j
     for (size_t c = 0; c < cells.size(); ++c) {
       char* end = nullptr;
       v[c] = std::strtod(cells[c].c_str(), &end);
-      if (cells[c].empty() || *end != '\0' || !std::isfinite(v[c])) {
+      // The whole cell must be the number: "0.2\0garbage" stops strtod at the NUL byte.
+      if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() ||
+          !std::isfinite(v[c]) || std::abs(v[c]) > kMaxCsvMagnitude) {
+        std::string shown;
+        for (char ch : cells[c].substr(0, 40)) shown += ch == '\0' ? std::string("\\0") : std::string(1, ch);
         throw kinematics::ModelError(source, number, "column '" + header[c] + "'",
-                                     "expected a finite number, got \"" + cells[c] + "\"");
+                                     "expected a finite number, got \"" + shown +
+                                         "\" (magnitude at most 1e6, in rad or m)");
       }
     }
     Measurement m;

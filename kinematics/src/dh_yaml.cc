@@ -255,7 +255,20 @@ class DhParser {
 
 RobotModel LoadDhYamlString(const std::string& yaml, const LoadOptions& options,
                             const std::string& source_name) {
-  return DhParser(source_name, options).Parse(yaml);
+  RobotModel model = DhParser(source_name, options).Parse(yaml);
+  // A DH table fixes its chain: a base or tool link asked for (--base, --tool, robot.base_link,
+  // robot.tool_link) must be the table's own, not silently ignored.
+  if (!options.base_link.empty() && options.base_link != model.base_link()) {
+    throw ModelError(source_name, 1, "base link '" + options.base_link + "'",
+                     "no such link in the DH robot (its base link is '" + model.base_link() +
+                         "'; a DH table fixes the chain)");
+  }
+  if (!options.tool_link.empty() && options.tool_link != model.tool_link()) {
+    throw ModelError(source_name, 1, "tool link '" + options.tool_link + "'",
+                     "no such link in the DH robot (its tool link is '" + model.tool_link() +
+                         "'; a DH table fixes the chain)");
+  }
+  return model;
 }
 
 RobotModel LoadDhYamlFile(const std::string& path, const LoadOptions& options) {

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/kinematics/yaml_diagnostics.h"
 
+#include <map>
+#include <utility>
+#include <vector>
+
 namespace twincal::kinematics {
 
 YAML::Node LoadYamlMapping(const std::string& text, const std::string& source) {
@@ -9,9 +13,39 @@ YAML::Node LoadYamlMapping(const std::string& text, const std::string& source) {
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw ModelError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {  // e.g. nesting too deep
+    throw ModelError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ModelError(source, 1, "", "expected a mapping at the top level");
+  CheckNoDuplicateKeys(root, source);
   return root;
+}
+
+void CheckNoDuplicateKeys(const YAML::Node& root, const std::string& source) {
+  // Iterative (an explicit stack): no recursion on the file's nesting.
+  std::vector<std::pair<YAML::Node, std::string>> stack = {{root, ""}};
+  while (!stack.empty()) {
+    const auto [node, path] = stack.back();
+    stack.pop_back();
+    if (node.IsMap()) {
+      std::map<std::string, int> seen;  // key -> line of its first occurrence
+      for (const auto& kv : node) {
+        const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+        const std::string field = path.empty() ? key : path + "." + key;
+        const int line = kv.first.Mark().line + 1;
+        const auto [it, added] = seen.emplace(key, line);
+        if (!added && kv.first.IsScalar()) {
+          throw ModelError(source, line, field,
+                           "duplicate key (first given at line " + std::to_string(it->second) +
+                               "); give each key once");
+        }
+        stack.emplace_back(kv.second, field);
+      }
+    } else if (node.IsSequence()) {
+      for (std::size_t i = 0; i < node.size(); ++i)
+        stack.emplace_back(node[i], path + "[" + std::to_string(i) + "]");
+    }
+  }
 }
 
 ModelError YamlError(const std::string& source, const YAML::Node& node, const std::string& path,

@@ -59,5 +59,17 @@ TEST(MeasurementCsvTest, BadRowsNameTheLine) {
   EXPECT_THAT(ErrorOf("q1,q2,q3,x,y,z,qw,qx,qy,qz\n"), HasSubstr("for a 2-joint robot"));
 }
 
+TEST(MeasurementCsvTest, TrailingGarbageAfterANulByteIsRejected) {
+  const std::string row = std::string("0.1,0.2") + '\0' + "garbage,1,2,0,1,0,0,0\n";
+  EXPECT_THAT(ErrorOf(std::string(kTwoJoints) + row),
+              HasSubstr("log.csv:5: column 'q2': expected a finite number, got \"0.2\\0garbage\""));
+}
+
+TEST(MeasurementCsvTest, AbsurdMagnitudesAreRejected) {
+  EXPECT_THAT(ErrorOf(std::string(kTwoJoints) + "0.1,0.2,1e308,2,0,1,0,0,0\n"),
+              HasSubstr("log.csv:5: column 'x': expected a finite number, got \"1e308\""));
+  EXPECT_THAT(ErrorOf(std::string(kTwoJoints) + "0.1,0.2,1,2,0,1,0,0,0\n"), HasSubstr("no error"));
+}
+
 }  // namespace
 }  // namespace twincal::calib

@@ -69,6 +69,32 @@ TEST(DhYamlTest, UnknownKey) {
               HasSubstr("two.yaml:10: joints[1].thetta: unknown field"));
 }
 
+TEST(DhYamlTest, DuplicateKeyNamesBothLines) {
+  EXPECT_THAT(ErrorOf(Replace(kValid, "    theta: 0.25\n", "    theta: 0.25\n    theta: 0.5\n")),
+              HasSubstr("two.yaml:11: joints[1].theta: duplicate key (first given at line 10)"));
+  EXPECT_THAT(ErrorOf(std::string(kValid) + "name: again\n"),
+              HasSubstr("two.yaml:16: name: duplicate key (first given at line 1)"));
+}
+
+TEST(DhYamlTest, BaseOrToolLinkNotInTheTableIsRejected) {
+  LoadOptions o;
+  o.base_link = "nowhere";
+  try {
+    LoadDhYamlString(kValid, o, "two.yaml");
+    ADD_FAILURE() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("two.yaml:1: base link 'nowhere': no such link"));
+  }
+  o = {};
+  o.tool_link = "ghost";
+  EXPECT_THROW(LoadDhYamlString(kValid, o, "two.yaml"), ModelError);
+  const RobotModel model = LoadDhYamlString(kValid);
+  o = {};
+  o.base_link = model.base_link();
+  o.tool_link = model.tool_link();
+  EXPECT_NO_THROW(LoadDhYamlString(kValid, o, "two.yaml"));
+}
+
 TEST(DhYamlTest, LimitsAndTypes) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "upper: 0.4", "upper: -0.4")),
               HasSubstr("joints[1].upper: expected lower <= upper"));

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -36,46 +37,81 @@ Eigen::Matrix3d ColladaUpRotation(const std::string& path) {
   return Eigen::Matrix3d::Identity();
 }
 
-void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent,
-             const Eigen::Matrix3d& R_up, const Eigen::Vector3d& scale, TriangleMesh* out) {
-  const aiMatrix4x4 X = parent * node->mTransformation;
-  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
-    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
-    const int first = static_cast<int>(out->vertices.size());
-    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-      const aiVector3D p = X * mesh->mVertices[v];
-      out->vertices.push_back((R_up * Eigen::Vector3d(p.x, p.y, p.z)).cwiseProduct(scale));
+// Every mesh of the scene with node transforms applied. Iterative (explicit stack): a deep
+// node tree in the file cannot overflow the call stack.
+void Collect(const aiScene* scene, const Eigen::Matrix3d& R_up, const Eigen::Vector3d& scale,
+             TriangleMesh* out) {
+  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack = {{scene->mRootNode, aiMatrix4x4()}};
+  while (!stack.empty()) {
+    const auto [node, parent] = stack.back();
+    stack.pop_back();
+    const aiMatrix4x4 X = parent * node->mTransformation;
+    for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+      const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+      const int first = static_cast<int>(out->vertices.size());
+      for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+        const aiVector3D p = X * mesh->mVertices[v];
+        out->vertices.push_back((R_up * Eigen::Vector3d(p.x, p.y, p.z)).cwiseProduct(scale));
+      }
+      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+        const aiFace& face = mesh->mFaces[f];
+        if (face.mNumIndices != 3) continue;
+        out->triangles.emplace_back(first + static_cast<int>(face.mIndices[0]),
+                                    first + static_cast<int>(face.mIndices[1]),
+                                    first + static_cast<int>(face.mIndices[2]));
+      }
     }
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      out->triangles.emplace_back(first + static_cast<int>(face.mIndices[0]),
-                                  first + static_cast<int>(face.mIndices[1]),
-                                  first + static_cast<int>(face.mIndices[2]));
-    }
-  }
-  for (unsigned c = 0; c < node->mNumChildren; ++c) {
-    Collect(scene, node->mChildren[c], X, R_up, scale, out);
+    for (unsigned c = node->mNumChildren; c-- > 0;) stack.emplace_back(node->mChildren[c], X);
   }
 }
 
 }  // namespace
 
 TriangleMesh LoadMesh(const std::string& path, const Eigen::Vector3d& scale) {
+  std::error_code ec;
+  const auto file_bytes = std::filesystem::file_size(path, ec);
+  if (!ec && file_bytes > kMaxMeshFileBytes) {
+    throw kinematics::ModelError(path, 0, "mesh",
+                                 "file of " + std::to_string(file_bytes) + " bytes, more than the " +
+                                     std::to_string(kMaxMeshFileBytes) +
+                                     " a collision mesh may have; decimate it");
+  }
   Assimp::Importer importer;
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  // Read first, count, then post-process: the slow steps (joining identical vertices) never
+  // run on a mesh past the cap.
+  const aiScene* scene = importer.ReadFile(path, 0);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw kinematics::ModelError(
         path, 0, "mesh", std::string("assimp cannot read it: ") + importer.GetErrorString());
   }
+  std::size_t faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += scene->mMeshes[m]->mNumFaces;
+  if (faces > kMaxMeshTriangles) {
+    throw kinematics::ModelError(path, 0, "mesh",
+                                 std::to_string(faces) + " faces, more than the " +
+                                     std::to_string(kMaxMeshTriangles) +
+                                     " a collision mesh may have; decimate it");
+  }
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                       aiProcess_SortByPType);
+  if (scene == nullptr || scene->mRootNode == nullptr) {
+    throw kinematics::ModelError(
+        path, 0, "mesh", std::string("assimp cannot process it: ") + importer.GetErrorString());
+  }
   const bool collada = Lower(path).ends_with(".dae");
   const Eigen::Matrix3d R_up = collada ? ColladaUpRotation(path) : Eigen::Matrix3d::Identity();
   TriangleMesh out;
-  Collect(scene, scene->mRootNode, aiMatrix4x4(), R_up, scale, &out);
+  Collect(scene, R_up, scale, &out);
   if (out.triangles.empty()) {
     throw kinematics::ModelError(path, 0, "mesh", "no triangles in the file");
+  }
+  for (const Eigen::Vector3d& v : out.vertices) {
+    if (!v.allFinite() || v.cwiseAbs().maxCoeff() > kMaxMeshCoordinate) {
+      throw kinematics::ModelError(path, 0, "mesh",
+                                   "a vertex (after scale) is not finite or farther than 1e4 m "
+                                   "from the origin");
+    }
   }
   return out;
 }

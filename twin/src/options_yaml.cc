@@ -10,6 +10,7 @@
 
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/pose.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
 
 namespace twincal::twin {
 namespace {
@@ -277,7 +278,10 @@ TwinOptions LoadTwinOptionsString(const std::string& yaml, const std::string& so
     root = YAML::Load(yaml);
   } catch (const YAML::ParserException& e) {
     throw ModelError(source_name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ModelError(source_name, e.mark.line + 1, "", "YAML error: " + e.msg);
   }
+  kinematics::CheckNoDuplicateKeys(root, source_name);
   return Reader{source_name, base_dir}.Parse(root);
 }
 

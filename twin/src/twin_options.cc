@@ -57,7 +57,7 @@ bool TwinOptions::IsValid(std::string* error) const {
     const JointBacklash& b = backlash[i];
     const std::string f = "backlash[" + std::to_string(i) + "]";
     if (b.joint.empty()) return Fail(error, f + ".joint", "a joint name or \"*\"", 0);
-    if (!(b.width >= 0) || !(b.width < 0.5)) {
+    if (!(b.width >= 0) || !(b.width < kMaxBacklashWidth)) {
       return Fail(error, f + ".width", "a value in [0, 0.5) rad", b.width);
     }
     if (!(b.rotor_inertia > 0) || !std::isfinite(b.rotor_inertia)) {

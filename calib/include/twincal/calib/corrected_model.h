@@ -15,20 +15,33 @@
 // reproduces the saved model's predictions (Calibrator leaves its model in that state).
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
 #include "twincal/calib/calibrator.h"
 
+namespace YAML {
+class Node;
+}
+
 namespace twincal::calib {
+
+/// Most measurement rows a model file may hold (and `twincal calibrate` accepts): loading
+/// rebuilds a GP from them, O(N^2) memory and O(N^3) time per output group.
+inline constexpr std::size_t kMaxModelMeasurements = 20000;
 
 /// Writes the calibrator's current model to `path`. Throws std::runtime_error on I/O errors.
 void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path);
 
 class CorrectedModel {
  public:
-  /// Throws kinematics::ModelError naming the file and field on a bad file.
+  /// Throws kinematics::ModelError naming the file, line and field on a bad file: unknown
+  /// or duplicate keys, a bad model kind, kernel type, non-finite or absurd values, an empty
+  /// measurement list or a zero quaternion.
   static CorrectedModel Load(const std::string& path);
+  /// The same for a model file's text; `source` names it in errors.
+  static CorrectedModel LoadString(const std::string& text, const std::string& source);
 
   /// Corrected X_meas_tool at q (size n, rad or m) with the residual's stddev per output.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -37,6 +50,7 @@ class CorrectedModel {
   int num_joints() const { return residual_->base_model().num_joints(); }
 
  private:
+  static CorrectedModel Parse(const YAML::Node& root, const std::string& source);
   ModelKind kind_ = ModelKind::kNonparametric;
   std::shared_ptr<ResidualModel> residual_;
 };

@@ -11,9 +11,15 @@
 
 namespace twincal::kinematics {
 
-/// Parses YAML text that must be a mapping at the top level. Throws ModelError
-/// "SOURCE:LINE: malformed YAML: ..." or "SOURCE:1: expected a mapping at the top level".
+/// Parses YAML text that must be a mapping at the top level, with no key given twice in any
+/// mapping. Throws ModelError "SOURCE:LINE: malformed YAML: ...", "SOURCE:1: expected a
+/// mapping at the top level" or CheckNoDuplicateKeys's error.
 YAML::Node LoadYamlMapping(const std::string& text, const std::string& source);
+
+/// Throws ModelError "SOURCE:LINE: a.b: duplicate key (first given at line N)" for the first
+/// key repeated inside one mapping anywhere under `root` (yaml-cpp keeps both and lookups
+/// silently see the first).
+void CheckNoDuplicateKeys(const YAML::Node& root, const std::string& source);
 
 /// A ModelError at `node`'s line (1-based) in `source`, about the field `path`.
 ModelError YamlError(const std::string& source, const YAML::Node& node, const std::string& path,

@@ -53,10 +53,13 @@ struct LinkBending {
   double length = 0.0;          ///< L (m) for the stiffness; 0: the link's beam length
 };
 
+/// Largest total play a joint may have (rad, exclusive): the twin's check, and the scenario's.
+inline constexpr double kMaxBacklashWidth = 0.5;
+
 /// Gear backlash of one joint: the link is free on a motor-side rotor within +-width/2.
 struct JointBacklash {
   std::string joint;   ///< joint name, or "*" for every revolute joint
-  double width = 0.0;  ///< total play b (rad)
+  double width = 0.0;  ///< total play b (rad), in [0, kMaxBacklashWidth)
   /// Reflected rotor inertia about the joint axis (kg m^2): rotor inertia times gear ratio^2.
   double rotor_inertia = 0.05;
   /// Viscous damping between rotor and link (N m s/rad).
