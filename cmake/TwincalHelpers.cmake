@@ -10,6 +10,13 @@ if(TWINCAL_WITH_SANITIZERS)
                          -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(twincal_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(TWINCAL_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TWINCAL_BUILD_FUZZERS needs clang (CXX=clang++)")
+  endif()
+  # Coverage feedback for libFuzzer in every twincal library; the harnesses link the driver.
+  target_compile_options(twincal_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 # twincal_add_library(NAME MODULE_DIR SOURCES... DEPS ...): twincal::NAME from MODULE_DIR/src
 # with public headers under MODULE_DIR/include.

@@ -6,6 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config ninja-build git
+  clang libclang-rt-14-dev
   libeigen3-dev
   libbullet-dev libbullet-extras-dev
   liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev

@@ -323,6 +323,11 @@ Journal Journal::Resume(const std::string& path, const JournalIdentity& identity
                              ": " + std::strerror(errno) + "); make it writable to resume");
   }
   JournalContents c = Inspect(path);
+  {
+    // A creation killed after the link leaves its temporary behind: the journal is complete.
+    std::error_code ec;
+    std::filesystem::remove(path + ".creating", ec);
+  }
   if (c.identity.Key() != identity.Key())
     throw Refuse(path, "the journal belongs to another run (" + c.identity.Key() +
                            "), not to this one (" + identity.Key() + ")");

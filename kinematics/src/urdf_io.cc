@@ -50,6 +50,7 @@ struct JointEnds {
 // tens; the cap bounds the time and memory of the walks below). Documented in
 // docs/robot_formats.md.
 constexpr std::size_t kMaxUrdfElements = 10000;
+constexpr double kMaxOriginOffset = 1e4;  // m, |<origin xyz>| component
 
 class XmlChecker {
  public:
@@ -86,6 +87,7 @@ class XmlChecker {
       index.link_line[name] = e->Row();
       CheckLink(e, what);
     }
+    std::vector<JointEnds> ends;
     for (const TiXmlElement* e = robot->FirstChildElement("joint"); e;
          e = e->NextSiblingElement("joint")) {
       const std::string name = Attr(e, "name");
@@ -142,7 +144,13 @@ class XmlChecker {
 
   void CheckOrigin(const TiXmlElement* parent, const std::string& what) const {
     if (const TiXmlElement* o = parent->FirstChildElement("origin")) {
-      Numbers(o, "xyz", 3, what, false);
+      for (double v : Numbers(o, "xyz", 3, what, false)) {
+        if (std::abs(v) > kMaxOriginOffset) {
+          throw ModelError(source_, o->Row(), what,
+                           "<origin xyz>: expected offsets of at most 1e4 m, got \"" +
+                               Attr(o, "xyz") + "\"");
+        }
+      }
       Numbers(o, "rpy", 3, what, false);
     }
   }
@@ -287,8 +295,11 @@ class XmlChecker {
     CheckOrigin(joint, what);
     if (const TiXmlElement* axis = joint->FirstChildElement("axis")) {
       const auto a = Numbers(axis, "xyz", 3, what, true);
-      if (Eigen::Vector3d(a[0], a[1], a[2]).norm() < 1e-12) {
-        throw ModelError(source_, axis->Row(), what, "expected a non-zero axis");
+      const double norm = Eigen::Vector3d(a[0], a[1], a[2]).norm();
+      if (!(norm >= 1e-12) || !std::isfinite(norm)) {  // 1e308 1e308 0 overflows to inf
+        throw ModelError(source_, axis->Row(), what,
+                         "expected a non-zero axis of finite length, got \"" +
+                             Attr(axis, "xyz") + "\"");
       }
     }
     if (const TiXmlElement* limit = joint->FirstChildElement("limit")) {

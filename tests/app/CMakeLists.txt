@@ -6,6 +6,11 @@ twincal_add_test(app_journal_test SOURCES journal_test.cc LIBS twincal_app_core 
 twincal_add_test(app_run_test SOURCES run_test.cc LIBS twincal_app_core LABELS app TIMEOUT 1200)
 add_dependencies(app_run_test twincal)
 target_compile_definitions(app_run_test PRIVATE TWINCAL_EXE="$<TARGET_FILE:twincal>")
-foreach(t app_scenario_test app_journal_test app_run_test)
+# kill -9 at each fault point of Journal::Create (21 kills), then resume or a new run.
+twincal_add_test(app_journal_kill_test SOURCES journal_kill_test.cc LIBS twincal_app_core
+                 LABELS app TIMEOUT 1200)
+add_dependencies(app_journal_kill_test twincal)
+target_compile_definitions(app_journal_kill_test PRIVATE TWINCAL_EXE="$<TARGET_FILE:twincal>")
+foreach(t app_scenario_test app_journal_test app_run_test app_journal_kill_test)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
