@@ -68,10 +68,13 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
       std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
       return kExitBadInput;
     }
-    if (measurements.size() > calib::kMaxModelMeasurements) {
+    // Offline calibration fits a GP's hyperparameters over every row (O(N^3) per step, done
+    // for every model kind): past this many rows it runs for many minutes.
+    constexpr std::size_t kMaxCalibrateRows = 5000;
+    if (measurements.size() > kMaxCalibrateRows) {
       std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
-                << " measurement rows, more than the " << calib::kMaxModelMeasurements
-                << " a model (a GP over every row) can hold; calibrate from a subset\n";
+                << " measurement rows, more than the " << kMaxCalibrateRows
+                << " offline calibration takes (a GP over every row); calibrate from a subset\n";
       return kExitBadInput;
     }
     if (fs::exists(opt->out) && !fs::is_directory(opt->out)) {
@@ -105,7 +108,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
       // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
       const double n = static_cast<double>(measurements.size());
       const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
-      if (co.model != calib::ModelKind::kParametric && need > AvailableMemoryBytes()) {
+      if (need > AvailableMemoryBytes()) {
         std::cerr << "twincal: error: " << opt->data << ": a GP over " << measurements.size()
                   << " rows would need about " << FormatBytes(need) << " of memory, more than the "
                   << FormatBytes(AvailableMemoryBytes()) << " available\n";

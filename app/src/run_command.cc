@@ -40,13 +40,13 @@ std::string Timestamp() {
   return buf;
 }
 
-}  // namespace
-
 void CheckOverrideRange(const char* flag, long long value, long long hi, const char* unit) {
   if (value < 0 || value > hi)
     throw std::invalid_argument(std::string(flag) + ": expected 1 to " + std::to_string(hi) +
                                 " " + unit + ", got " + std::to_string(value));
 }
+
+}  // namespace
 
 void ApplyOverrides(const RunOverrides& o, Scenario* s) {
   // The scenario parser's caps (run_limits.h) hold for the command line too.

@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "journal.h"
 
+#include <sqlite3.h>
+
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "test_support.h"
 
@@ -119,6 +122,52 @@ TEST(JournalTest, ForeignJournalRefused) {
     EXPECT_THAT(e.what(), HasSubstr("belongs to another run"));
     EXPECT_THAT(e.what(), HasSubstr("seed 3"));
   }
+}
+
+void ExecSql(const fs::path& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sql;
+  sqlite3_close(db);
+}
+
+std::string InspectError(const fs::path& path) {
+  try {
+    Journal::Inspect(path.string());
+  } catch (const JournalError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(JournalTest, BadHeaderIntegerNamesTheField) {
+  const fs::path path = TempDir("header-abc") / Journal::kFileName;
+  { Journal j = Journal::Create(path.string(), Id(), "t", ""); }
+  ExecSql(path, "UPDATE header SET value = 'abc' WHERE key = 'budget'");
+  EXPECT_THAT(InspectError(path),
+              HasSubstr("header field budget: expected an integer in [1, 1000000], got 'abc'"));
+  ExecSql(path, "UPDATE header SET value = '99999999999' WHERE key = 'budget'");
+  EXPECT_THAT(InspectError(path), HasSubstr("header field budget"));
+}
+
+TEST(JournalTest, NonFiniteRowIsCorruptNotForeign) {
+  const fs::path path = TempDir("nan-row") / Journal::kFileName;
+  {
+    Journal j = Journal::Create(path.string(), Id(), "t", "");
+    calib::Measurement m = M(0);
+    m.X_meas_tool.translation().x() = std::numeric_limits<double>::quiet_NaN();
+    j.Append(0, m);
+  }
+  EXPECT_THAT(InspectError(path), HasSubstr("measurement row 0: a non-finite or negative value"));
+}
+
+TEST(JournalTest, CreateLeavesNoTemporary) {
+  const fs::path dir = TempDir("no-temporary");
+  { Journal j = Journal::Create((dir / Journal::kFileName).string(), Id(), "t", ""); }
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename());
+  for (const auto& n : names) EXPECT_EQ(n.find(".creating"), std::string::npos) << n;
+  EXPECT_NO_THROW(Journal::Inspect((dir / Journal::kFileName).string()));
 }
 
 }  // namespace

@@ -62,8 +62,35 @@ TEST(ScenarioTest, BadBacklashAngleNamesLineAndField) {
                           "    joints: [0.001, abc]\n");  // 9
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0],
-            "s.yaml:9: distortions.backlash.joints[1]: expected a non-negative angle in "
-            "rad, got \"abc\"");
+            "s.yaml:9: distortions.backlash.joints[1]: expected an angle in [0, 0.5) rad (the "
+            "twin's range), got \"abc\"");
+}
+
+// validate must refuse what run (the twin) refuses: a backlash at or past 0.5 rad.
+TEST(ScenarioTest, BacklashOutsideTheTwinsRangeIsRefused) {
+  const auto p = Problems(Base() +
+                          "distortions:\n"            // 7
+                          "  backlash:\n"             // 8
+                          "    joints: [10, 0.5]\n");  // 9
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_THAT(p[0], ::testing::HasSubstr("s.yaml:9: distortions.backlash.joints[0]"));
+  EXPECT_THAT(p[1], ::testing::HasSubstr("s.yaml:9: distortions.backlash.joints[1]"));
+}
+
+TEST(ScenarioTest, DuplicateKeyIsAnError) {
+  const auto p = Problems(Base() + "budget: 20\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0], "s.yaml:7: budget: duplicate key (first given at line 5); give each key once");
+  const auto nested = Problems(Base() + "calibrator: {pool: {size: 5, size: 6}}\n");
+  ASSERT_EQ(nested.size(), 1u);
+  EXPECT_THAT(nested[0], ::testing::HasSubstr("s.yaml:7: calibrator.pool.size: duplicate key"));
+}
+
+TEST(ScenarioTest, PoolSizeCapNamesTheField) {
+  // The same cap (run_limits.h) holds for --pool-size; the bad-input suite checks that one.
+  const auto p = Problems(Base() + "calibrator: {pool: {size: 100000000}}\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_THAT(p[0], ::testing::HasSubstr("s.yaml:7: calibrator.pool.size"));
 }
 
 TEST(ScenarioTest, UnknownKeySuggestsNearMiss) {
