@@ -106,8 +106,11 @@ CommandRunner RegisterReport(CLI::App* app) {
     nlohmann::json j;
     try {
       in >> j;
-    } catch (const nlohmann::json::exception& e) {
-      throw std::invalid_argument(file.string() + ": not valid JSON: " + e.what());
+    } catch (const nlohmann::json::parse_error& e) {
+      throw std::invalid_argument(file.string() + ": not valid JSON (parse error at byte " +
+                                  std::to_string(e.byte) + ")");
+    } catch (const nlohmann::json::exception&) {
+      throw std::invalid_argument(file.string() + ": not valid JSON");
     }
     if (sweep) {
       CheckSweep(j, file.string());

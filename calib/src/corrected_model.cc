@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <vector>
 
 #include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/error.h"
@@ -29,6 +30,16 @@ std::string Num(double v) {
   std::ostringstream os;
   os << std::setprecision(17) << v;
   return os.str();
+}
+
+// A YAML list of numbers, or a ModelError at its line naming `field`.
+std::vector<double> NumberList(const YAML::Node& n, const std::string& path,
+                               const std::string& field) {
+  try {
+    return n.as<std::vector<double>>();
+  } catch (const YAML::Exception&) {
+    throw kinematics::ModelError(path, n.Mark().line + 1, field, "expected a list of numbers");
+  }
 }
 
 }  // namespace
@@ -154,7 +165,7 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
   }
   for (size_t g = 0; g < kernels.size(); ++g) {
     const std::string field = "kernels[" + std::to_string(g) + "]";
-    const auto v = ks[g].as<std::vector<double>>();
+    const auto v = NumberList(ks[g], path, field);
     if (static_cast<int>(v.size()) != kernels[g].num_params()) {
       throw kinematics::ModelError(
           path, line(ks[g]), field,
@@ -180,7 +191,7 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const YAML::Node row = rows[i];
     const std::string field = "measurements[" + std::to_string(i) + "]";
-    const auto v = row.as<std::vector<double>>();
+    const auto v = NumberList(row, path, field);
     if (static_cast<int>(v.size()) != n + 8) {
       throw kinematics::ModelError(path, line(row), field,
                                    "expected " + std::to_string(n + 8) + " numbers per row");

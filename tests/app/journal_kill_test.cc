@@ -35,7 +35,7 @@ const std::string kScenario = std::string(TWINCAL_SOURCE_DIR) + "/scenarios/plan
 
 // Runs twincal with `args`; with fault > 0 the child has TWINCAL_FAULT_JOURNAL_CREATE=fault.
 // Returns the wait status.
-int Run(const std::vector<std::string>& args, int fault = 0) {
+int RunTwincal(const std::vector<std::string>& args, int fault = 0) {
   const pid_t pid = fork();
   if (pid == 0) {
     if (fault > 0) setenv("TWINCAL_FAULT_JOURNAL_CREATE", std::to_string(fault).c_str(), 1);
@@ -65,7 +65,7 @@ nlohmann::json Results(const fs::path& dir) {
 
 TEST(JournalKillTest, KillInsideCreationLosesNothing) {
   const fs::path ref = TempDir("kill-create-ref");
-  ASSERT_EQ(Run(NewRun(ref)), 0);
+  ASSERT_EQ(RunTwincal(NewRun(ref)), 0);
   const nlohmann::json expected = Results(ref);
   int resumed = 0, restarted = 0;
   for (int rep = 0; rep < kRepetitions; ++rep) {
@@ -74,16 +74,16 @@ TEST(JournalKillTest, KillInsideCreationLosesNothing) {
                    std::to_string(rep));
       const fs::path dir =
           TempDir("kill-create-" + std::to_string(fault) + "-" + std::to_string(rep));
-      const int status = Run(NewRun(dir), fault);
+      const int status = RunTwincal(NewRun(dir), fault);
       ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << status;
       const fs::path journal = dir / Journal::kFileName;
       if (fs::exists(journal)) {
         // A journal that exists is complete: its header reads, and --resume finishes it.
         EXPECT_NO_THROW(Journal::Inspect(journal.string()));
-        ASSERT_EQ(Run({"run", "--resume", dir.string(), "--quiet", "--no-plots"}), 0);
+        ASSERT_EQ(RunTwincal({"run", "--resume", dir.string(), "--quiet", "--no-plots"}), 0);
         ++resumed;
       } else {
-        ASSERT_EQ(Run(NewRun(dir)), 0);  // the folder is reusable for a new run
+        ASSERT_EQ(RunTwincal(NewRun(dir)), 0);  // the folder is reusable for a new run
         ++restarted;
       }
       const JournalContents c = Journal::Inspect(journal.string());

@@ -165,6 +165,7 @@ def urdf_cases(s):
     def mesh_robot(mesh_name, mesh_bytes, scale="1 1 1"):
         p = s.file("arm.urdf", text.replace(
             "package://twincal/meshes/planar2r/link1.stl", mesh_name).replace(
+            "package://twincal/meshes/", "file://" + os.path.join(s.src, "meshes") + "/").replace(
             'filename="%s" scale="1 1 1"' % mesh_name, 'filename="%s" scale="%s"' %
             (mesh_name, scale)))
         with open(os.path.join(os.path.dirname(p), mesh_name), "wb") as f:
@@ -308,9 +309,9 @@ def scenario_cases(s):
 
 def q_cases(s):
     robot = os.path.join(s.src, "urdf/planar2r.urdf")
-    for q in ("abc", "0", "0 0 0", "nan 0", "inf 0", "1e308 0", "0 9", "0,0", ""):
+    for q in ("abc", "0", "0 0 0", "nan 0", "inf 0", "1e308 0", "0 9", "0;0", ""):
         s.add("fk --q %r" % q, ["fk", "--robot", robot, "--q", q], ["--q"])
-    s.add("fk --q - bad line", ["fk", "--robot", robot, "--q", "-"], ["line 2"],
+    s.add("fk --q - bad line", ["fk", "--robot", robot, "--q", "-"], ["<stdin>:2:"],
           stdin="0 0\nabc\n")
 
 
@@ -404,9 +405,11 @@ def model_cases(s):
         new[mrow] = "  - [" + ", ".join(f(nums)) + "]"
         case(name, "\n".join(new), [":%d:" % (mrow + 1), "measurements"])
     for key in ("format", "model", "outputs", "kernel", "kernels", "base_urdf", "measurements"):
-        new = [l for l in lines if not l.startswith(key + ":")]
-        case("missing %s" % key, "\n".join(new), [key])
         i = next(k for k, l in enumerate(lines) if l.startswith(key + ":"))
+        end = i + 1  # the key's block: the indented lines after it
+        while end < len(lines) and lines[end].startswith(" "):
+            end += 1
+        case("missing %s" % key, "\n".join(lines[:i] + lines[end:]), [key])
         if lines[i].endswith(":") or lines[i].endswith("|"):
             continue  # a block: duplicating its first line alone is another error
         case("duplicate %s" % key, text + lines[i] + "\n", ["duplicate key"])

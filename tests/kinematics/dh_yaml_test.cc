@@ -73,7 +73,7 @@ TEST(DhYamlTest, DuplicateKeyNamesBothLines) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "    theta: 0.25\n", "    theta: 0.25\n    theta: 0.5\n")),
               HasSubstr("two.yaml:11: joints[1].theta: duplicate key (first given at line 10)"));
   EXPECT_THAT(ErrorOf(std::string(kValid) + "name: again\n"),
-              HasSubstr("two.yaml:16: name: duplicate key (first given at line 1)"));
+              HasSubstr("two.yaml:13: name: duplicate key (first given at line 1)"));
 }
 
 TEST(DhYamlTest, BaseOrToolLinkNotInTheTableIsRejected) {

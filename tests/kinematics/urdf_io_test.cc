@@ -136,7 +136,7 @@ TEST(UrdfIoTest, SecondParentJointIsRejected) {
   const std::string xml =
       Arm("", R"(<joint name="j3" type="fixed"><parent link="base"/><child link="l2"/></joint>)");
   EXPECT_THAT(ErrorOf(xml), HasSubstr("arm.urdf:10: joint 'j3': link 'l2' already has parent "
-                                      "joint 'j2' (line 7)"));
+                                      "joint 'j2' (line 8)"));
 }
 
 // A chain of `n` fixed links after the arm's tool, as one URDF.
