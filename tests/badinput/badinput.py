@@ -378,12 +378,12 @@ def model_cases(s):
         "version 2": (r"^version: .*$", "version: 2", ["format"]),
         "measurements empty": (r"^measurements:\n(  - .*\n)+", "measurements: []\n",
                                ["measurements"]),
-        "kernel 1e308": (r"^  - \[[^\]\n]*\]$", "  - [1e308, 1e308, 1e308, 1e308, 1e308]",
+        "kernel 1e308": (r"^  - \[[^\]\n]*\]$", "  - [1e308, 1e308, 1e308]",
                          ["kernels"]),
-        "kernel -1e308": (r"^  - \[[^\]\n]*\]$", "  - [-1e308, -1e308, -1e308, -1e308, -1e308]",
+        "kernel -1e308": (r"^  - \[[^\]\n]*\]$", "  - [-1e308, -1e308, -1e308]",
                           ["kernels"]),
         "kernel wrong count": (r"^  - \[[^\]\n]*\]$", "  - [0, 0]", ["kernels"]),
-        "kernel not numbers": (r"^  - \[[^\]\n]*\]$", "  - [a, b, c, d, e]", [r":\d+:"]),
+        "kernel not numbers": (r"^  - \[[^\]\n]*\]$", "  - [a, b, c]", [r":\d+:"]),
         "kernels not a list": (r"^kernels:\n", "kernels: 3\nx_removed:\n", [r":\d+:"]),
     }
     for name, (rx, rep, expect) in subs.items():
