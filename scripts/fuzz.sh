@@ -27,7 +27,7 @@ corpus="$build/fuzz-corpus"
 rm -rf "$corpus"
 mkdir -p "$corpus"/{urdf,dh_yaml,scenario,measurement_csv,model_file,journal}
 cp urdf/*.urdf "$corpus/urdf/"
-cp urdf/*.dh.yaml "$corpus/dh_yaml/"
+cp urdf/*.dh.yaml tests/fuzz/regressions/dh_yaml_*.yaml "$corpus/dh_yaml/"
 cp scenarios/*.yaml tests/regression/scenarios/*.yaml "$corpus/scenario/" 2>/dev/null || true
 # CSV: the first byte picks the joint count (1 + byte % 8): '\x01' is 2 joints.
 printf '\x01q1,q2,x,y,z,qw,qx,qy,qz\n0.1,0.2,1,2,0,1,0,0,0\n0.3,-0.4,1.5,0.5,0.1,0.7071,0,0,0.7071\n' \

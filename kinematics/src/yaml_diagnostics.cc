@@ -56,7 +56,10 @@ ModelError YamlError(const std::string& source, const YAML::Node& node, const st
 void CheckYamlKeys(const std::string& source, const YAML::Node& map, const std::string& prefix,
                    const std::set<std::string>& allowed) {
   for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) {  // found by fuzz_dh_yaml: a mapping or list used as a key
+      throw YamlError(source, kv.first, prefix, "expected a plain key (a name), got a mapping or list");
+    }
+    const std::string key = kv.first.Scalar();
     if (allowed.count(key)) continue;
     std::string list;
     for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;

@@ -76,6 +76,13 @@ TEST(DhYamlTest, DuplicateKeyNamesBothLines) {
               HasSubstr("two.yaml:13: name: duplicate key (first given at line 1)"));
 }
 
+// Found by fuzz_dh_yaml (tests/fuzz/regressions/dh_yaml_map_as_key.yaml): a key that is
+// itself a list or mapping threw yaml-cpp's bad conversion instead of a ModelError.
+TEST(DhYamlTest, ListAsAKeyIsAModelError) {
+  EXPECT_THAT(ErrorOf(std::string(kValid) + "? [a, b]\n: 1\n"),
+              HasSubstr("two.yaml:13: expected a plain key"));
+}
+
 TEST(DhYamlTest, BaseOrToolLinkNotInTheTableIsRejected) {
   LoadOptions o;
   o.base_link = "nowhere";
