@@ -13,10 +13,12 @@
 #include "q_parse.h"
 #include "results.h"
 #include "robot_args.h"
+#include "run_memory.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/measurement_csv.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::app {
@@ -74,6 +76,19 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
       std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
       return kExitBadInput;
     }
+    // Offline calibration fits a GP's hyperparameters over every row (O(N^3) per step, done
+    // for every model kind): past this many rows it runs for many minutes.
+    constexpr std::size_t kMaxCalibrateRows = 5000;
+    if (measurements.size() > kMaxCalibrateRows) {
+      std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
+                << " measurement rows, more than the " << kMaxCalibrateRows
+                << " offline calibration takes (a GP over every row); calibrate from a subset\n";
+      return kExitBadInput;
+    }
+    if (fs::exists(opt->out) && !fs::is_directory(opt->out)) {
+      std::cerr << "twincal: error: --out: " << opt->out << " exists and is not a directory\n";
+      return kExitBadInput;
+    }
     for (size_t i = 0; i < measurements.size(); ++i) {
       if (const std::string e = robot.CheckLimits(measurements[i].q); !e.empty()) {
         std::cerr << "twincal: error: " << opt->data << ": row " << i + 1 << ": " << e << "\n";
@@ -104,9 +119,26 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
        : t == "payload"        ? p.payload
                                : p.backlash) = true;
     }
+    {
+      // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
+      const double n = static_cast<double>(measurements.size());
+      const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
+      if (need > AvailableMemoryBytes()) {
+        std::cerr << "twincal: error: " << opt->data << ": a GP over " << measurements.size()
+                  << " rows would need about " << FormatBytes(need) << " of memory, more than the "
+                  << FormatBytes(AvailableMemoryBytes()) << " available\n";
+        return kExitBadInput;
+      }
+    }
     calib::Calibrator calibrator(robot, co);
     calibrator.FitOffline(measurements);
-    fs::create_directories(opt->out);
+    std::error_code ec;
+    fs::create_directories(opt->out, ec);
+    if (ec) {
+      std::cerr << "twincal: error: --out: cannot create " << opt->out << ": " << ec.message()
+                << "\n";
+      return kExitBadInput;
+    }
     const std::string model_path = (fs::path(opt->out) / "model.yaml").string();
     calib::SaveCorrectedModel(calibrator, model_path);
     nlohmann::json j;
@@ -118,10 +150,9 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
     j["model_file"] = model_path;
     if (co.model != calib::ModelKind::kNonparametric) {
       const std::string urdf = (fs::path(opt->out) / "corrected.urdf").string();
-      std::ofstream f(urdf);
-      f << calib::ExportCalibratedUrdf(calibrator.parametric(),
-                                       calib::UncarriedTerms(calibrator.estimate()));
-      if (!f) throw std::runtime_error(urdf + ": cannot write the corrected URDF");
+      kinematics::WriteFileAtomically(
+          urdf, calib::ExportCalibratedUrdf(calibrator.parametric(),
+                                            calib::UncarriedTerms(calibrator.estimate())));
       j["corrected_urdf"] = urdf;
       j["parametric"] = ParametricJson(calibrator.estimate());
     }

@@ -14,12 +14,15 @@
 #include "progress.h"
 #include "report_html.h"
 #include "results.h"
+#include "run_limits.h"
+#include "run_memory.h"
 #include "run_options.h"
 #include "scenario.h"
 #include "sim_source.h"
 #include "test_set.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/atomic_file.h"
 
 namespace twincal::app {
 namespace {
@@ -38,9 +41,19 @@ std::string Timestamp() {
   return buf;
 }
 
+void CheckOverrideRange(const char* flag, long long value, long long hi, const char* unit) {
+  if (value < 0 || value > hi)
+    throw std::invalid_argument(std::string(flag) + ": expected 1 to " + std::to_string(hi) +
+                                " " + unit + ", got " + std::to_string(value));
+}
+
 }  // namespace
 
 void ApplyOverrides(const RunOverrides& o, Scenario* s) {
+  // The scenario parser's caps (run_limits.h) hold for the command line too.
+  CheckOverrideRange("--budget", o.budget, kMaxBudget, "measurements");
+  CheckOverrideRange("--pool-size", o.pool_size, kMaxPoolSize, "candidates");
+  CheckOverrideRange("--test-size", o.test_size, kMaxTestSize, "configurations");
   if (o.budget > 0) s->calibrator.budget = o.budget;
   if (o.seed > 0) s->seed = o.seed;
   if (!o.strategy.empty()) {
@@ -102,12 +115,22 @@ int RunScenario(const RunRequest& req) {
   identity.pool_size = s.calibrator.pool.size;
   identity.test_size = s.test_set.random_size;
 
+  // The robot and the run's memory are checked before the run folder or journal exist.
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  CheckRunFitsInMemory(s, nominal.num_joints());
+
   if (!resume) {
     run_dir = !req.out.empty() ? req.out
                                : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
                                                       std::to_string(s.seed) + "-" + Timestamp()))
                                      .string();
-    fs::create_directories(run_dir);
+    if (fs::exists(run_dir) && !fs::is_directory(run_dir))
+      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
+    std::error_code ec;
+    fs::create_directories(run_dir, ec);
+    if (ec)
+      throw std::invalid_argument("--out: cannot create the run directory " + run_dir + ": " +
+                                  ec.message());
   }
   const std::string journal_path = (fs::path(run_dir) / Journal::kFileName).string();
 
@@ -117,7 +140,7 @@ int RunScenario(const RunRequest& req) {
     journal.emplace(Journal::Resume(journal_path, identity, &recorded));
   } else {
     journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
-    std::ofstream(fs::path(run_dir) / "scenario.yaml") << s.text;
+    kinematics::WriteFileAtomically((fs::path(run_dir) / "scenario.yaml").string(), s.text);
   }
 
   Progress progress(Progress::DetectMode(stderr, req.quiet), s.calibrator.budget);
@@ -125,7 +148,6 @@ int RunScenario(const RunRequest& req) {
     progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.size()) +
                   " journaled measurements");
 
-  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
   std::unique_ptr<SimulatedSource> source = MakeSource(s, nominal);
   const HoldOutSet holdout = BuildHoldOutSet(s, nominal, *source);
   {
@@ -201,17 +223,17 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_flag("--quiet,-q", req->quiet, "No progress and no summary");
   cmd->add_option("--budget", req->overrides.budget,
                   "Override the scenario's budget (measurements)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxBudget));
   cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxSeed));
   cmd->add_option("--strategy", req->overrides.strategy,
                   "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb");
   cmd->add_option("--pool-size", req->overrides.pool_size,
                   "Override calibrator.pool.size (candidates)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxPoolSize));
   cmd->add_option("--test-size", req->overrides.test_size,
                   "Override test_set.size (random hold-out configurations)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxTestSize));
   cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };

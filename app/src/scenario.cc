@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "scenario.h"
 
+#include "run_limits.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -16,6 +18,8 @@
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/seed_mixing.h"
+#include "twincal/kinematics/yaml_diagnostics.h"
+#include "twincal/twin/twin_options.h"
 
 namespace twincal::app {
 namespace {
@@ -328,8 +332,16 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   } catch (const YAML::ParserException& e) {
     throw ScenarioError(
         {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(
+        {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
   }
   if (!root.IsMap()) throw ScenarioError({source_name + ": expected a mapping at the top"});
+  try {
+    kinematics::CheckNoDuplicateKeys(root, source_name);
+  } catch (const kinematics::ModelError& e) {
+    throw ScenarioError({e.what()});
+  }
 
   auto resolve = [&](const std::string& f) {
     fs::path fp(f);
@@ -359,7 +371,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   }
   if (root["budget"]) {
     if (auto v =
-            c.Integer(root["budget"], "budget", "a positive number of measurements", 1, 1000000))
+            c.Integer(root["budget"], "budget", "a positive number of measurements", 1, kMaxBudget))
       s.calibrator.budget = static_cast<int>(*v);
   } else {
     c.Error(1, "budget", "required (the number of measurements)");
@@ -485,8 +497,9 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (c.CheckMap(b, bp, {"joints"})) {
           if (!b["joints"]) {
             c.Error(b, bp + ".joints", "required (total play per joint in rad)");
-          } else if (auto v = c.Numbers(b["joints"], bp + ".joints", "a non-negative angle in rad",
-                                        kNonNegative)) {
+          } else if (auto v = c.Numbers(
+                         b["joints"], bp + ".joints", "an angle in [0, 0.5) rad (the twin's range)",
+                         [](double x) { return x >= 0 && x < twin::kMaxBacklashWidth; })) {
             s.distortions.backlash = *v;
             joint_list(b["joints"], bp + ".joints", v->size());
           }
@@ -782,7 +795,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (c.CheckMap(pool, cp + ".pool", {"size", "range_fraction", "refine"})) {
           if (pool["size"]) {
             if (auto v = c.Integer(pool["size"], cp + ".pool.size",
-                                   "a positive number of candidates", 1, 10000000))
+                                   "a positive number of candidates", 1, kMaxPoolSize))
               o.pool.size = static_cast<int>(*v);
           }
           if (pool["range_fraction"]) {
@@ -895,7 +908,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
     if (c.CheckMap(ts, tp, {"size", "seed", "line"})) {
       if (ts["size"]) {
         if (auto v =
-                c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0, 1000000))
+                c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0, kMaxTestSize))
           s.test_set.random_size = static_cast<int>(*v);
       }
       if (ts["seed"]) {
@@ -909,7 +922,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         } else if (c.CheckMap(ln, lp, {"points", "length", "direction", "center_q"})) {
           auto& l = s.test_set.line;
           if (ln["points"]) {
-            if (auto v = c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, 100000))
+            if (auto v = c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, kMaxLinePoints))
               l.points = static_cast<int>(*v);
           }
           if (ln["length"]) {

@@ -19,8 +19,10 @@
 #include "commands.h"
 #include "report_html.h"
 #include "results.h"
+#include "run_limits.h"
 #include "scenario.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/atomic_file.h"
 
 namespace twincal::app {
 namespace {
@@ -71,13 +73,13 @@ CommandRunner RegisterSweep(CLI::App* app) {
                   "Comma-separated strategies (gp-ucb, ei, random, d-optimal, batch-ucb)")
       ->capture_default_str();
   cmd->add_option("--seeds", opt->seeds, "Number of seeds (1..N), shared by every strategy")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--jobs,-j", opt->jobs, "Parallel runs (default: the number of cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 4096));
   cmd->add_option("--out", opt->out, "Sweep directory (default runs/sweep-NAME)");
   cmd->add_option("--budget", opt->budget, "Override the scenario's budget")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1LL, kMaxBudget));
   cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->add_flag("--quiet,-q", opt->quiet, "Only errors");
   return [opt]() {
@@ -151,7 +153,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
     sweep["scenario_file"] = scenario_abs;
     sweep["seeds"] = nlohmann::json::array();
     for (int seed = 1; seed <= opt->seeds; ++seed) sweep["seeds"].push_back(seed);
-    std::ofstream curve(fs::path(out) / "sweep_curve.csv");
+    std::ostringstream curve;  // written atomically below
     curve.precision(17);
     curve << "strategy,seed,num_measurements,position_rms_m,rotation_rms_rad,paper_norm\n";
     int failures = 0;
@@ -191,8 +193,9 @@ CommandRunner RegisterSweep(CLI::App* app) {
       }
       sweep["strategies"][st] = entry;
     }
-    curve.close();
-    std::ofstream(fs::path(out) / "sweep.json") << sweep.dump(2) << "\n";
+    kinematics::WriteFileAtomically((fs::path(out) / "sweep_curve.csv").string(), curve.str());
+    kinematics::WriteFileAtomically((fs::path(out) / "sweep.json").string(),
+                                    sweep.dump(2) + "\n");
     if (!opt->quiet) {
       for (const auto& [name, e] : sweep["strategies"].items())
         std::printf("%-10s final position RMS mean %.6g mm over %d runs\n", name.c_str(),
