@@ -107,7 +107,8 @@ BENCHMARK(BM_Update600)
     ->Iterations(5)
     ->Repetitions(4)
     ->Unit(benchmark::kMillisecond)
-    ->ReportAggregatesOnly(true);
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 // Full rebuild of V after new hyperparameters at N = 600, M = 20000, 7 outputs (float64).
 void BM_Rebuild600(benchmark::State& state) {
@@ -128,7 +129,8 @@ BENCHMARK(BM_Rebuild600)
     ->Iterations(1)
     ->Repetitions(3)
     ->Unit(benchmark::kMillisecond)
-    ->ReportAggregatesOnly(true);
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 // Scaling of one update (one group, 2 threads) in N (M = 1e4) and in M (N = 400).
 void BM_UpdateScaling(benchmark::State& state) {
@@ -147,7 +149,8 @@ BENCHMARK(BM_UpdateScaling)
     ->Iterations(10)
     ->Repetitions(3)
     ->Unit(benchmark::kMillisecond)
-    ->ReportAggregatesOnly(true);
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 // Warm-started refit at N = 600 with 7 outputs (one start per output, from the previous fit,
 // after 10 new observations), per-output fits on 2 threads.
@@ -180,7 +183,8 @@ BENCHMARK(BM_WarmRefit600)
     ->Iterations(1)
     ->Repetitions(3)
     ->Unit(benchmark::kMillisecond)
-    ->ReportAggregatesOnly(true);
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 long PeakRssKiB() {
   rusage usage{};

@@ -22,15 +22,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// RMS over the measurements of the position (m) and rotation (rad) fit residuals.
+// RMS over the measurements of the position (m) and rotation (rad) fit residuals, from one
+// batched mean-only prediction at every measured configuration.
 std::pair<double, double> FitRms(const calib::Calibrator& c,
                                  const std::vector<calib::Measurement>& ms) {
+  Eigen::MatrixXd Q(c.nominal().num_joints(), static_cast<Eigen::Index>(ms.size()));
+  for (size_t i = 0; i < ms.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = ms[i].q;
+  const std::vector<calib::CorrectedPose> predicted =
+      c.PredictMany(Q, calib::PredictWhat::kMeanOnly);
   double sp = 0, sr = 0;
   int nr = 0;
-  for (const calib::Measurement& m : ms) {
-    const kinematics::Vector6d e = kinematics::PoseError(m.X_meas_tool, c.Predict(m.q).X_meas_tool);
+  for (size_t i = 0; i < ms.size(); ++i) {
+    const kinematics::Vector6d e = kinematics::PoseError(ms[i].X_meas_tool, predicted[i].X_meas_tool);
     sp += e.head<3>().squaredNorm();
-    if (!m.position_only) {
+    if (!ms[i].position_only) {
       sr += e.tail<3>().squaredNorm();
       ++nr;
     }
@@ -44,6 +49,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   struct Options {
     RobotArgs robot;
     std::string data, model = "hybrid", out = "calibration", outputs;
+    int max_gp_rows = calib::kDefaultMaxGpRows;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
@@ -59,6 +65,10 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                   "(default: position for a position-only log, else position-rotation)")
       ->check(CLI::IsMember({"position-rotation", "position-quaternion", "position"}));
   cmd->add_option("--out", opt->out, "Output folder (created)");
+  cmd->add_option("--max-gp-rows", opt->max_gp_rows,
+                  "Most measurements a hybrid or nonparametric model fits with its exact GP "
+                  "(memory 8 N^2 bytes per output, time N^3); 0: no cap")
+      ->check(CLI::NonNegativeNumber);
   return [opt]() {
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
@@ -76,6 +86,15 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
     co.model = opt->model == "parametric"      ? calib::ModelKind::kParametric
                : opt->model == "nonparametric" ? calib::ModelKind::kNonparametric
                                                : calib::ModelKind::kHybrid;
+    co.max_gp_rows = opt->max_gp_rows;
+    if (co.model != calib::ModelKind::kParametric && co.max_gp_rows > 0 &&
+        measurements.size() > static_cast<size_t>(co.max_gp_rows)) {
+      std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
+                << " rows exceed the exact-GP cap of " << co.max_gp_rows << " rows for --model "
+                << opt->model << " (its factors take 8 N^2 bytes per output and N^3 time); "
+                << "raise it with --max-gp-rows N (0: no cap) or use --model parametric\n";
+      return kExitBadInput;
+    }
     const bool position_only = measurements.front().position_only;
     std::string outputs =
         opt->outputs.empty() ? (position_only ? "position" : "position-rotation") : opt->outputs;

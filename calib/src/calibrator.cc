@@ -71,6 +71,19 @@ CorrectedPose Calibrator::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) co
   return residual_->Predict(q);
 }
 
+std::vector<CorrectedPose> Calibrator::PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                                   PredictWhat what) const {
+  if (options_.model != ModelKind::kParametric) return residual_->PredictMany(Q, what);
+  std::vector<CorrectedPose> out(Q.cols());
+  const int p = residual_->num_outputs();
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
+    out[j].X_meas_tool = parametric_.ToolPose(Q.col(j));
+    out[j].mean = Eigen::VectorXd::Zero(p);
+    if (what == PredictWhat::kMeanAndVariance) out[j].stddev = Eigen::VectorXd::Zero(p);
+  }
+  return out;
+}
+
 Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
   Metrics m;
   m.num_measurements = residual_->size();
@@ -78,8 +91,11 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
   double paper = 0.0;
   if (errors) *errors = {};
   const bool position_only = options_.residual.outputs == ResidualOutputs::kPosition;
+  Eigen::MatrixXd Q(nominal_.num_joints(), static_cast<Eigen::Index>(test_set.q.size()));
+  for (size_t i = 0; i < test_set.q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = test_set.q[i];
+  const std::vector<CorrectedPose> predicted = PredictMany(Q, PredictWhat::kMeanOnly);
   for (size_t i = 0; i < test_set.q.size(); ++i) {
-    const Eigen::Isometry3d X_pred = Predict(test_set.q[i]).X_meas_tool;
+    const Eigen::Isometry3d& X_pred = predicted[i].X_meas_tool;
     const Eigen::Isometry3d& X_true = test_set.X_meas_tool_true[i];
     const kinematics::Vector6d e = kinematics::PoseError(X_true, X_pred);
     ep.push_back(e.head<3>().norm());
@@ -107,15 +123,24 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
 }
 
 void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
-  residual_.emplace(nominal_, options_.residual);
+  const bool gp = options_.model != ModelKind::kParametric;
+  const int n = static_cast<int>(measurements.size());
+  if (gp && options_.max_gp_rows > 0 && n > options_.max_gp_rows) {
+    throw std::invalid_argument("Calibrator::FitOffline: " + std::to_string(n) +
+                                " measurements exceed the exact-GP cap max_gp_rows = " +
+                                std::to_string(options_.max_gp_rows) + " of the " +
+                                ToString(options_.model) + " model");
+  }
   parametric_ = nominal_;
   if (options_.model != ModelKind::kNonparametric) {
     parametric_ = IdentifyParametric(nominal_, nominal_, measurements, options_.parametric);
-    residual_.emplace(parametric_, options_.residual);
   }
-  for (const Measurement& m : measurements) residual_->Add(m);
-  if (options_.model != ModelKind::kParametric) residual_->RefitHyperparameters();
-  residual_->Finalize();
+  residual_.emplace(parametric_, options_.residual);
+  residual_->SetMeasurements(measurements, /*fit_gp=*/false);
+  if (!gp) return;
+  // One batch factorisation inside the refit (none of the N appends of the online loop); with
+  // fewer than 2 measurements there is nothing to fit and Finalize factorises.
+  if (residual_->RefitHyperparameters().empty()) residual_->Finalize();
 }
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,

@@ -119,7 +119,9 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
     }
     kernels[g].set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
   }
+  out.residual_->SetKernels(std::move(kernels));  // no data yet: nothing is factorised
   const int n = base.num_joints();
+  std::vector<Measurement> measurements;
   for (const YAML::Node& row : need("measurements")) {
     const auto v = row.as<std::vector<double>>();
     if (static_cast<int>(v.size()) != n + 8) {
@@ -132,9 +134,10 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
     m.X_meas_tool.linear() =
         Eigen::Quaterniond(v[n + 3], v[n + 4], v[n + 5], v[n + 6]).normalized().toRotationMatrix();
     m.position_only = v[n + 7] != 0.0;
-    out.residual_->Add(m);
+    measurements.push_back(std::move(m));
   }
-  out.residual_->SetKernels(std::move(kernels));
+  // One batch factorisation at the saved hyperparameters; a parametric model needs no GP.
+  out.residual_->SetMeasurements(std::move(measurements), out.kind_ != ModelKind::kParametric);
   return out;
 }
 
@@ -147,6 +150,19 @@ CorrectedPose CorrectedModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q
     return p;
   }
   return residual_->Predict(q);
+}
+
+std::vector<CorrectedPose> CorrectedModel::PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                                       PredictWhat what) const {
+  if (kind_ != ModelKind::kParametric) return residual_->PredictMany(Q, what);
+  std::vector<CorrectedPose> out(Q.cols());
+  const int p = residual_->num_outputs();
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
+    out[j].X_meas_tool = residual_->base_model().ToolPose(Q.col(j));
+    out[j].mean = Eigen::VectorXd::Zero(p);
+    if (what == PredictWhat::kMeanAndVariance) out[j].stddev = Eigen::VectorXd::Zero(p);
+  }
+  return out;
 }
 
 }  // namespace twincal::calib

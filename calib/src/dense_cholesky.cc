@@ -74,4 +74,23 @@ void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd
   dtrsm_("R", "L", "T", "N", &k, &n, &one, L.data(), &lda, B.data(), &ldb, 1, 1, 1, 1);
 }
 
+void SolveLowerFromLeftInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
+                               Eigen::Ref<Eigen::MatrixXd> B, bool transposed) {
+  if (L.rows() != L.cols() || B.rows() != L.rows()) {
+    throw std::invalid_argument(
+        "SolveLowerFromLeftInPlace: expected L N x N and B N x K, got L " +
+        std::to_string(L.rows()) + " x " + std::to_string(L.cols()) + " and B " +
+        std::to_string(B.rows()) + " x " + std::to_string(B.cols()));
+  }
+  SingleThreadedBlas();
+  const int n = static_cast<int>(L.rows());
+  const int k = static_cast<int>(B.cols());
+  if (n == 0 || k == 0) return;
+  const int lda = static_cast<int>(L.outerStride());
+  const int ldb = static_cast<int>(B.outerStride());
+  const double one = 1.0;
+  dtrsm_("L", "L", transposed ? "T" : "N", "N", &n, &k, &one, L.data(), &lda, B.data(), &ldb, 1,
+         1, 1, 1);
+}
+
 }  // namespace twincal::calib

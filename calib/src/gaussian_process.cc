@@ -40,8 +40,8 @@ void GaussianProcess::Reserve(Eigen::Index capacity) {
   L_.conservativeResize(capacity, capacity);
 }
 
-FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
-                                  const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+void GaussianProcess::SetData(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                              const Eigen::Ref<const Eigen::MatrixXd>& Y) {
   if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs()) {
     throw std::invalid_argument("GaussianProcess::Fit: expected X " + std::to_string(input_dim()) +
                                 " x N and Y N x " + std::to_string(num_outputs()) + ", got X " +
@@ -51,10 +51,9 @@ FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
   Reserve(std::max<Eigen::Index>(n_, 16));
   X_.leftCols(n_) = X;
   Y_.topRows(n_) = Y;
-  return Factorize();
 }
 
-FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
+void GaussianProcess::CheckSameKind(const Kernel& kernel) const {
   if (kernel.type() != kernel_.type() || kernel.input_dim() != kernel_.input_dim() ||
       kernel.ard() != kernel_.ard()) {
     throw std::invalid_argument("GaussianProcess::SetKernel: kernel must keep type, input_dim (" +
@@ -62,6 +61,25 @@ FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
                                 ") and ARD flag; got input_dim " +
                                 std::to_string(kernel.input_dim()));
   }
+}
+
+FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  SetData(X, Y);
+  return Factorize();
+}
+
+FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& Y,
+                                  const Kernel& kernel) {
+  CheckSameKind(kernel);
+  SetData(X, Y);
+  kernel_ = kernel;
+  return Factorize();
+}
+
+FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
+  CheckSameKind(kernel);
   kernel_ = kernel;
   return Factorize();
 }
@@ -84,8 +102,14 @@ bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& o
   }
 }
 
+void GaussianProcess::InvalidateAlpha() {
+  const std::lock_guard<std::mutex> lock(alpha_cache_.mutex);
+  alpha_cache_.valid = false;
+}
+
 FactorReport GaussianProcess::Factorize() {
   ++factor_version_;
+  InvalidateAlpha();
   FactorReport report;
   const double scale = kernel_.signal_variance() + kernel_.noise_variance();
   if (n_ == 0) {
@@ -128,6 +152,7 @@ FactorReport GaussianProcess::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
   }
   if (n_ == X_.cols()) Reserve(std::max<Eigen::Index>(16, 2 * X_.cols()));
   const Eigen::Index n = n_;
+  InvalidateAlpha();
   X_.col(n) = x;
   Y_.row(n) = y.transpose();
   FactorReport report;
@@ -155,33 +180,39 @@ FactorReport GaussianProcess::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
   return report;
 }
 
-Eigen::MatrixXd GaussianProcess::Alpha() const {
-  const Eigen::Ref<const Eigen::MatrixXd> L = cholesky();
-  return L.triangularView<Eigen::Lower>().transpose().solve(beta());
+const Eigen::MatrixXd& GaussianProcess::Alpha() const {
+  const std::lock_guard<std::mutex> lock(alpha_cache_.mutex);
+  if (!alpha_cache_.valid) {
+    alpha_cache_.alpha = beta();
+    SolveLowerFromLeftInPlace(cholesky(), alpha_cache_.alpha, /*transposed=*/true);
+    alpha_cache_.valid = true;
+  }
+  return alpha_cache_.alpha;
 }
 
-GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const {
+GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
+                                      PredictWhat what) const {
   if (Xs.rows() != input_dim()) {
     throw std::invalid_argument("GaussianProcess::Predict: expected Xs " +
                                 std::to_string(input_dim()) + " x M, got " +
                                 Size(Xs.rows(), Xs.cols()));
   }
   if (!ok_) throw std::logic_error("GaussianProcess::Predict: the last factorisation failed");
+  const bool variance = what == PredictWhat::kMeanAndVariance;
   const Eigen::Index m = Xs.cols();
   GpPrediction out;
   out.mean.setZero(m, num_outputs());
-  out.variance.setConstant(m, kernel_.signal_variance());
+  if (variance) out.variance.setConstant(m, kernel_.signal_variance());
   if (n_ == 0) return out;
-  const Eigen::MatrixXd alpha = Alpha();
-  const Eigen::Ref<const Eigen::MatrixXd> Lfull = cholesky();
-  const auto L = Lfull.triangularView<Eigen::Lower>();
+  const Eigen::MatrixXd& alpha = Alpha();
   Eigen::MatrixXd Ks;
   for (Eigen::Index j0 = 0; j0 < m; j0 += kPredictBlock) {
     const Eigen::Index b = std::min(kPredictBlock, m - j0);
     Ks.resize(n_, b);
     kernel_.CrossInto(inputs(), Xs.middleCols(j0, b), Ks);
     out.mean.middleRows(j0, b).noalias() = Ks.transpose() * alpha;
-    L.solveInPlace(Ks);
+    if (!variance) continue;
+    SolveLowerFromLeftInPlace(cholesky(), Ks);  // V = L^-1 K(X, X*), all b columns at once
     out.variance.segment(j0, b).array() -= Ks.colwise().squaredNorm().transpose().array();
   }
   return out;

@@ -67,21 +67,34 @@ FactorReport MultiOutputGp::Merge(const std::vector<FactorReport>& reports) {
 
 FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                 const Eigen::Ref<const Eigen::MatrixXd>& Y) {
-  if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs_) {
+  std::vector<Kernel> kernels;
+  for (const GaussianProcess& g : groups_) kernels.push_back(g.kernel());
+  return Fit(X, Y, kernels);
+}
+
+FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                const Eigen::Ref<const Eigen::MatrixXd>& Y,
+                                const std::vector<Kernel>& kernels) {
+  if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs_ ||
+      static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument("MultiOutputGp::Fit: expected X " + std::to_string(input_dim()) +
-                                " x N and Y N x " + std::to_string(num_outputs_) + ", got X " +
+                                " x N, Y N x " + std::to_string(num_outputs_) + " and " +
+                                std::to_string(num_groups()) + " kernels, got X " +
                                 std::to_string(X.rows()) + " x " + std::to_string(X.cols()) +
-                                " and Y " + std::to_string(Y.rows()) + " x " +
-                                std::to_string(Y.cols()));
+                                ", Y " + std::to_string(Y.rows()) + " x " +
+                                std::to_string(Y.cols()) + " and " +
+                                std::to_string(kernels.size()) + " kernels");
   }
   normalizer_ = options_.normalize_outputs ? OutputNormalizer::FromData(Y)
                                            : OutputNormalizer::Identity(num_outputs_);
   const Eigen::MatrixXd Yn = normalizer_.Apply(Y);
   std::vector<FactorReport> reports;
   if (options_.shared_kernel) {
-    reports.push_back(groups_[0].Fit(X, Yn));
+    reports.push_back(groups_[0].Fit(X, Yn, kernels[0]));
   } else {
-    for (int o = 0; o < num_outputs_; ++o) reports.push_back(groups_[o].Fit(X, Yn.col(o)));
+    for (int o = 0; o < num_outputs_; ++o) {
+      reports.push_back(groups_[o].Fit(X, Yn.col(o), kernels[o]));
+    }
   }
   return Merge(reports);
 }
@@ -119,17 +132,19 @@ FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels) {
   return Merge(reports);
 }
 
-MultiOutputPrediction MultiOutputGp::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const {
+MultiOutputPrediction MultiOutputGp::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
+                                             PredictWhat what) const {
+  const bool variance = what == PredictWhat::kMeanAndVariance;
   MultiOutputPrediction out;
   out.mean.resize(Xs.cols(), num_outputs_);
-  out.variance.resize(Xs.cols(), num_outputs_);
+  if (variance) out.variance.resize(Xs.cols(), num_outputs_);
   for (int g = 0; g < num_groups(); ++g) {
-    const GpPrediction p = groups_[g].Predict(Xs);
+    const GpPrediction p = groups_[g].Predict(Xs, what);
     for (int c = 0; c < p.mean.cols(); ++c) {
       const int o = options_.shared_kernel ? c : g;
       const double s = normalizer_.scale(o);
       out.mean.col(o) = (p.mean.col(c).array() * s + normalizer_.mean(o)).matrix();
-      out.variance.col(o) = p.variance * (s * s);
+      if (variance) out.variance.col(o) = p.variance * (s * s);
     }
   }
   return out;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/residual_model.h"
 
+#include <limits>
 #include <stdexcept>
 
 #include "twincal/kinematics/pose.h"
@@ -79,20 +80,34 @@ Eigen::VectorXd ResidualModel::Residual(const Measurement& m) const {
   return ResidualOf(options_.outputs, m.X_meas_tool, base_model_.ToolPose(m.q));
 }
 
-FactorReport ResidualModel::FitAll() {
-  const int n = size();
-  Eigen::MatrixXd X(base_model_.num_joints(), n);
-  Eigen::MatrixXd Y(n, num_outputs());
-  for (int i = 0; i < n; ++i) {
-    X.col(i) = measurements_[i].q;
-    Y.row(i) = Residual(measurements_[i]).transpose();
+namespace {
+
+// Joint values (n x N) and residual targets (N x P) of the rows `rows` of ms.
+void DataOf(const ResidualModel& model, const std::vector<Measurement>& ms,
+            const std::vector<int>& rows, Eigen::MatrixXd* X, Eigen::MatrixXd* Y) {
+  X->resize(model.base_model().num_joints(), static_cast<Eigen::Index>(rows.size()));
+  Y->resize(static_cast<Eigen::Index>(rows.size()), model.num_outputs());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    X->col(static_cast<Eigen::Index>(i)) = ms[rows[i]].q;
+    Y->row(static_cast<Eigen::Index>(i)) = model.Residual(ms[rows[i]]).transpose();
   }
+}
+
+std::vector<int> AllRows(int n) {
+  std::vector<int> rows(n);
+  for (int i = 0; i < n; ++i) rows[i] = i;
+  return rows;
+}
+
+}  // namespace
+
+FactorReport ResidualModel::FitAll() {
+  Eigen::MatrixXd X, Y;
+  DataOf(*this, measurements_, AllRows(size()), &X, &Y);
   // One GP object for the model's lifetime: its factor version then grows monotonically,
   // which is how a PoolPosterior tells an appended row from a refactorisation.
   if (!gp_) gp_ = std::make_unique<MultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
-  const FactorReport report = gp_->Fit(X, Y);
-  if (!report.ok) return report;
-  return gp_->SetKernels(kernels_);
+  return gp_->Fit(X, Y, kernels_);
 }
 
 FactorReport ResidualModel::Add(const Measurement& m) {
@@ -107,14 +122,51 @@ FactorReport ResidualModel::Add(const Measurement& m) {
   return gp_->Add(m.q, Residual(m));
 }
 
+FactorReport ResidualModel::SetMeasurements(std::vector<Measurement> measurements, bool fit_gp) {
+  for (size_t i = 0; i < measurements.size(); ++i) {
+    if (measurements[i].q.size() != base_model_.num_joints()) {
+      throw std::invalid_argument("ResidualModel::SetMeasurements: row " + std::to_string(i + 1) +
+                                  ": expected " + std::to_string(base_model_.num_joints()) +
+                                  " joint values, got " +
+                                  std::to_string(measurements[i].q.size()));
+    }
+  }
+  measurements_ = std::move(measurements);
+  if (!fit_gp) {
+    gp_.reset();
+    return {};
+  }
+  return measurements_.empty() ? FactorReport{} : FitAll();
+}
+
 std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
   if (size() < 2) return {};
-  FitAll();  // fresh normalisation on all data
-  FactorReport report;
-  std::vector<HyperparameterFitResult> results = FitHyperparameters(*gp_, options_.fit, &report);
+  const int n = size();
+  const int cap = options_.fit_max_rows;
+  std::vector<HyperparameterFitResult> results;
+  if (cap <= 0 || n <= cap) {
+    FitAll();  // fresh normalisation on all data
+    FactorReport report;
+    results = FitHyperparameters(*gp_, options_.fit, &report);
+  } else {
+    // The fit on evenly strided rows (a recorded trajectory stays covered end to end), in a
+    // GP of their own; the full data is factorised once, below.
+    std::vector<int> rows(cap);
+    for (int i = 0; i < cap; ++i) rows[i] = static_cast<int>(static_cast<long>(i) * n / cap);
+    Eigen::MatrixXd X, Y;
+    DataOf(*this, measurements_, rows, &X, &Y);
+    MultiOutputGp subset(kernels_.front(), num_outputs(), options_.gp);
+    subset.Fit(X, Y, kernels_);
+    results = FitHyperparameters(subset, options_.fit);
+  }
+  bool all_ok = true;
   for (size_t g = 0; g < results.size() && g < kernels_.size(); ++g) {
     if (results[g].ok) kernels_[g] = results[g].kernel;
+    all_ok = all_ok && results[g].ok;
   }
+  // FitHyperparameters left the full-data GP at the fitted kernels (the Finalize state) unless
+  // a group failed or the fit ran on a subset.
+  if (!all_ok || (cap > 0 && n > cap)) FitAll();
   return results;
 }
 
@@ -148,6 +200,36 @@ CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q)
   out.mean = p.mean.row(0).transpose();
   out.stddev = p.variance.row(0).transpose().cwiseMax(0.0).cwiseSqrt();
   out.X_meas_tool = ApplyResidual(options_.outputs, X_model, out.mean);
+  return out;
+}
+
+std::vector<CorrectedPose> ResidualModel::PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                                      PredictWhat what) const {
+  if (Q.rows() != base_model_.num_joints()) {
+    throw std::invalid_argument("ResidualModel::PredictMany: expected Q with " +
+                                std::to_string(base_model_.num_joints()) + " rows, got " +
+                                std::to_string(Q.rows()));
+  }
+  const bool variance = what == PredictWhat::kMeanAndVariance;
+  std::vector<CorrectedPose> out(Q.cols());
+  MultiOutputPrediction p;
+  if (gp_) p = gp_->Predict(Q, what);
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
+    CorrectedPose& c = out[j];
+    const Eigen::Isometry3d X_model = base_model_.ToolPose(Q.col(j));
+    if (!gp_) {
+      c.mean = Eigen::VectorXd::Zero(num_outputs());
+      if (variance) {
+        c.stddev =
+            Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());
+      }
+      c.X_meas_tool = X_model;
+      continue;
+    }
+    c.mean = p.mean.row(j).transpose();
+    if (variance) c.stddev = p.variance.row(j).transpose().cwiseMax(0.0).cwiseSqrt();
+    c.X_meas_tool = ApplyResidual(options_.outputs, X_model, c.mean);
+  }
   return out;
 }
 

@@ -48,6 +48,9 @@ struct TestErrors {
   std::vector<double> rotation_error;           ///< rad
 };
 
+/// Default CalibratorOptions::max_gp_rows (`twincal calibrate --max-gp-rows`).
+inline constexpr int kDefaultMaxGpRows = 10000;
+
 struct CalibratorOptions {
   ModelKind model = ModelKind::kNonparametric;
   ResidualModelOptions residual;
@@ -60,6 +63,10 @@ struct CalibratorOptions {
   int parametric_every = 10;     ///< hybrid/parametric refresh period (measurements)
   double stop_position_rms = 0;  ///< stop when the hold-out position RMS (m) is below; 0: off
   int metrics_every = 1;         ///< hold-out scoring period (the last one always scored)
+  /// Most measurements FitOffline gives an exact GP (hybrid, nonparametric): its factors take
+  /// 8 N^2 bytes per output group (N = 10000: 0.8 GB each, 3 to 7 groups) and O(N^3) time.
+  /// The parametric model builds no GP and has no cap. 0: no cap.
+  int max_gp_rows = kDefaultMaxGpRows;
   /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
   /// Results are reproducible for a given seed and thread count.
   int pool_threads = 2;
@@ -98,11 +105,20 @@ class Calibrator {
                 const ProgressCallback& on_progress = {},
                 const std::vector<Measurement>& replay = {});
 
-  /// Fits a model to given measurements in one go (offline calibration).
+  /// Fits a model to given measurements in one go (offline calibration): the parametric
+  /// identification (hybrid, parametric), then for hybrid and nonparametric one batch
+  /// factorisation and the hyperparameter fit (ResidualModel::RefitHyperparameters). The
+  /// parametric model only records the measurements (no GP). Throws std::invalid_argument
+  /// when a GP model gets more than options().max_gp_rows measurements.
   void FitOffline(const std::vector<Measurement>& measurements);
 
   /// The corrected FK of the current model.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// The corrected FK at the M columns of Q (n x M) in one batched prediction
+  /// (ResidualModel::PredictMany; for the parametric model the GP is not consulted).
+  std::vector<CorrectedPose> PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                         PredictWhat what = PredictWhat::kMeanAndVariance) const;
+  /// Metrics of the current model on the test set: one mean-only batched prediction.
   Metrics Score(const TestSet& test_set, TestErrors* errors = nullptr) const;
 
   const kinematics::RobotModel& nominal() const { return nominal_; }

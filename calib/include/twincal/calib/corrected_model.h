@@ -17,6 +17,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "twincal/calib/calibrator.h"
 
@@ -32,6 +33,10 @@ class CorrectedModel {
 
   /// Corrected X_meas_tool at q (size n, rad or m) with the residual's stddev per output.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// Corrected poses at the M columns of Q (n x M) in one batched GP prediction (the same
+  /// values as M calls of Predict, to rounding); stddev empty with PredictWhat::kMeanOnly.
+  std::vector<CorrectedPose> PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                         PredictWhat what = PredictWhat::kMeanAndVariance) const;
   ModelKind kind() const { return kind_; }
   const kinematics::RobotModel& base_model() const { return residual_->base_model(); }
   int num_joints() const { return residual_->base_model().num_joints(); }

@@ -32,4 +32,11 @@ bool InverseFromCholeskyInPlace(Eigen::MatrixXd& L);
 void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
                                           Eigen::Ref<Eigen::MatrixXd> B);
 
+/// In place: B (N x K) becomes L^-1 B, or L^-T B with `transposed`, for L (N x N) lower
+/// triangular with a nonzero diagonal (LAPACK dtrsm, left side): one blocked solve for all
+/// K right-hand sides. L and B may be blocks of larger matrices (outer strides honoured).
+/// Throws std::invalid_argument when the sizes do not match.
+void SolveLowerFromLeftInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
+                               Eigen::Ref<Eigen::MatrixXd> B, bool transposed = false);
+
 }  // namespace twincal::calib

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <mutex>
 #include <string>
 
 #include "twincal/calib/kernel.h"
@@ -51,11 +52,16 @@ struct FactorReport {
   std::string message;        ///< empty when ok and no jitter was needed
 };
 
-/// Posterior at M test inputs: mean M x P (output units), variance M (output units^2, latent).
+/// Posterior at M test inputs: mean M x P (output units), variance M (output units^2, latent;
+/// empty when only the mean was asked for).
 struct GpPrediction {
   Eigen::MatrixXd mean;
   Eigen::VectorXd variance;
 };
+
+/// What Predict computes: the mean costs O(N M (d + P)) given the cached alpha; the variance
+/// adds one blocked triangular solve, O(N^2 M).
+enum class PredictWhat { kMeanAndVariance, kMeanOnly };
 
 /// One kernel, P outputs sharing it (P = 1 for a plain GP), one factorisation.
 class GaussianProcess {
@@ -66,6 +72,10 @@ class GaussianProcess {
   /// Replaces the data and factorises. X is d x N (d = kernel().input_dim()), Y is N x P.
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y);
+  /// Replaces the data and the hyperparameters (same rules as SetKernel) with one
+  /// factorisation: the state of Fit(X, Y) followed by SetKernel(kernel), at half the cost.
+  FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                   const Eigen::Ref<const Eigen::MatrixXd>& Y, const Kernel& kernel);
   /// Appends one observation: x of size d (rad), y of size P. O(N^2).
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                    const Eigen::Ref<const Eigen::VectorXd>& y);
@@ -75,8 +85,11 @@ class GaussianProcess {
   /// that Adds up to it never reallocate; Add otherwise doubles the room when it is full.
   void Reserve(Eigen::Index capacity);
 
-  /// Posterior at Xs (d x M). Throws std::logic_error if the last factorisation failed.
-  GpPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const;
+  /// Posterior at Xs (d x M), all M columns in one call (blocks of 2048: one kernel block, one
+  /// GEMM with alpha, one blocked triangular solve for the variance). Throws
+  /// std::logic_error if the last factorisation failed.
+  GpPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
+                       PredictWhat what = PredictWhat::kMeanAndVariance) const;
   /// -log p(Y | X, theta) summed over the P outputs (eq. MLL), with the jitter in force.
   double NegLogMarginalLikelihood() const;
 
@@ -98,11 +111,31 @@ class GaussianProcess {
   Eigen::Ref<const Eigen::MatrixXd> targets() const { return Y_.topRows(n_); }
   Eigen::Ref<const Eigen::MatrixXd> cholesky() const { return L_.topLeftCorner(n_, n_); }
   Eigen::Ref<const Eigen::MatrixXd> beta() const { return beta_.topRows(n_); }
-  /// A^-1 Y (N x P), O(N^2 P).
-  Eigen::MatrixXd Alpha() const;
+  /// A^-1 Y (N x P): computed once per state of the data and hyperparameters (O(N^2 P)),
+  /// then cached until the next Fit, Add or SetKernel. Safe to call from several threads.
+  const Eigen::MatrixXd& Alpha() const;
 
  private:
   FactorReport Factorize();
+  void InvalidateAlpha();
+  void CheckSameKind(const Kernel& kernel) const;  // throws std::invalid_argument
+  void SetData(const Eigen::Ref<const Eigen::MatrixXd>& X,
+               const Eigen::Ref<const Eigen::MatrixXd>& Y);  // checks sizes, no factorisation
+
+  // The alpha cache: filled on first use under the mutex (Predict is const and may be called
+  // concurrently); a copied GP gets its own mutex and the same cached values.
+  struct AlphaCache {
+    Eigen::MatrixXd alpha;
+    bool valid = false;
+    std::mutex mutex;
+    AlphaCache() = default;
+    AlphaCache(const AlphaCache& o) : alpha(o.alpha), valid(o.valid) {}
+    AlphaCache& operator=(const AlphaCache& o) {
+      alpha = o.alpha;
+      valid = o.valid;
+      return *this;
+    }
+  };
 
   Kernel kernel_;
   GpOptions options_;
@@ -114,6 +147,7 @@ class GaussianProcess {
   double jitter_ = 0.0;
   bool ok_ = true;
   std::uint64_t factor_version_ = 0;
+  mutable AlphaCache alpha_cache_;
 };
 
 }  // namespace twincal::calib

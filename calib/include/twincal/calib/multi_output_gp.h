@@ -42,7 +42,8 @@ struct MultiOutputGpOptions {
   GpOptions gp;
 };
 
-/// Posterior of every output at M inputs: mean and latent variance, both M x P, output units.
+/// Posterior of every output at M inputs: mean and latent variance, both M x P, output units
+/// (variance empty when only the mean was asked for).
 struct MultiOutputPrediction {
   Eigen::MatrixXd mean;
   Eigen::MatrixXd variance;
@@ -58,13 +59,17 @@ class MultiOutputGp {
   /// X: d x N joint configurations (rad); Y: N x P targets (m or rad). Sets the normaliser.
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y);
+  /// Fit and SetKernels in one factorisation per group (kernels: one per group).
+  FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                   const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels);
   /// One observation: x size d, y size P. O(N^2) per group.
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                    const Eigen::Ref<const Eigen::VectorXd>& y);
   /// Room for `capacity` observations in every group (GaussianProcess::Reserve).
   void Reserve(Eigen::Index capacity);
-  /// Posterior at Xs (d x M).
-  MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs) const;
+  /// Posterior at Xs (d x M), every column in one batched call per group.
+  MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
+                                PredictWhat what = PredictWhat::kMeanAndVariance) const;
 
   /// New hyperparameters, one kernel per group (size num_groups()); refactorises.
   FactorReport SetKernels(const std::vector<Kernel>& kernels);

@@ -55,6 +55,11 @@ struct ResidualModelOptions {
   /// Marginal-likelihood fit. Its lengthscale floor defaults to kResidualLengthscaleMin
   /// rather than the generic GP's 1e-2 rad.
   HyperparameterFitOptions fit = ResidualFitDefaults();
+  /// Most rows the marginal-likelihood fit uses (0: all). Above it, RefitHyperparameters fits
+  /// on evenly strided rows (rows i * N / fit_max_rows) and then factorises
+  /// all N rows once: each NLML evaluation is O(fit_max_rows^3) instead of O(N^3). The online
+  /// loop never reaches it (refit_until = 200); offline logs of thousands of rows do.
+  int fit_max_rows = 1000;
   /// Initial kernel hyperparameters, in normalised output units.
   double initial_lengthscale = 1.0;  ///< rad
   double initial_signal_std = 1.0;
@@ -78,8 +83,14 @@ class ResidualModel {
 
   /// Appends one measurement: an O(N^2) incremental update of every output's GP.
   FactorReport Add(const Measurement& m);
-  /// Refits the hyperparameters by marginal likelihood (warm-started) on all data so far and
-  /// refactorises. Returns one result per output group.
+  /// Replaces the measurements (each with n joint values; throws std::invalid_argument naming
+  /// the row otherwise). With fit_gp, one batch factorisation per output group, O(N^3), in
+  /// place of N appends; without, the measurements are only recorded (a parametric model saves
+  /// them but never predicts with the GP) and no GP exists until the next fit.
+  FactorReport SetMeasurements(std::vector<Measurement> measurements, bool fit_gp = true);
+  /// Refits the hyperparameters by marginal likelihood (warm-started) on all data so far, or
+  /// on options().fit_max_rows of them, and leaves the GP in the state of Finalize. Returns one
+  /// result per output group.
   std::vector<HyperparameterFitResult> RefitHyperparameters();
   /// Replaces the base model (hybrid refresh) and refits the GP targets to it.
   FactorReport SetBaseModel(kinematics::RobotModel base_model);
@@ -93,6 +104,11 @@ class ResidualModel {
 
   /// Corrected FK at q with the residual's standard deviation per output.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// Corrected FK at the M columns of Q (n x M) with one batched GP prediction: the same
+  /// values as M calls of Predict (to rounding). With PredictWhat::kMeanOnly the stddev of
+  /// each pose is left empty and no variance is computed.
+  std::vector<CorrectedPose> PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                         PredictWhat what = PredictWhat::kMeanAndVariance) const;
 
   int size() const { return static_cast<int>(measurements_.size()); }
   int num_outputs() const { return NumOutputs(options_.outputs); }

@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: MIT
+// Where users wait in calibration: hold-out scoring (batched vs one pose at a time) and the
+// offline fit of `twincal calibrate` against the number of log rows.
+//
+// Data: the 7-DOF WAM (urdf/wam7.dh.yaml) with its DH parameters perturbed (+-2 mm, +-2 mrad,
+// seeded), measured by a position-only sensor with 50 um Gaussian noise at uniformly drawn
+// configurations inside the joint limits: the shape of Kalibrot's KUKA log (6477 rows, 7
+// joints, positions only). Wall time (UseRealTime): the hyperparameter fit runs on threads.
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "twincal/calib/calibrator.h"
+#include "twincal/kinematics/robot_io.h"
+
+namespace twincal::calib {
+namespace {
+
+constexpr std::uint64_t kSeed = 3;
+
+const kinematics::RobotModel& Wam() {
+  static const kinematics::RobotModel wam =
+      kinematics::LoadRobot(std::string(TWINCAL_SOURCE_DIR) + "/urdf/wam7.dh.yaml");
+  return wam;
+}
+
+Eigen::VectorXd RandomConfiguration(const kinematics::RobotModel& robot, std::mt19937_64& rng) {
+  Eigen::VectorXd q(robot.num_joints());
+  for (int i = 0; i < q.size(); ++i) {
+    const auto& j = robot.joints()[i];
+    q[i] = std::uniform_real_distribution<double>(j.lower, j.upper)(rng);
+  }
+  return q;
+}
+
+// `rows` position-only measurements of the perturbed WAM (see the file comment).
+std::vector<Measurement> SyntheticLog(int rows, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  kinematics::RobotModel truth = Wam();
+  Eigen::VectorXd p = truth.DhParameters();
+  for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += 2e-3 * u(rng);
+  truth.SetDhParameters(p);
+  std::vector<Measurement> log;
+  for (int r = 0; r < rows; ++r) {
+    Measurement m;
+    m.q = RandomConfiguration(truth, rng);
+    m.X_meas_tool = truth.ToolPose(m.q);
+    m.X_meas_tool.translation() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    m.position_only = true;
+    log.push_back(m);
+  }
+  return log;
+}
+
+CalibratorOptions PositionOnly(ModelKind model) {
+  CalibratorOptions o;
+  o.model = model;
+  o.residual.outputs = ResidualOutputs::kPosition;
+  o.max_gp_rows = 0;  // the benchmark chooses its sizes
+  return o;
+}
+
+// Scoring a 550-pose hold-out set (the WAM scenario's) with a nonparametric model of N
+// measurements: Calibrator::Score (one batched mean-only prediction) against the former
+// path, one Calibrator::Predict (mean and variance) per pose.
+void RunScore(benchmark::State& state, bool batched) {
+  const int n = static_cast<int>(state.range(0));
+  CalibratorOptions o = PositionOnly(ModelKind::kNonparametric);
+  o.residual.outputs = ResidualOutputs::kPositionRotation;
+  Calibrator calibrator(Wam(), o);
+  std::vector<Measurement> log = SyntheticLog(n, kSeed);
+  for (Measurement& m : log) m.position_only = false;
+  calibrator.FitOffline(log);
+  TestSet test;
+  std::mt19937_64 rng(kSeed + 1);
+  for (int k = 0; k < 550; ++k) {
+    test.q.push_back(RandomConfiguration(Wam(), rng));
+    test.X_meas_tool_true.push_back(Wam().ToolPose(test.q.back()));
+  }
+  for (auto _ : state) {
+    if (batched) {
+      benchmark::DoNotOptimize(calibrator.Score(test).position_rms);
+    } else {
+      double s = 0;
+      for (const Eigen::VectorXd& q : test.q) s += calibrator.Predict(q).X_meas_tool(0, 3);
+      benchmark::DoNotOptimize(s);
+    }
+  }
+}
+void BM_ScoreBatched(benchmark::State& state) { RunScore(state, true); }
+void BM_ScorePerPose(benchmark::State& state) { RunScore(state, false); }
+BENCHMARK(BM_ScoreBatched)->ArgName("N")->Arg(100)->Arg(300)->Arg(600)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ScorePerPose)->ArgName("N")->Arg(100)->Arg(300)->Arg(600)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Calibrator::FitOffline on `rows` log rows (what `twincal calibrate` spends besides I/O).
+void RunOffline(benchmark::State& state, ModelKind model) {
+  const std::vector<Measurement> log = SyntheticLog(static_cast<int>(state.range(0)), kSeed);
+  for (auto _ : state) {
+    Calibrator calibrator(Wam(), PositionOnly(model));
+    calibrator.FitOffline(log);
+    benchmark::DoNotOptimize(calibrator.parametric().DhParameters());
+  }
+}
+void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind::kParametric); }
+void BM_OfflineHybrid(benchmark::State& state) { RunOffline(state, ModelKind::kHybrid); }
+BENCHMARK(BM_OfflineParametric)
+    ->ArgName("rows")
+    ->Arg(1000)
+    ->Arg(6477)
+    ->Arg(20000)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_OfflineHybrid)
+    ->ArgName("rows")
+    ->Arg(1000)
+    ->Arg(6477)
+    ->Iterations(1)
+    ->Repetitions(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace twincal::calib
+
+BENCHMARK_MAIN();
