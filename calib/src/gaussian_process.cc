@@ -210,7 +210,12 @@ GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& X
     const Eigen::Index b = std::min(kPredictBlock, m - j0);
     Ks.resize(n_, b);
     kernel_.CrossInto(inputs(), Xs.middleCols(j0, b), Ks);
-    out.mean.middleRows(j0, b).noalias() = Ks.transpose() * alpha;
+    // One dot product per (point, output), not a GEMM: a point's mean then has the same
+    // summation order whatever the batch it is predicted in (a GEMM and the GEMV of a single
+    // point differ by eps * cond(A), 5e-12 relative on noisy 2R data).
+    for (Eigen::Index c = 0; c < alpha.cols(); ++c) {
+      for (Eigen::Index j = 0; j < b; ++j) out.mean(j0 + j, c) = Ks.col(j).dot(alpha.col(c));
+    }
     if (!variance) continue;
     SolveLowerFromLeftInPlace(cholesky(), Ks);  // V = L^-1 K(X, X*), all b columns at once
     out.variance.segment(j0, b).array() -= Ks.colwise().squaredNorm().transpose().array();

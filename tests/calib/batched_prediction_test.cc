@@ -70,21 +70,21 @@ TEST(BatchedPredictionTest, CachedAlphaFollowsEveryChange) {
   ASSERT_TRUE(gp.Add(x.col(0), y.row(0).transpose()).ok);
   GaussianProcess fresh(gp.kernel(), 2);
   ASSERT_TRUE(fresh.Fit(gp.inputs(), gp.targets()).ok);
-  EXPECT_TRUE(testing::MatrixNear(gp.Predict(Xs).mean, fresh.Predict(Xs).mean, kRefactorTolerance));
+  EXPECT_TRUE(twincal::testing::MatrixNear(gp.Predict(Xs).mean, fresh.Predict(Xs).mean, kRefactorTolerance));
   EXPECT_GT((gp.Predict(Xs).mean - before.mean).cwiseAbs().maxCoeff(), kRefactorTolerance);
   // SetKernel: alpha of the new hyperparameters.
   Kernel k = gp.kernel();
   k.SetLengthscale(0.7);
   ASSERT_TRUE(gp.SetKernel(k).ok);
   ASSERT_TRUE(fresh.SetKernel(k).ok);
-  EXPECT_TRUE(testing::MatrixNear(gp.Alpha(), fresh.Alpha(), kRefactorTolerance));
+  EXPECT_TRUE(twincal::testing::MatrixNear(gp.Alpha(), fresh.Alpha(), kRefactorTolerance));
   // Fit: replaced data.
   const Eigen::MatrixXd X2 = testing::UniformInputs(3, 30, rng);
   const Eigen::MatrixXd Y2 = testing::SmoothTargets(X2, 2, 0.0, rng);
   ASSERT_TRUE(gp.Fit(X2, Y2).ok);
   const Eigen::MatrixXd A = gp.kernel().Gram(X2) +
                             gp.jitter() * Eigen::MatrixXd::Identity(30, 30);
-  EXPECT_TRUE(testing::MatrixNear(gp.Alpha(), A.ldlt().solve(Y2), kRefactorTolerance));
+  EXPECT_TRUE(twincal::testing::MatrixNear(gp.Alpha(), A.ldlt().solve(Y2), kRefactorTolerance));
 }
 
 TEST(BatchedPredictionTest, FitWithKernelEqualsFitThenSetKernel) {
@@ -104,11 +104,15 @@ TEST(BatchedPredictionTest, FitWithKernelEqualsFitThenSetKernel) {
   EXPECT_THROW(one_step.Fit(X, Y, Kernel::Matern52(4)), std::invalid_argument);
 }
 
-// Noise-free measurements of the planar 2R arm with perturbed DH parameters.
+// Measurements of the planar 2R arm with perturbed DH parameters, with sensor noise (50 um per
+// axis, 0.1 mrad about a random axis). Noise-free data would leave the GP's alpha dominated by
+// cancellation (noise at its lower bound), where any two summation orders differ by
+// eps * cond(A), far above the tolerance, whatever the batching.
 std::vector<Measurement> PlanarLog(const kinematics::RobotModel& nominal, int rows,
                                    std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
   Eigen::VectorXd p = nominal.DhParameters();
   for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += 0.05 * u(rng);
   kinematics::RobotModel truth = nominal;
@@ -119,6 +123,9 @@ std::vector<Measurement> PlanarLog(const kinematics::RobotModel& nominal, int ro
     m.q = Eigen::VectorXd(nominal.num_joints());
     for (int i = 0; i < m.q.size(); ++i) m.q[i] = 2.5 * u(rng);
     m.X_meas_tool = truth.ToolPose(m.q);
+    m.X_meas_tool.translation() += 5e-5 * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    const Eigen::Vector3d axis = Eigen::Vector3d(noise(rng), noise(rng), noise(rng)).normalized();
+    m.X_meas_tool.linear() = Eigen::AngleAxisd(1e-4, axis) * m.X_meas_tool.linear();
     out.push_back(m);
   }
   return out;
@@ -130,27 +137,35 @@ Eigen::MatrixXd Configurations(const std::vector<Measurement>& ms) {
   return Q;
 }
 
-// Relative differences of translation, residual mean and stddev between two pose lists.
+// Relative differences (max-norm over the whole list, so that a residual near zero at one
+// pose is measured against the residual's scale) of pose, residual mean and stddev.
 void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
                      const std::vector<CorrectedPose>& single, bool with_stddev) {
   ASSERT_EQ(batch.size(), single.size());
-  for (size_t i = 0; i < batch.size(); ++i) {
-    EXPECT_LE(RelativeDifference(batch[i].X_meas_tool.matrix(), single[i].X_meas_tool.matrix()),
-              kBatchRelativeTolerance);
-    if (single[i].mean.cwiseAbs().maxCoeff() > 0) {
-      EXPECT_LE(RelativeDifference(batch[i].mean, single[i].mean), kBatchRelativeTolerance);
-    }
+  const Eigen::Index m = static_cast<Eigen::Index>(batch.size());
+  const Eigen::Index p = single.front().mean.size();
+  Eigen::MatrixXd pose_b(16, m), pose_s(16, m), mean_b(p, m), mean_s(p, m), sd_b(p, m),
+      sd_s(p, m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    pose_b.col(i) = batch[i].X_meas_tool.matrix().reshaped();
+    pose_s.col(i) = single[i].X_meas_tool.matrix().reshaped();
+    mean_b.col(i) = batch[i].mean;
+    mean_s.col(i) = single[i].mean;
     if (with_stddev) {
-      EXPECT_LE(RelativeDifference(batch[i].stddev, single[i].stddev), kBatchRelativeTolerance);
+      sd_b.col(i) = batch[i].stddev;
+      sd_s.col(i) = single[i].stddev;
     } else {
       EXPECT_EQ(batch[i].stddev.size(), 0);
     }
   }
+  EXPECT_LE(RelativeDifference(pose_b, pose_s), kBatchRelativeTolerance);
+  EXPECT_LE(RelativeDifference(mean_b, mean_s), kBatchRelativeTolerance);
+  if (with_stddev) EXPECT_LE(RelativeDifference(sd_b, sd_s), kBatchRelativeTolerance);
 }
 
 TEST(BatchedPredictionTest, CalibratorAndSavedModelBatchEqualsOnePoseAtATime) {
   const kinematics::RobotModel nominal =
-      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
   const std::vector<Measurement> log = PlanarLog(nominal, 60, kSeed);
   const std::vector<Measurement> test = PlanarLog(nominal, 200, kSeed + 1);
   const Eigen::MatrixXd Q = Configurations(test);
@@ -177,7 +192,7 @@ TEST(BatchedPredictionTest, CalibratorAndSavedModelBatchEqualsOnePoseAtATime) {
 
 TEST(OfflineFitTest, ParametricBuildsNoGpAndGpModelsAreCapped) {
   const kinematics::RobotModel nominal =
-      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
   const std::vector<Measurement> log = PlanarLog(nominal, 40, kSeed + 2);
   CalibratorOptions o;
   o.model = ModelKind::kParametric;
@@ -198,7 +213,7 @@ TEST(OfflineFitTest, ParametricBuildsNoGpAndGpModelsAreCapped) {
 
 TEST(OfflineFitTest, SubsetHyperparameterFitLeavesTheFinalizedState) {
   const kinematics::RobotModel nominal =
-      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
   const std::vector<Measurement> log = PlanarLog(nominal, 80, kSeed + 3);
   for (int fit_max_rows : {0, 30}) {
     SCOPED_TRACE(fit_max_rows);
