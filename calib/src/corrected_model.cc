@@ -249,6 +249,7 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     }
     kernels[g].set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
   }
+  out.residual_->SetKernels(std::move(kernels));  // no data yet: nothing is factorised
   const int n = base.num_joints();
   const YAML::Node rows = need("measurements");
   if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
@@ -256,6 +257,7 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
                                  "expected a list of 1 to " +
                                      std::to_string(kMaxModelMeasurements) + " rows");
   }
+  std::vector<Measurement> measurements;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const YAML::Node row = rows[i];
     const std::string field = "measurements[" + std::to_string(i) + "]";
@@ -281,9 +283,10 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     m.X_meas_tool.translation() = Eigen::Vector3d(v[n], v[n + 1], v[n + 2]);
     m.X_meas_tool.linear() = quat.normalized().toRotationMatrix();
     m.position_only = v[n + 7] != 0.0;
-    out.residual_->Add(m);
+    measurements.push_back(std::move(m));
   }
-  out.residual_->SetKernels(std::move(kernels));
+  // One batch factorisation at the saved hyperparameters; a parametric model needs no GP.
+  out.residual_->SetMeasurements(std::move(measurements), out.kind_ != ModelKind::kParametric);
   return out;
 }
 
@@ -296,6 +299,19 @@ CorrectedPose CorrectedModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q
     return p;
   }
   return residual_->Predict(q);
+}
+
+std::vector<CorrectedPose> CorrectedModel::PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                                       PredictWhat what) const {
+  if (kind_ != ModelKind::kParametric) return residual_->PredictMany(Q, what);
+  std::vector<CorrectedPose> out(Q.cols());
+  const int p = residual_->num_outputs();
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
+    out[j].X_meas_tool = residual_->BasePose(Q.col(j));
+    out[j].mean = Eigen::VectorXd::Zero(p);
+    if (what == PredictWhat::kMeanAndVariance) out[j].stddev = Eigen::VectorXd::Zero(p);
+  }
+  return out;
 }
 
 }  // namespace twincal::calib

@@ -27,3 +27,6 @@ target_include_directories(calib_physical_model_test PRIVATE ${PROJECT_SOURCE_DI
 twincal_add_test(calib_physical_recovery_test SOURCES physical_recovery_test.cc
                  LIBS twincal::calib twincal::twin LABELS calib TIMEOUT 600)
 target_include_directories(calib_physical_recovery_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_batched_prediction_test SOURCES batched_prediction_test.cc
+                 LIBS twincal::calib LABELS calib)
+target_include_directories(calib_batched_prediction_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
