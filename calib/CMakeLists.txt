@@ -16,6 +16,7 @@ twincal_add_library(calib
     src/residual_model.cc
     src/candidate_pool.cc
     src/candidate_refinement.cc
+    src/integrated_variance.cc
     src/strategy.cc
     src/calibrator.cc
     src/parametric_refresh.cc

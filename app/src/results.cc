@@ -89,6 +89,8 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                  {"rejected_out_of_limits", res.refined_rejected_out_of_limits},
                  {"rejected_unsafe", res.refined_rejected_unsafe},
                  {"selected", res.refined_selected}}}};
+  j["commanded"] = {{"out_of_limits", res.commanded_out_of_limits},
+                    {"unsafe", res.commanded_unsafe}};
   j["initial"] = MetricsJson(res.initial);
   json curve = json::array();
   for (const auto& m : res.curve) curve.push_back(MetricsJson(m));

@@ -50,8 +50,8 @@ void ApplyOverrides(const RunOverrides& o, Scenario* s) {
     if (s->calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(o.strategy))
       throw std::invalid_argument("--strategy " + o.strategy +
                                   ": the scenario refines the pool (calibrator.pool.refine), "
-                                  "which needs a strategy with an acquisition (gp-ucb, ei or "
-                                  "batch-ucb)");
+                                  "which needs a strategy with an acquisition (gp-ucb, ei, "
+                                  "batch-ucb or ivr)");
   }
   if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
   if (o.test_size > 0) s->test_set.random_size = o.test_size;
@@ -201,7 +201,7 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--strategy", req->overrides.strategy,
-                  "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb");
+                  "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb, ivr");
   cmd->add_option("--pool-size", req->overrides.pool_size,
                   "Override calibrator.pool.size (candidates)")
       ->check(CLI::PositiveNumber);

@@ -759,7 +759,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
     const std::string sp = "strategy";
     if (c.CheckMap(st, sp,
                    {"name", "batch_size", "beta", "mean_term", "ei_xi", "d_optimal_initial",
-                    "d_optimal_dh"})) {
+                    "d_optimal_dh", "ivr"})) {
       auto& o = s.strategy;
       if (st["name"]) {
         if (auto v = c.Enum(st["name"], sp + ".name", KnownStrategies())) o.name = *v;
@@ -786,6 +786,69 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
       }
       if (st["d_optimal_dh"]) {
         if (auto v = c.Bool(st["d_optimal_dh"], sp + ".d_optimal_dh")) o.d_optimal_dh = *v;
+      }
+      if (const YAML::Node iv = st["ivr"]) {
+        const std::string ip = sp + ".ivr";
+        if (c.CheckMap(iv, ip, {"reference_size", "box", "configurations"})) {
+          if (iv["reference_size"]) {
+            if (auto v = c.Integer(iv["reference_size"], ip + ".reference_size",
+                                   "a number of reference configurations", 1, 65536))
+              o.ivr.reference_size = static_cast<int>(*v);
+          }
+          if (iv["box"] && iv["configurations"])
+            c.Error(iv["configurations"], ip + ".configurations",
+                    "give either box or configurations, not both");
+          if (const YAML::Node bx = iv["box"]) {
+            const std::string bp = ip + ".box";
+            if (c.CheckMap(bx, bp, {"min", "max"})) {
+              std::optional<std::vector<double>> lo, hi;
+              for (const char* key : {"min", "max"}) {
+                if (!bx[key]) {
+                  c.Error(bx, bp + "." + key, "required (a joint value in rad per joint)");
+                  continue;
+                }
+                auto v = c.Numbers(bx[key], bp + "." + key, "a joint value in rad");
+                if (v) joint_list(bx[key], bp + "." + key, v->size());
+                (std::string(key) == "min" ? lo : hi) = v;
+              }
+              if (lo && hi && lo->size() == hi->size()) {
+                o.ivr.box.resize(static_cast<Eigen::Index>(lo->size()), 2);
+                for (size_t i = 0; i < lo->size(); ++i) {
+                  if ((*lo)[i] > (*hi)[i])
+                    c.Error(bx["max"], c.Index(bp + ".max", i),
+                            "expected max >= min (" + std::to_string((*lo)[i]) + "), got " +
+                                std::to_string((*hi)[i]));
+                  o.ivr.box(i, 0) = (*lo)[i];
+                  o.ivr.box(i, 1) = (*hi)[i];
+                }
+              } else if (lo && hi) {
+                c.Error(bx["max"], bp + ".max", "expected as many values as min");
+              }
+            }
+          }
+          if (const YAML::Node cf = iv["configurations"]) {
+            const std::string cp = ip + ".configurations";
+            if (!cf.IsSequence() || cf.size() == 0) {
+              c.Error(cf, cp, "expected a non-empty list of configurations (lists of rad)");
+            } else {
+              std::vector<std::vector<double>> qs;
+              for (size_t j = 0; j < cf.size(); ++j) {
+                if (auto v = c.Numbers(cf[j], c.Index(cp, j), "a joint value in rad")) {
+                  joint_list(cf[j], c.Index(cp, j), v->size());
+                  if (!qs.empty() && v->size() != qs.front().size()) continue;  // named above
+                  qs.push_back(*v);
+                }
+              }
+              if (qs.size() == cf.size()) {
+                o.ivr.reference.resize(static_cast<Eigen::Index>(qs.front().size()),
+                                       static_cast<Eigen::Index>(qs.size()));
+                for (size_t j = 0; j < qs.size(); ++j)
+                  o.ivr.reference.col(j) =
+                      Eigen::Map<const Eigen::VectorXd>(qs[j].data(), qs[j].size());
+              }
+            }
+          }
+        }
       }
       if (const YAML::Node be = st["beta"]) {
         const std::string bp = sp + ".beta";
@@ -878,14 +941,15 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
     c.Error(root["calibrator"] && root["calibrator"]["outputs"] ? root["calibrator"]["outputs"]
                                                                 : root["sensor"],
             "calibrator.outputs", "a position-only sensor needs outputs: position");
-  if (s.calibrator.batch_size > 1 && s.strategy.name != "batch-ucb" && s.strategy.name != "random")
+  if (s.calibrator.batch_size > 1 && s.strategy.name != "batch-ucb" &&
+      s.strategy.name != "random" && s.strategy.name != "ivr")
     c.Error(root["strategy"]["batch_size"], "strategy.batch_size",
-            "batch_size > 1 needs strategy batch-ucb or random, got " + s.strategy.name);
+            "batch_size > 1 needs strategy batch-ucb, ivr or random, got " + s.strategy.name);
 
   if (s.calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(s.strategy.name))
     c.Error(root["calibrator"]["pool"]["refine"], "calibrator.pool.refine",
             "refining the pool around the best candidates needs a strategy with an acquisition "
-            "(gp-ucb, ei or batch-ucb), got " +
+            "(gp-ucb, ei, batch-ucb or ivr), got " +
                 s.strategy.name + " (remove the refine block or set it to false)");
 
   // ---- per-joint checks against the robot

@@ -67,7 +67,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--strategies", opt->strategies,
-                  "Comma-separated strategies (gp-ucb, ei, random, d-optimal, batch-ucb)")
+                  "Comma-separated strategies (gp-ucb, ei, random, d-optimal, batch-ucb, ivr)")
       ->capture_default_str();
   cmd->add_option("--seeds", opt->seeds, "Number of seeds (1..N), shared by every strategy")
       ->check(CLI::PositiveNumber)

@@ -130,7 +130,7 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
   if (refine.enabled && !strategy.has_acquisition()) {
     throw std::invalid_argument(
         "Calibrator: pool refinement needs a strategy with an acquisition (gp-ucb, ei, "
-        "batch-ucb), got " +
+        "batch-ucb, ivr), got " +
         strategy.name());
   }
   RunResult result;
@@ -204,6 +204,8 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
       taken[i] = true;
       result.refined_selected += i >= pool.q.cols();
       const Eigen::VectorXd q = candidates.col(i);
+      result.commanded_out_of_limits += !nominal_.CheckLimits(q).empty();
+      result.commanded_unsafe += !is_safe(q);
       Measurement m;
       if (replayed < replay.size()) {
         if (!replay[replayed].q.isApprox(q, 0.0)) {

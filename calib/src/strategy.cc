@@ -191,6 +191,35 @@ class ExpectedImprovement : public AcquisitionStrategy {
   }
 };
 
+// Integrated variance reduction over a reference set (integrated_variance.h). The reference
+// set is fixed at the first call with data; the cross-covariances follow the model.
+class Ivr : public AcquisitionStrategy {
+ public:
+  using AcquisitionStrategy::AcquisitionStrategy;
+  std::string name() const override { return "ivr"; }
+  std::vector<int> Select(const SelectionContext& ctx, int k) override {
+    if (!HasData(ctx)) return RandomPicks(ctx, k);
+    Synced(ctx);
+    return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k);
+  }
+
+ protected:
+  Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
+    Synced(ctx);
+    return ivr_->Scores(*ctx.model->gp(), *ctx.posterior);
+  }
+
+ private:
+  // The cache is not the strategy's state (its choices depend only on the model): mutable.
+  void Synced(const SelectionContext& ctx) const {
+    if (!ivr_) {
+      ivr_.emplace(IvrReferenceSet(options_, *ctx.pool), options_.ivr.extra_covariance);
+    }
+    ivr_->Sync(*ctx.model->gp(), *ctx.posterior);
+  }
+  mutable std::optional<IntegratedVariance> ivr_;
+};
+
 class RandomSelection : public Strategy {
  public:
   explicit RandomSelection(const StrategyOptions& o) : rng_(o.seed) {}
@@ -305,6 +334,42 @@ Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi) {
   return score;
 }
 
+Eigen::MatrixXd IvrReferenceSet(const StrategyOptions& options, const Eigen::MatrixXd& pool) {
+  const IvrOptions& o = options.ivr;
+  const Eigen::Index d = pool.rows();
+  if (o.reference.size() > 0) {
+    if (o.reference.rows() != d) {
+      throw std::invalid_argument("ivr: reference configurations have " +
+                                  std::to_string(o.reference.rows()) + " joints, the pool " +
+                                  std::to_string(d));
+    }
+    return o.reference;
+  }
+  if (o.reference_size < 1) {
+    throw std::invalid_argument("ivr: reference_size must be >= 1, got " +
+                                std::to_string(o.reference_size));
+  }
+  // Its own stream: the reference set does not shift the strategy's random picks.
+  std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ULL);
+  if (o.box.size() > 0) {
+    if (o.box.rows() != d || o.box.cols() != 2 || (o.box.col(1) - o.box.col(0)).minCoeff() < 0) {
+      throw std::invalid_argument("ivr: box must be " + std::to_string(d) +
+                                  " x 2 [min, max] with min <= max");
+    }
+    Eigen::MatrixXd R(d, o.reference_size);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (Eigen::Index j = 0; j < R.cols(); ++j)
+      for (Eigen::Index i = 0; i < d; ++i)
+        R(i, j) = o.box(i, 0) + u(rng) * (o.box(i, 1) - o.box(i, 0));
+    return R;
+  }
+  const std::vector<bool> none(pool.cols(), false);
+  const std::vector<int> idx = RandomUntaken(none, o.reference_size, &rng);
+  Eigen::MatrixXd R(d, static_cast<Eigen::Index>(idx.size()));
+  for (size_t j = 0; j < idx.size(); ++j) R.col(j) = pool.col(idx[j]);
+  return R;
+}
+
 std::optional<Eigen::VectorXd> Strategy::Acquisition(const SelectionContext& /*ctx*/) const {
   return std::nullopt;
 }
@@ -317,7 +382,7 @@ bool StrategyHasAcquisition(const std::string& name) {
 
 const std::vector<std::string>& StrategyNames() {
   static const std::vector<std::string> kNames = {"gp-ucb", "ei", "random", "d-optimal",
-                                                  "batch-ucb"};
+                                                  "batch-ucb", "ivr"};
   return kNames;
 }
 
@@ -327,6 +392,7 @@ std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options) {
   if (options.name == "ei") return std::make_unique<ExpectedImprovement>(options);
   if (options.name == "random") return std::make_unique<RandomSelection>(options);
   if (options.name == "d-optimal") return std::make_unique<DOptimal>(options);
+  if (options.name == "ivr") return std::make_unique<Ivr>(options);
   std::string list;
   for (const auto& n : StrategyNames()) list += (list.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown strategy \"" + options.name +

@@ -8,6 +8,8 @@ twincal_add_test(calib_dense_cholesky_test SOURCES dense_cholesky_test.cc LIBS t
                  LABELS calib)
 twincal_add_test(calib_pool_posterior_test SOURCES pool_posterior_test.cc LIBS twincal::calib
                  LABELS calib)
+twincal_add_test(calib_integrated_variance_test SOURCES integrated_variance_test.cc
+                 LIBS twincal::calib LABELS calib)
 twincal_add_test(calib_candidate_refinement_test SOURCES candidate_refinement_test.cc
                  LIBS twincal::calib LABELS calib)
 twincal_add_test(calib_calibrator_test SOURCES calibrator_test.cc LIBS twincal::calib LABELS calib)

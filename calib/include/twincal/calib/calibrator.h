@@ -78,6 +78,10 @@ struct RunResult {
   int refined_drawn = 0, refined_added = 0;
   int refined_rejected_out_of_limits = 0, refined_rejected_unsafe = 0;
   int refined_selected = 0;
+  /// Commanded poses (every measurement, replayed ones included) outside the nominal joint
+  /// limits or unsafe for the source (MeasurementSource::IsSafe), checked as they are
+  /// commanded; 0 by construction of the pool, counted as a guard.
+  int commanded_out_of_limits = 0, commanded_unsafe = 0;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).

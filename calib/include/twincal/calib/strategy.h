@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Pose-selection strategies behind one interface: GP-UCB (the paper's Algorithm 1), Expected
-// Improvement, random, D-optimal design, and batch GP-BUCB.
+// Improvement, random, D-optimal design, batch GP-BUCB, and integrated variance reduction
+// (ivr: integrated_variance.h, over a reference set chosen by IvrOptions).
 //
 // Every strategy picks indices into the safe candidate pool (candidate_pool.h; refined
 // candidates, candidate_refinement.h, are checked the same way), so no strategy can propose
@@ -26,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "twincal/calib/integrated_variance.h"
 #include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/residual_model.h"
 
@@ -68,14 +70,30 @@ class Strategy {
   virtual std::optional<Eigen::VectorXd> Acquisition(const SelectionContext& ctx) const;
 };
 
+/// The reference set of `ivr`: where the integrated variance is measured.
+struct IvrOptions {
+  /// R: reference configurations drawn (from the pool or the box), 1..65536. The strategy
+  /// keeps R x M doubles per factor group (integrated_variance.h); 256 to 1024 is ample.
+  int reference_size = 256;
+  /// d x R reference configurations given by the user (rad); empty: drawn.
+  Eigen::MatrixXd reference;
+  /// d x 2 joint box [min, max] (rad): R configurations drawn uniformly in it (seeded by the
+  /// strategy seed); empty: R distinct candidates of the initial pool (a sample of the safe
+  /// pool box, the distribution of the hold-out set's random part).
+  Eigen::MatrixXd box;
+  /// Extra covariance added to the GP's (the parametric part's, later); empty: none.
+  ExtraCovarianceFn extra_covariance;
+};
+
 struct StrategyOptions {
-  std::string name = "gp-ucb";  ///< gp-ucb | ei | random | d-optimal | batch-ucb
+  std::string name = "gp-ucb";  ///< gp-ucb | ei | random | d-optimal | batch-ucb | ivr
   std::uint64_t seed = 1;
   BetaSchedule beta;
   UcbMeanTerm mean_term = UcbMeanTerm::kAbsolute;
   double ei_xi = 0.01;         ///< EI exploration margin (normalised units)
   int d_optimal_initial = 10;  ///< random poses before the D-optimal exchange starts
   bool d_optimal_dh = true;    ///< D-optimal over DH parameters when the model has a table
+  IvrOptions ivr;
 };
 
 /// The strategies' names, for validation messages.
@@ -95,5 +113,8 @@ Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
 /// Expected-improvement scores of every candidate (size M, summed over the outputs in
 /// normalised units), with exploration margin xi; needs a model with data.
 Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi);
+/// The reference set (d x R, rad) `ivr` uses for a pool (d x M): options.ivr.reference, or R
+/// draws in options.ivr.box, or R distinct pool candidates; seeded by options.seed.
+Eigen::MatrixXd IvrReferenceSet(const StrategyOptions& options, const Eigen::MatrixXd& pool);
 
 }  // namespace twincal::calib

@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: MIT
+#include "twincal/calib/integrated_variance.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace twincal::calib {
+namespace {
+
+// The first output of group g and the number of outputs it holds.
+int FirstOutput(const MultiOutputGp& gp, int g) { return gp.shared_kernel() ? 0 : g; }
+int OutputsOf(const MultiOutputGp& gp) { return gp.shared_kernel() ? gp.num_outputs() : 1; }
+
+// Candidate latent variances of group g in normalised units (M).
+Eigen::VectorXd NormalisedVariance(const MultiOutputGp& gp, const PoolPosterior& pool, int g) {
+  const int o = FirstOutput(gp, g);
+  const double s = gp.normalizer().scale(o);
+  return pool.variance().col(o) / (s * s);
+}
+
+// sum_r cross(r, c)^2 / (variance(c) + noise), per candidate c.
+Eigen::VectorXd Reduction(const Eigen::MatrixXd& cross, const Eigen::VectorXd& variance,
+                          double noise) {
+  const Eigen::ArrayXd denom = variance.array().max(0.0) + noise;
+  return (cross.colwise().squaredNorm().transpose().array() / denom).matrix();
+}
+
+}  // namespace
+
+Eigen::MatrixXd PoolV(const PoolPosterior& pool, int g) {
+  Eigen::MatrixXd V(pool.size(), pool.num_candidates());
+  for (int i = 0; i < pool.size(); ++i) V.row(i) = pool.VRow(g, i).transpose();
+  return V;
+}
+
+IntegratedVariance::IntegratedVariance(const Eigen::Ref<const Eigen::MatrixXd>& reference,
+                                       ExtraCovarianceFn extra)
+    : reference_(reference), extra_(std::move(extra)), reference_posterior_(reference) {}
+
+void IntegratedVariance::Rebuild(const MultiOutputGp& gp, const PoolPosterior& pool) {
+  cross_.assign(gp.num_groups(), Eigen::MatrixXd());
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    const Kernel& kernel = gp.group(g).kernel();
+    cross_[g] = kernel.Cross(reference_, pool.candidates());
+    cross_[g].noalias() -= PoolV(reference_posterior_, g).transpose() * PoolV(pool, g);
+  }
+}
+
+void IntegratedVariance::AppendColumns(const MultiOutputGp& gp, const PoolPosterior& pool,
+                                       Eigen::Index m0) {
+  const Eigen::Index m1 = pool.num_candidates(), k = m1 - m0;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    Eigen::MatrixXd Vc(pool.size(), k);
+    for (int i = 0; i < pool.size(); ++i) Vc.row(i) = pool.VRow(g, i).tail(k).transpose();
+    cross_[g].conservativeResize(Eigen::NoChange, m1);
+    cross_[g].rightCols(k) = gp.group(g).kernel().Cross(reference_, pool.candidates().rightCols(k));
+    cross_[g].rightCols(k).noalias() -= PoolV(reference_posterior_, g).transpose() * Vc;
+  }
+}
+
+IvrSyncReport IntegratedVariance::Sync(const MultiOutputGp& gp, const PoolPosterior& pool) {
+  if (pool.size() != gp.size() || gp.size() < 1 || pool.candidates().rows() != reference_.rows()) {
+    throw std::logic_error("IntegratedVariance::Sync: the pool posterior (N = " +
+                           std::to_string(pool.size()) + ", d = " +
+                           std::to_string(pool.candidates().rows()) +
+                           ") is not current with the GP (N = " + std::to_string(gp.size()) +
+                           ") or the reference dimension " + std::to_string(reference_.rows()));
+  }
+  const PoolUpdateReport ref = reference_posterior_.Update(gp);
+  if (!ref.ok) throw std::logic_error("IntegratedVariance::Sync: " + ref.message);
+  const int n = gp.size();
+  const bool same_factor = n_ >= 0 && gp.factor_version() == factor_version_ && !ref.rebuilt &&
+                           static_cast<int>(cross_.size()) == gp.num_groups();
+  IvrSyncReport report;
+  if (same_factor && n == n_ + 1 && pool.num_candidates() == m_) {
+    for (int g = 0; g < gp.num_groups(); ++g) {
+      const Eigen::VectorXd vc = pool.VRow(g, n - 1);
+      const Eigen::VectorXd vr = reference_posterior_.VRow(g, n - 1);
+      cross_[g].noalias() -= vr * vc.transpose();
+    }
+  } else if (same_factor && n == n_ && pool.num_candidates() >= m_) {
+    if (pool.num_candidates() > m_) AppendColumns(gp, pool, m_);
+  } else {
+    Rebuild(gp, pool);
+    report.rebuilt = true;
+  }
+  n_ = n;
+  m_ = pool.num_candidates();
+  factor_version_ = gp.factor_version();
+  return report;
+}
+
+std::vector<IntegratedVariance::Block> IntegratedVariance::Blocks(const MultiOutputGp& gp,
+                                                                  const PoolPosterior& pool) const {
+  std::vector<Block> blocks;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    Block b;
+    b.group = g;
+    b.noise = gp.group(g).diagonal_offset();
+    b.variance = NormalisedVariance(gp, pool, g);
+    if (!extra_) {
+      b.weight = OutputsOf(gp);
+      b.cross = cross_[g];
+      blocks.push_back(std::move(b));
+      continue;
+    }
+    for (int o = 0; o < gp.num_outputs(); ++o) {
+      if (gp.group_of(o) != g) continue;
+      const ExtraCovariance e = extra_(o, reference_, pool.candidates());
+      Block bo = b;
+      bo.output = o;
+      bo.cross = cross_[g] + e.cross;
+      bo.variance += e.variance;
+      blocks.push_back(std::move(bo));
+    }
+  }
+  return blocks;
+}
+
+Eigen::VectorXd IntegratedVariance::Scores(const MultiOutputGp& gp,
+                                           const PoolPosterior& pool) const {
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(pool.num_candidates());
+  if (!extra_) {  // no copies of the cross-covariances
+    for (int g = 0; g < gp.num_groups(); ++g) {
+      score += OutputsOf(gp) * Reduction(cross_[g], NormalisedVariance(gp, pool, g),
+                                         gp.group(g).diagonal_offset());
+    }
+  } else {
+    for (const Block& b : Blocks(gp, pool))
+      score += b.weight * Reduction(b.cross, b.variance, b.noise);
+  }
+  return score / static_cast<double>(reference_.cols());
+}
+
+std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
+                                                 const PoolPosterior& pool,
+                                                 const std::vector<bool>& taken, int k) const {
+  const Eigen::Index M = pool.num_candidates();
+  if (static_cast<Eigen::Index>(taken.size()) != M || m_ != M || n_ != gp.size()) {
+    throw std::logic_error("IntegratedVariance::SelectBatch: taken has " +
+                           std::to_string(taken.size()) + " entries for " + std::to_string(M) +
+                           " candidates, or Sync was not called");
+  }
+  std::vector<bool> out_mask = taken;
+  auto best_of = [&](const Eigen::VectorXd& score) {
+    int best = -1;
+    for (Eigen::Index i = 0; i < M; ++i) {
+      if (out_mask[i]) continue;
+      if (best < 0 || score[i] > score[best]) best = static_cast<int>(i);
+    }
+    return best;
+  };
+  std::vector<int> out;
+  if (k <= 0) return out;
+  if (k == 1) {
+    const int j = best_of(Scores(gp, pool));
+    if (j >= 0) out.push_back(j);
+    return out;
+  }
+  std::vector<Block> blocks = Blocks(gp, pool);
+  std::vector<Eigen::MatrixXd> V(gp.num_groups());
+  for (int g = 0; g < gp.num_groups(); ++g) V[g] = PoolV(pool, g);
+  std::vector<std::vector<Eigen::VectorXd>> u(blocks.size());  // fantasy conditioning vectors
+  const double inv_r = 1.0 / static_cast<double>(reference_.cols());
+  for (int step = 0; step < k; ++step) {
+    Eigen::VectorXd score = Eigen::VectorXd::Zero(M);
+    for (const Block& b : blocks) score += b.weight * Reduction(b.cross, b.variance, b.noise);
+    const int j = best_of(score * inv_r);
+    if (j < 0) break;
+    out.push_back(j);
+    out_mask[j] = true;
+    if (step + 1 == k) break;
+    for (size_t bi = 0; bi < blocks.size(); ++bi) {
+      Block& b = blocks[bi];
+      const Eigen::MatrixXd xj = pool.candidates().col(j);
+      // Current posterior covariance between the candidates and x_j.
+      Eigen::VectorXd c = gp.group(b.group).kernel().Cross(pool.candidates(), xj).col(0);
+      if (V[b.group].rows() > 0) c.noalias() -= V[b.group].transpose() * V[b.group].col(j);
+      if (b.output >= 0) c += extra_(b.output, pool.candidates(), xj).cross.col(0);
+      for (const Eigen::VectorXd& um : u[bi]) c -= um * um[j];
+      const double d = std::max(b.variance[j], 0.0) + b.noise;
+      const Eigen::VectorXd cr = b.cross.col(j);
+      b.cross.noalias() -= cr * (c.transpose() / d);
+      b.variance -= c.cwiseAbs2() / d;
+      u[bi].push_back(c / std::sqrt(d));
+    }
+  }
+  return out;
+}
+
+}  // namespace twincal::calib
