@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Regenerates every figure and table of docs/reproduction.md with twincal commands:
-#   1. paper arms (2R, WAM, OceanWATERS): GP-UCB vs EI, D-optimal and random, `twincal sweep`
+#   1. paper arms (2R, WAM, OceanWATERS): GP-UCB vs EI, D-optimal, IVR and random, `twincal sweep`
 #      (Fig. 2 d-f error vs measurements, Fig. 2 g-i error along the x test line, Fig. 3 b
 #      residual histogram);
 #   2. 2R perturbation sweep, 10% to 200% of the Table I bounds, noise variance 0.01
@@ -27,7 +27,7 @@ export TWINCAL_PYTHON="${TWINCAL_PYTHON:-/usr/bin/python3}"
 PY="$TWINCAL_PYTHON"
 REPRO="$ROOT/docs/repro"
 mkdir -p "$OUT" "$REPRO"
-STRATS=gp-ucb,ei,random,d-optimal
+STRATS=gp-ucb,ei,random,d-optimal,ivr
 t0=$(date +%s)
 stamp() { echo "[$(( $(date +%s) - t0 )) s] $*"; }
 # A stage whose sweep.json exists is kept (rerunning the script resumes; delete OUT to redo).
@@ -98,6 +98,10 @@ fi  # PLOTS_ONLY
 # --- plots and tables -----------------------------------------------------------------------
 stamp "sweep plots (twincal report)"
 for d in planar2r wam7 oceanwaters6; do "$TWINCAL" report "$OUT/$d" > "$OUT/$d/report.txt" || true; done
+stamp "measurements-to-accuracy tables (scripts/accuracy_table.py)"
+for d in planar2r wam7 oceanwaters6; do
+  "$PY" "$ROOT/scripts/accuracy_table.py" "$OUT/$d" > "$OUT/$d/accuracy.md" || true
+done
 stamp "tables and figures"
 "$PY" - "$OUT" "$TWINCAL" "$ROOT" "${FIGURES:-0}" <<'EOF'
 import csv, glob, json, os, shutil, sqlite3, statistics as st, struct, subprocess, sys
@@ -122,8 +126,8 @@ def stats(v):
     sd = st.stdev(v) if len(v) > 1 else 0.0
     return f"{mm(st.mean(v)):.3g} ± {mm(sd):.3g} | {mm(st.median(v)):.3g} | {mm(min(v)):.3g} - {mm(max(v)):.3g} | {len(v)}"
 
-strats = ["gp-ucb", "ei", "d-optimal", "random"]
-colors = {"gp-ucb": "C0", "ei": "C1", "d-optimal": "C2", "random": "C3"}
+strats = ["gp-ucb", "ei", "d-optimal", "ivr", "random"]
+colors = {"gp-ucb": "C0", "ei": "C1", "d-optimal": "C2", "random": "C3", "ivr": "C4"}
 for arm in ["planar2r", "wam7", "oceanwaters6"]:
     d = os.path.join(out, arm)
     rep.write(f"\n### {arm}\n\nfinal hold-out position RMS (mm)\n\n| strategy | mean ± sd | median | min - max | seeds completed | initial (nominal) median |\n|---|---|---|---|---|---|\n")
@@ -220,6 +224,10 @@ for i, dist in enumerate(["bending", "backlash", "payload", "tracker"]):
     rep.write("| " + " | ".join(row) + " |\n")
 ax.set_xticks(range(4)); ax.set_xticklabels(["bending", "backlash", "payload", "tracker"]); ax.set_yscale("log"); ax.set_ylabel("final position RMS (mm)"); ax.legend(fontsize=7)
 fig.tight_layout(); fig.savefig(os.path.join(figdir, "repro_nondh.png"), dpi=70); plt.close(fig)
+for arm in ["planar2r", "wam7", "oceanwaters6"]:
+    acc = os.path.join(out, arm, "accuracy.md")
+    if os.path.isfile(acc):
+        rep.write("\n" + open(acc).read())
 rep.close()
 print(open(os.path.join(out, "tables.md")).read())
 EOF

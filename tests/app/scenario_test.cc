@@ -99,7 +99,7 @@ TEST(ScenarioTest, ReportsEveryProblemAtOnce) {
   EXPECT_THAT(p, Contains("s.yaml:5: budget: expected a positive number of measurements, got "
                           "\"-3\""));
   EXPECT_THAT(p, Contains("s.yaml:7: strategy.name: expected one of gp-ucb, ei, random, "
-                          "d-optimal, batch-ucb, got \"gp-ubc\" (did you mean 'gp-ucb'?)"));
+                          "d-optimal, batch-ucb, ivr, got \"gp-ubc\" (did you mean 'gp-ucb'?)"));
   EXPECT_THAT(p, Contains("s.yaml:8: strategy.beta.delta: expected a probability in (0, 1), "
                           "got \"2\""));
   EXPECT_THAT(p, Contains("s.yaml:10: calibrator.model: expected one of nonparametric, hybrid, "
@@ -220,12 +220,58 @@ TEST(ScenarioTest, PoolRefinementNeedsAStrategyWithAnAcquisition) {
     ASSERT_EQ(p.size(), 1u) << name;
     EXPECT_EQ(p[0],
               "s.yaml:7: calibrator.pool.refine: refining the pool around the best candidates "
-              "needs a strategy with an acquisition (gp-ucb, ei or batch-ucb), got " +
+              "needs a strategy with an acquisition (gp-ucb, ei, batch-ucb or ivr), got " +
                   name + " (remove the refine block or set it to false)");
   }
   EXPECT_TRUE(Problems(Base() + "calibrator: {pool: {refine: true}}\n"
                                 "strategy: {name: batch-ucb, batch_size: 4}\n")
                   .empty());
+}
+
+TEST(ScenarioTest, IvrReferenceSetParsed) {
+  const Scenario pool =
+      LoadScenarioString(Base() + "strategy: {name: ivr, batch_size: 3}\n", "s.yaml", kUrdfDir);
+  EXPECT_EQ(pool.strategy.name, "ivr");
+  EXPECT_EQ(pool.calibrator.batch_size, 3);
+  EXPECT_EQ(pool.strategy.ivr.reference_size, calib::IvrOptions{}.reference_size);
+  EXPECT_EQ(pool.strategy.ivr.box.size(), 0);
+  EXPECT_EQ(pool.strategy.ivr.reference.size(), 0);
+  const Scenario box = LoadScenarioString(
+      Base() + "strategy: {name: ivr, ivr: {reference_size: 100, box: {min: [-1, 0], max: [1, 2]}}}\n",
+      "s.yaml", kUrdfDir);
+  EXPECT_EQ(box.strategy.ivr.reference_size, 100);
+  ASSERT_EQ(box.strategy.ivr.box.rows(), 2);
+  EXPECT_EQ(box.strategy.ivr.box(1, 0), 0.0);
+  EXPECT_EQ(box.strategy.ivr.box(1, 1), 2.0);
+  const Scenario given = LoadScenarioString(
+      Base() + "strategy: {name: ivr, ivr: {configurations: [[0, 1], [0.5, -0.5], [1, 1]]}}\n",
+      "s.yaml", kUrdfDir);
+  ASSERT_EQ(given.strategy.ivr.reference.cols(), 3);
+  EXPECT_EQ(given.strategy.ivr.reference(1, 1), -0.5);
+}
+
+TEST(ScenarioTest, BadIvrReferenceSetNamesTheField) {
+  auto p = Problems(Base() +
+                    "strategy:\n"                                         // 7
+                    "  name: ivr\n"                                       // 8
+                    "  ivr:\n"                                            // 9
+                    "    reference_size: 0\n"                             // 10
+                    "    box: {min: [0, 1], max: [1, 0.5]}\n"             // 11
+                    "    configurations: [[0, 1], [0, 1, 2]]\n");         // 12
+  EXPECT_THAT(p, Contains("s.yaml:10: strategy.ivr.reference_size: expected a number of "
+                          "reference configurations, got \"0\""));
+  EXPECT_THAT(p, Contains("s.yaml:12: strategy.ivr.configurations: give either box or "
+                          "configurations, not both"));
+  EXPECT_THAT(p, Contains(HasSubstr("s.yaml:11: strategy.ivr.box.max[1]: expected max >= min")));
+  EXPECT_THAT(p, Contains("s.yaml:12: strategy.ivr.configurations[1]: expected 2 values (one "
+                          "per joint of planar2r), got 3"));
+  p = Problems(Base() + "strategy: {name: ivr, ivr: {box: {min: [0, 1]}, refrence_size: 4}}\n");
+  EXPECT_THAT(p, Contains("s.yaml:7: strategy.ivr.box.max: required (a joint value in rad per "
+                          "joint)"));
+  EXPECT_THAT(p, Contains(HasSubstr("s.yaml:7: strategy.ivr.refrence_size: unknown key")));
+  EXPECT_THAT(Problems(Base() + "strategy: {name: ei, batch_size: 2}\n"),
+              Contains("s.yaml:7: strategy.batch_size: batch_size > 1 needs strategy batch-ucb, "
+                       "ivr or random, got ei"));
 }
 
 TEST(ScenarioTest, GeometricBoundsAndValuesExclusive) {
