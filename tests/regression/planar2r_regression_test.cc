@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Accuracy regression: the paper's 2R arm (scenarios/planar2r.yaml: Table I DH errors, pose
-// sensor, nonparametric GP, 30 measurements, Bullet twin), GP-UCB against random selection on
-// the same seeds (paired: same twin, pool and test set per seed).
+// sensor, nonparametric GP, 30 measurements, Bullet twin), GP-UCB and integrated variance
+// reduction (ivr) against random selection on the same seeds (paired: same twin, pool and
+// test set per seed).
 #include <algorithm>
 
 #include "regression_support.h"
@@ -48,6 +49,36 @@ TEST(Planar2rRegression, GpUcbBeatsRandomAndReachesMillimetres) {
       << "GP-UCB worst seed's hold-out position RMS (m)";
   EXPECT_GE(wins, kMinPairedWins) << "seeds on which GP-UCB beats random";
   EXPECT_LE(Median(ratio), kMaxMedianRatio) << "median per-seed ratio GP-UCB / random";
+}
+
+// Integrated variance reduction (strategy ivr, default reference set: 256 pool candidates)
+// against random on the same seeds. Measured (twincal 2026-12-16, seeds 1..10): ivr median
+// 4.20 mm, worst 8.78 mm, beats random on 10 of 10 seeds, median per-seed ratio ivr / random
+// 0.37; seeds 11..20: median 3.20 mm, worst 6.40 mm, 10 of 10, ratio 0.33. Thresholds as
+// for GP-UCB: 1.7 x the measured median, the worst seed and the ratio with a wide margin.
+constexpr double kMaxIvrMedianM = 7.0e-3;
+constexpr double kMaxIvrWorstM = 20e-3;
+constexpr double kMaxIvrMedianRatio = 0.7;
+
+TEST(Planar2rRegression, IvrBeatsRandom) {
+  const RunSpec ivr{"scenarios/planar2r.yaml", "ivr"};
+  const RunSpec rnd{"scenarios/planar2r.yaml", "random"};
+  const std::vector<double> v = FinalPositionRms("planar2r", ivr, kSeeds);
+  const std::vector<double> r = FinalPositionRms("planar2r", rnd, kSeeds);
+  int wins = 0;
+  std::vector<double> ratio;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (v[i] < r[i]) ++wins;
+    ratio.push_back(v[i] / r[i]);
+  }
+  std::cout << "ivr median " << Median(v) * 1e3 << " mm, random median " << Median(r) * 1e3
+            << " mm, paired wins " << wins << "/" << v.size() << ", median ratio " << Median(ratio)
+            << "\n";
+  EXPECT_LE(Median(v), kMaxIvrMedianM) << "ivr median hold-out position RMS (m)";
+  EXPECT_LE(*std::max_element(v.begin(), v.end()), kMaxIvrWorstM)
+      << "ivr worst seed's hold-out position RMS (m)";
+  EXPECT_GE(wins, kMinPairedWins) << "seeds on which ivr beats random";
+  EXPECT_LE(Median(ratio), kMaxIvrMedianRatio) << "median per-seed ratio ivr / random";
 }
 
 }  // namespace
