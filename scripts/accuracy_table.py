@@ -7,7 +7,8 @@ Usage: scripts/accuracy_table.py SWEEP_DIR [--levels 2,1.5,1.1] [--title TITLE]
 Reads SWEEP_DIR/STRATEGY/seed-K/{results.json,curve.csv} and prints Markdown:
   1. per strategy: seeds, median and worst (largest) final hold-out position RMS (mm), the
      seeds on which it beats random (paired: same seed, same twin, pool and test set), and
-     the commanded poses out of the joint limits or unsafe (results.json "commanded");
+     the commanded poses out of the joint limits or unsafe (results.json "commanded"), and
+     the median over seeds of the final position RMS along the test line (line.csv);
   2. measurements to accuracy: with e* the best (smallest) median final position RMS over
      the strategies, for each level f the median over seeds of the first number of
      measurements at which the hold-out position RMS is <= f e* (a seed that never gets
@@ -36,6 +37,10 @@ def load(sweep):
             r = json.load(open(res))
             rows = list(csv.DictReader(open(cur)))
             curve = [(int(x["num_measurements"]), float(x["position_rms_m"])) for x in rows]
+            line = os.path.join(run, "line.csv")
+            if os.path.isfile(line):
+                e = [float(x["position_error_m"]) for x in csv.DictReader(open(line))]
+                r["line_rms"] = math.sqrt(sum(v * v for v in e) / len(e)) if e else math.nan
             seeds[int(run.rsplit("seed-", 1)[1])] = (r, curve)
         if seeds:
             out[os.path.basename(strat_dir)] = seeds
@@ -76,8 +81,8 @@ def main():
     title = a.title or os.path.basename(os.path.normpath(a.sweep))
     print(f"#### {title}\n")
     print("| strategy | seeds | median final (mm) | worst seed (mm) | beats random (paired) "
-          "| commanded out of limits / unsafe |")
-    print("|---|---|---|---|---|---|")
+          "| commanded out of limits / unsafe | test line: median RMS (mm) |")
+    print("|---|---|---|---|---|---|---|")
     rnd = final.get("random", {})
     order = sorted(data, key=lambda s: med[s])
     for s in order:
@@ -87,8 +92,10 @@ def main():
         beats = "-" if s == "random" or not paired else f"{len(wins)}/{len(paired)}"
         lim = sum(r.get("commanded", {}).get("out_of_limits", 0) for r, _ in data[s].values())
         uns = sum(r.get("commanded", {}).get("unsafe", 0) for r, _ in data[s].values())
+        lines = [r["line_rms"] for r, _ in data[s].values() if "line_rms" in r]
+        line = f"{1e3 * st.median(lines):.3g}" if lines else "-"
         print(f"| {s} | {len(v)} | {1e3 * med[s]:.3g} | {1e3 * max(v.values()):.3g} | {beats} "
-              f"| {lim} / {uns} |")
+              f"| {lim} / {uns} | {line} |")
     print(f"\nmedian measurements to reach f x e*, e* = {1e3 * best:.3g} mm (best median final; "
           f"budget {budget}); in brackets: seeds that reach it, and the ratio to random\n")
     print("| strategy | " + " | ".join(f"{f:g} e* ({1e3 * f * best:.3g} mm)" for f in levels) + " |")
