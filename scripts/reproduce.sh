@@ -186,6 +186,7 @@ for arm in ["planar2r", "wam7", "oceanwaters6"]:
     rep.write("".join(f" {c} |" for c in cps) + "\n|---|" + "---|" * len(cps) + "\n")
     for s in strats:
         curves = [[float(x["position_rms_m"]) for x in csv.DictReader(open(os.path.join(p, "curve.csv")))] for p, _ in runs(d, s)]
+        if not curves: continue  # a strategy this sweep did not run
         rep.write(f"| {s} |" + "".join(f" {mm(st.median([c[k] for c in curves])):.3g} |" for k in cps) + "\n")
     ax[0].set_xlabel("measurements"); ax[0].set_ylabel("hold-out position RMS (mm)"); ax[0].legend(fontsize=7); ax[0].set_title(f"{arm}: median, quartiles")
     ax[1].set_xlabel("nominal tool x on the test line (m)"); ax[1].set_ylabel("final position error (mm)"); ax[1].set_yscale("log"); ax[1].set_title("test line: median, quartiles over seeds")
