@@ -201,6 +201,8 @@ TEST(CalibratorTest, UnsafeCandidatesAreNeverSelected) {
     const RunResult r = calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 50, 1));
     EXPECT_GT(r.pool_rejected_unsafe, 0);
     for (const Measurement& m : r.measurements) EXPECT_TRUE(safe(m.q)) << name;
+    EXPECT_EQ(r.commanded_unsafe, 0) << name;
+    EXPECT_EQ(r.commanded_out_of_limits, 0) << name;
   }
 }
 
@@ -280,9 +282,9 @@ TEST(CalibratorRefineTest, RefinedSelectionsAreSafeAndInsideTheLimits) {
       kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
   auto safe = [](const Eigen::VectorXd& q) { return q[0] < 0.5 && std::abs(q[1]) > 0.3; };
   PerturbedArm arm(PerturbedPlanar(nominal, kSeed), safe);  // Measure throws on unsafe poses
-  for (const std::string name : {"gp-ucb", "ei", "batch-ucb", "newest-first"}) {
+  for (const std::string name : {"gp-ucb", "ei", "batch-ucb", "ivr", "newest-first"}) {
     CalibratorOptions o = RefineOptions(kBudget, kSeed, kWideRadius);
-    o.batch_size = name == "batch-ucb" ? 3 : 1;
+    o.batch_size = name == "batch-ucb" || name == "ivr" ? 3 : 1;
     Calibrator calibrator(nominal, o);
     StrategyOptions so;
     so.name = name;
@@ -345,7 +347,7 @@ TEST(CalibratorRefineTest, ReplayedRunChoosesTheSamePoses) {
   constexpr int kBudget = 16, kReplayed = 7;
   const kinematics::RobotModel nominal =
       kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
-  for (const std::string name : {"gp-ucb", "ei"}) {
+  for (const std::string name : {"gp-ucb", "ei", "ivr"}) {
     auto run = [&](const std::vector<Measurement>& replay) {
       PerturbedArm arm(PerturbedPlanar(nominal, kSeed));
       Calibrator calibrator(nominal, RefineOptions(kBudget, kSeed, 0.05));
@@ -432,7 +434,7 @@ TEST(StrategyTest, UnknownNameIsRejected) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
                  "unknown strategy \"gp-ucbb\"; expected one of: gp-ucb, ei, random, d-optimal, "
-                 "batch-ucb");
+                 "batch-ucb, ivr");
   }
 }
 
