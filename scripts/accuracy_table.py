@@ -111,7 +111,7 @@ def main():
             txt = f"> {budget}" if m == math.inf else f"{m:g}"
             if s != "random" and "random" in reach:
                 mr = median_reach(reach["random"][i])
-                if m < math.inf and mr < math.inf:
+                if m < math.inf and 0 < mr < math.inf:
                     txt += f" ({got}/{len(r)}; {m / mr:.2f}x)"
                 else:
                     txt += f" ({got}/{len(r)})"
