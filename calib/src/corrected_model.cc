@@ -45,18 +45,6 @@ void Indent(std::ostringstream& os, const std::string& text, const char* prefix)
   for (std::string line; std::getline(in, line);) os << prefix << line << "\n";
 }
 
-// The physical terms' part of the base pose: PhysicalToolPose of the folded geometry (the
-// measurement frame and marker folded in) with the loads of the nominal model.
-struct PhysicalBase {
-  kinematics::RobotModel folded, nominal;
-  BeamGeometry beams;
-  Eigen::VectorXd phi;
-  Eigen::Vector3d gravity_base;
-  Eigen::Isometry3d Predict(const Eigen::VectorXd& q, const Eigen::VectorXd* previous) const {
-    return PhysicalToolPose(folded, beams, ComputeLoads(nominal, beams, q, gravity_base, previous),
-                            q, phi);
-  }
-};
 
 // A YAML list of numbers, or a ModelError at its line naming `field`.
 std::vector<double> NumberList(const YAML::Node& n, const std::string& path,
@@ -200,8 +188,9 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
       kinematics::LoadUrdfString(need("base_urdf").as<std::string>(), {}, path + " (base_urdf)");
   out.residual_ = std::make_shared<ResidualModel>(base, o);
   if (const YAML::Node ph = root["physics"]) {
-    auto pb = std::make_shared<PhysicalBase>();
-    pb->folded = base;
+    // The estimate's prediction with the frame and marker already folded into `base`.
+    auto pb = std::make_shared<ParametricEstimate>();
+    pb->model = base;
     if (!ph.IsMap() || !ph["nominal_urdf"] || !ph["nominal_urdf"].IsScalar()) {
       throw kinematics::ModelError(path, line(ph), "physics",
                                    "expected a mapping with gravity, phi and nominal_urdf");
@@ -219,10 +208,10 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
                                        " numbers, gravity of 3 and a nominal_urdf with " +
                                        std::to_string(base.num_joints()) + " joints");
     }
-    pb->phi = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
+    pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
     pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
     out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {
-      return pb->Predict(q, prev);
+      return pb->PredictMeasurement(q, prev);
     });
   }
   std::vector<Kernel> kernels = out.residual_->kernels();
