@@ -17,6 +17,7 @@ twincal_add_library(calib
     src/candidate_pool.cc
     src/candidate_refinement.cc
     src/strategy.cc
+    src/active_session.cc
     src/calibrator.cc
     src/parametric_refresh.cc
     src/measurement_csv.cc

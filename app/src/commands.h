@@ -22,5 +22,8 @@ CommandRunner RegisterSweep(CLI::App* app);
 CommandRunner RegisterReport(CLI::App* app);
 CommandRunner RegisterCalibrate(CLI::App* app);
 CommandRunner RegisterPredict(CLI::App* app);
+CommandRunner RegisterSession(CLI::App* app);
+CommandRunner RegisterAsk(CLI::App* app);
+CommandRunner RegisterTell(CLI::App* app);
 
 }  // namespace twincal::app

@@ -75,6 +75,9 @@ class Journal {
   /// Throws std::runtime_error on an I/O failure.
   void Append(int index, const calib::Measurement& m);
   int size() const { return size_; }
+  /// The open database, for tables kept beside the measurements (session_journal.h), which
+  /// may share a transaction with Append.
+  sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }
 
  private:

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   add(&RegisterReport);
   add(&RegisterCalibrate);
   add(&RegisterPredict);
+  add(&RegisterSession);
+  add(&RegisterAsk);
+  add(&RegisterTell);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,7 +2,10 @@
 #include "q_parse.h"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "commands.h"
@@ -51,6 +54,47 @@ Eigen::VectorXd ParseConfiguration(const std::string& text, const kinematics::Ro
   return q;
 }
 
+namespace {
+
+// A line of either form (see ForEachConfiguration).
+Eigen::VectorXd ParseLine(const std::string& line, const kinematics::RobotModel& model,
+                          const std::string& source, int number) {
+  const auto first = line.find_first_not_of(" \t\r");
+  if (line[first] != '{') return ParseConfiguration(line, model, source, number);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw kinematics::ModelError(source, number, "", std::string("not JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("q") || !j["q"].is_array())
+    throw kinematics::ModelError(source, number, "q", "expected an object with a list \"q\"");
+  std::string text;
+  for (const auto& v : j["q"]) {
+    if (!v.is_number()) throw kinematics::ModelError(source, number, "q", "expected numbers");
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g ", v.get<double>());
+    text += buf;
+  }
+  return ParseConfiguration(text, model, source, number);
+}
+
+}  // namespace
+
+void ReadConfigurations(const std::string& path, const kinematics::RobotModel& model,
+                        std::vector<Eigen::VectorXd>* out) {
+  std::ifstream f(path);
+  if (!f) throw std::invalid_argument(path + ": cannot read");
+  std::string line;
+  int number = 0;
+  while (std::getline(f, line)) {
+    ++number;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    out->push_back(ParseLine(line, model, path, number));
+  }
+}
+
 int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& model,
                          const std::string& flag,
                          const std::function<void(const Eigen::VectorXd&)>& fn) {
@@ -64,7 +108,7 @@ int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& m
     ++number;
     const auto first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
-    fn(ParseConfiguration(line, model, "<stdin>", number));
+    fn(ParseLine(line, model, "<stdin>", number));
     std::cout.flush();
   }
   return kExitOk;

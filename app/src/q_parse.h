@@ -20,8 +20,14 @@ std::vector<std::string> SplitPath(const std::string& colon_separated);
 Eigen::VectorXd ParseConfiguration(const std::string& text, const kinematics::RobotModel& model,
                                    const std::string& source, int line);
 
+/// Reads the configurations of a file, one per non-empty line (# lines skipped), each
+/// "q1 q2 ..." or a JSON object with the joint values in "q" (twincal ask / tell lines).
+void ReadConfigurations(const std::string& path, const kinematics::RobotModel& model,
+                        std::vector<Eigen::VectorXd>* out);
+
 /// Calls `fn` with each configuration: the one in `arg`, or, when `arg` is "-", one per
-/// non-empty line of standard input (lines starting with # skipped). Output already made for
+/// non-empty line of standard input (lines starting with # skipped; a line starting with {
+/// is a JSON object with the joint values in "q", as twincal ask prints them). Output already made for
 /// earlier lines stands when a later line is bad. Returns the exit code.
 int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& model,
                          const std::string& flag,

@@ -39,25 +39,6 @@ std::string Timestamp() {
 
 }  // namespace
 
-void ApplyOverrides(const RunOverrides& o, Scenario* s) {
-  if (o.budget > 0) s->calibrator.budget = o.budget;
-  if (o.seed > 0) s->seed = o.seed;
-  if (!o.strategy.empty()) {
-    const auto& names = calib::StrategyNames();
-    if (std::find(names.begin(), names.end(), o.strategy) == names.end())
-      throw std::invalid_argument("--strategy: unknown strategy '" + o.strategy + "'");
-    s->strategy.name = o.strategy;
-    if (s->calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(o.strategy))
-      throw std::invalid_argument("--strategy " + o.strategy +
-                                  ": the scenario refines the pool (calibrator.pool.refine), "
-                                  "which needs a strategy with an acquisition (gp-ucb, ei or "
-                                  "batch-ucb)");
-  }
-  if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
-  if (o.test_size > 0) s->test_set.random_size = o.test_size;
-  s->ApplySeeds();
-}
-
 int RunScenario(const RunRequest& req) {
   const auto t0 = Clock::now();
   std::string run_dir;
@@ -71,35 +52,21 @@ int RunScenario(const RunRequest& req) {
     // The journal is checked (read-only) before anything else: a corrupt or foreign one is
     // refused untouched.
     const JournalContents c = Journal::Inspect((fs::path(run_dir) / Journal::kFileName).string());
-    // Overrides not repeated on the command line come from the journal's header, so that
-    // `run --resume DIR` alone continues the run as it was started.
-    if (overrides.budget <= 0) overrides.budget = c.identity.budget;
-    if (overrides.seed == 0) overrides.seed = c.identity.seed;
-    if (overrides.strategy.empty()) overrides.strategy = c.identity.strategy;
-    if (overrides.pool_size <= 0) overrides.pool_size = c.identity.pool_size;
-    if (overrides.test_size <= 0) overrides.test_size = c.identity.test_size;
-    if (req.scenario.empty()) {
-      // The scenario text as journaled, its relative paths resolved as at the start.
-      const fs::path original(c.scenario_path);
-      Scenario s0 = LoadScenarioString(c.scenario_text, original.filename().string(),
-                                       original.parent_path().string());
-      s0.path = c.scenario_path;
-      loaded = std::move(s0);
-    }
+    OverridesFromJournal(c, &overrides);
+    if (req.scenario.empty()) loaded = ScenarioFromJournal(c);
   } else if (req.scenario.empty()) {
     throw std::invalid_argument("run: give SCENARIO or --resume RUN_DIR");
   }
   if (!loaded) loaded = LoadScenario(req.scenario);
   Scenario s = std::move(*loaded);
   ApplyOverrides(overrides, &s);
+  if (s.external)
+    throw std::invalid_argument(s.path +
+                                ": source: external: the measurements come from outside; "
+                                "start a session instead (twincal session start SCENARIO --out "
+                                "DIR, then twincal ask/tell DIR)");
 
-  JournalIdentity identity;
-  identity.scenario_hash = HashHex(s.text);
-  identity.seed = s.seed;
-  identity.budget = s.calibrator.budget;
-  identity.strategy = s.strategy.name;
-  identity.pool_size = s.calibrator.pool.size;
-  identity.test_size = s.test_set.random_size;
+  const JournalIdentity identity = IdentityOf(s);
 
   if (!resume) {
     run_dir = !req.out.empty() ? req.out

@@ -30,6 +30,16 @@ struct RunRequest {
 /// Applies overrides and re-derives the seeds. Throws std::invalid_argument on a bad value.
 void ApplyOverrides(const RunOverrides& overrides, Scenario* scenario);
 
+struct JournalContents;
+struct JournalIdentity;
+/// Completes `overrides` from the journal's identity where they are not given.
+void OverridesFromJournal(const JournalContents& contents, RunOverrides* overrides);
+/// The scenario a journal was started with (its journaled text, relative paths resolved as
+/// at the start).
+Scenario ScenarioFromJournal(const JournalContents& contents);
+/// What a journal records of a scenario (after overrides) to recognise its run.
+JournalIdentity IdentityOf(const Scenario& scenario);
+
 /// Runs (or resumes) one scenario; returns the exit code.
 int RunScenario(const RunRequest& request);
 

@@ -338,8 +338,8 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   };
 
   c.CheckMap(root, "",
-             {"name", "description", "robot", "simulator", "distortions", "sensor", "environment",
-              "calibrator", "strategy", "budget", "test_set", "seed"});
+             {"name", "description", "robot", "simulator", "source", "distortions", "sensor",
+              "environment", "calibrator", "strategy", "budget", "test_set", "seed"});
   std::vector<JointListCheck> joint_lists;
   auto joint_list = [&](const YAML::Node& n, const std::string& path, size_t size) {
     joint_lists.push_back({path, c.Line(n), size});
@@ -366,6 +366,10 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   }
   if (root["simulator"]) {
     if (auto v = c.Enum(root["simulator"], "simulator", {"bullet", "kinematic"})) s.simulator = *v;
+  }
+  if (root["source"]) {
+    if (auto v = c.Enum(root["source"], "source", {"simulator", "external"}))
+      s.external = *v == "external";
   }
 
   // ---- robot
@@ -865,7 +869,17 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
       }
     }
   }
-  if (s.test_set.random_size == 0 && !s.test_set.line.enabled)
+  if (s.external) {
+    // Measurements come from a real arm (twincal ask/tell): nothing to distort, no truth.
+    if (root["distortions"])
+      c.Error(root["distortions"], "distortions",
+              "source: external takes its measurements from outside (twincal tell); remove the "
+              "distortions");
+    if (root["test_set"])
+      c.Error(root["test_set"], "test_set",
+              "source: external has no truth to score a test set against; give measured check "
+              "poses with `twincal session start --check FILE` instead");
+  } else if (s.test_set.random_size == 0 && !s.test_set.line.enabled)
     c.Error(root["test_set"] ? c.Line(root["test_set"]) : 1, "test_set",
             "expected at least one test pose (size > 0 or a line)");
 

@@ -115,6 +115,9 @@ struct Scenario {
   kinematics::LoadOptions load;
   /// "bullet" (the twin, twin/) or "kinematic" (FK of the distorted model, geometry only).
   std::string simulator = "bullet";
+  /// `source: external`: the measurements come from outside (twincal session/ask/tell); the
+  /// simulator only checks safety. No distortions, no simulated test set.
+  bool external = false;
 
   DistortionSpec distortions;
   SensorSpec sensor;

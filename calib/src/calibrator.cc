@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "twincal/calib/active_session.h"
 #include "twincal/calib/candidate_refinement.h"
 #include "twincal/calib/parametric_refresh.h"
 #include "twincal/kinematics/pose.h"
@@ -122,137 +123,32 @@ RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const T
                           const MeasurementCallback& on_measurement,
                           const ProgressCallback& on_progress,
                           const std::vector<Measurement>& replay) {
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  const PoolRefinementOptions& refine = options_.pool.refine;
-  if (refine.enabled && !strategy.has_acquisition()) {
-    throw std::invalid_argument(
-        "Calibrator: pool refinement needs a strategy with an acquisition (gp-ucb, ei, "
-        "batch-ucb), got " +
-        strategy.name());
-  }
-  RunResult result;
-  const auto is_safe = [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); };
-  const CandidatePool pool = MakeCandidatePool(nominal_, options_.pool, is_safe);
-  result.pool_size = static_cast<int>(pool.q.cols());
-  result.pool_rejected_unsafe = pool.rejected_unsafe;
-  if (pool.q.cols() == 0) {
-    throw std::runtime_error("Calibrator: no safe candidate pose in the pool (" +
-                             std::to_string(pool.drawn) + " drawn, all unsafe)");
-  }
-  const Eigen::MatrixXd box = PoolBox(nominal_, options_.pool.range_fraction);
-  const double domain_side = (box.col(1) - box.col(0)).maxCoeff();
-
-  parametric_ = nominal_;
-  residual_.emplace(parametric_, options_.residual);
-  PoolPosteriorOptions ppo;
-  ppo.capacity = options_.budget;
-  ppo.num_threads = options_.pool_threads;
-  if (refine.enabled) {
-    // Room for the most refinement can add (every round after the first refines), up to
-    // doubling the pool; past that V grows by half when needed. Untouched columns cost
-    // virtual memory only.
-    const long m = pool.q.cols();
-    const long rounds = (options_.budget + options_.batch_size - 1) / options_.batch_size;
-    const long most = (rounds - 1) * refine.centers * static_cast<long>(refine.per_center);
-    ppo.column_capacity = static_cast<int>(m + std::min(most, m));
-  }
-  PoolPosterior posterior(pool.q, ppo);
-  // The pool the strategy sees: the Halton pool, then its refinements appended.
-  const Eigen::MatrixXd& candidates = posterior.candidates();
-  std::vector<bool> taken(pool.q.cols(), false);
-
-  result.initial = Score(test_set);
-  result.initial.seconds = elapsed();
+  // The ask/tell session with the source answering every ask: one code path for the twin
+  // and for a live arm (twincal ask/tell).
+  ActiveSession session(
+      *this, strategy, [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); },
+      test_set, on_progress);
   size_t replayed = 0;
-  int t = 0;
-  while (static_cast<int>(result.measurements.size()) < options_.budget) {
-    ++t;
-    SelectionContext ctx;
-    ctx.model = &*residual_;
-    ctx.posterior = residual_->size() > 0 ? &posterior : nullptr;
-    ctx.pool = &candidates;
-    ctx.taken = &taken;
-    ctx.t = t;
-    ctx.domain_side = domain_side;
-    if (refine.enabled && ctx.posterior != nullptr) {
-      // Deterministic in (pool seed, t) and the model: a resumed run refines identically.
-      if (const std::optional<Eigen::VectorXd> score = strategy.Acquisition(ctx)) {
-        const RefinedCandidates add = RefineCandidates(candidates, *score, taken, box, refine,
-                                                       options_.pool.seed, t, is_safe);
-        result.refined_drawn += add.drawn;
-        result.refined_added += static_cast<int>(add.q.cols());
-        result.refined_rejected_out_of_limits += add.rejected_out_of_box;
-        result.refined_rejected_unsafe += add.rejected_unsafe;
-        posterior.AddCandidates(add.q, *residual_->gp());
-        taken.resize(candidates.cols(), false);
-      }
-    }
-    const int k = std::min(options_.batch_size,
-                           options_.budget - static_cast<int>(result.measurements.size()));
-    const std::vector<int> picks = strategy.Select(ctx, k);
-    if (picks.empty()) {
-      result.stop_reason = "candidate pool exhausted";
-      break;
-    }
-    for (int i : picks) {
-      if (i < 0 || i >= candidates.cols() || taken[i]) {
-        throw std::logic_error("strategy " + strategy.name() + " picked an invalid candidate");
-      }
-      taken[i] = true;
-      result.refined_selected += i >= pool.q.cols();
-      const Eigen::VectorXd q = candidates.col(i);
+  while (!session.done()) {
+    const std::vector<PendingPose> asked = session.Ask(options_.batch_size);
+    if (asked.empty()) break;
+    for (const PendingPose& p : asked) {
       Measurement m;
       if (replayed < replay.size()) {
-        if (!replay[replayed].q.isApprox(q, 0.0)) {
+        if (!replay[replayed].q.isApprox(p.q, 0.0)) {
           throw std::runtime_error("resume: recorded measurement " + std::to_string(replayed) +
                                    " was taken at another pose than this run chooses (the "
                                    "journal belongs to another scenario or seed)");
         }
         m = replay[replayed++];
       } else {
-        m = source.Measure(q);
-        if (on_measurement) on_measurement(static_cast<int>(result.measurements.size()), m);
+        m = source.Measure(p.q);
+        if (on_measurement) on_measurement(session.num_measurements(), m);
       }
-      result.measurements.push_back(m);
-      residual_->Add(m);
-      const int n = static_cast<int>(result.measurements.size());
-      if (options_.model != ModelKind::kNonparametric && options_.parametric_every > 0 &&
-          n % options_.parametric_every == 0) {
-        RefreshParametric(result.measurements);
-      }
-      if (options_.refit_every > 0 && n % options_.refit_every == 0 && n <= options_.refit_until) {
-        residual_->RefitHyperparameters();
-      }
-    }
-    posterior.Update(*residual_->gp());
-    const int n = static_cast<int>(result.measurements.size());
-    const bool last = n >= options_.budget;
-    if (last || options_.metrics_every <= 1 || n % options_.metrics_every == 0) {
-      Metrics metrics = Score(test_set);
-      metrics.seconds = elapsed();
-      result.curve.push_back(metrics);
-      if (on_progress) on_progress(metrics);
-      if (options_.stop_position_rms > 0 && metrics.position_rms < options_.stop_position_rms) {
-        result.stop_reason = "hold-out position RMS below the stop threshold";
-        break;
-      }
+      session.Tell(m);
     }
   }
-  if (options_.model != ModelKind::kNonparametric) {
-    // A last identification on every measurement; the final entry of the curve is rescored.
-    RefreshParametric(result.measurements);
-    if (!result.curve.empty()) {
-      result.curve.back() = Score(test_set);
-      result.curve.back().seconds = elapsed();
-    }
-  }
-  if (result.stop_reason.empty()) result.stop_reason = "budget reached";
-  residual_->Finalize();  // the batch state that SaveCorrectedModel writes
-  Score(test_set, &result.final_errors);
-  return result;
+  return session.Finish();
 }
 
 }  // namespace twincal::calib

@@ -112,6 +112,7 @@ class Calibrator {
   const CalibratorOptions& options() const { return options_; }
 
  private:
+  friend class ActiveSession;  // the loop of Run, one step at a time (active_session.h)
   void RefreshParametric(const std::vector<Measurement>& measurements);
 
   kinematics::RobotModel nominal_;

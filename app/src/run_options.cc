@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: MIT
+// Overrides and the journal's record of a run, shared by run, sweep and the sessions.
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "journal.h"
+#include "run_options.h"
+#include "twincal/calib/strategy.h"
+
+namespace twincal::app {
+
+namespace fs = std::filesystem;
+
+void ApplyOverrides(const RunOverrides& o, Scenario* s) {
+  if (o.budget > 0) s->calibrator.budget = o.budget;
+  if (o.seed > 0) s->seed = o.seed;
+  if (!o.strategy.empty()) {
+    const auto& names = calib::StrategyNames();
+    if (std::find(names.begin(), names.end(), o.strategy) == names.end())
+      throw std::invalid_argument("--strategy: unknown strategy '" + o.strategy + "'");
+    s->strategy.name = o.strategy;
+    if (s->calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(o.strategy))
+      throw std::invalid_argument("--strategy " + o.strategy +
+                                  ": the scenario refines the pool (calibrator.pool.refine), "
+                                  "which needs a strategy with an acquisition (gp-ucb, ei or "
+                                  "batch-ucb)");
+  }
+  if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
+  if (o.test_size > 0) s->test_set.random_size = o.test_size;
+  s->ApplySeeds();
+}
+
+void OverridesFromJournal(const JournalContents& c, RunOverrides* overrides) {
+  // Overrides not repeated on the command line come from the journal's header, so that
+  // `run --resume DIR` alone continues the run as it was started.
+  if (overrides->budget <= 0) overrides->budget = c.identity.budget;
+  if (overrides->seed == 0) overrides->seed = c.identity.seed;
+  if (overrides->strategy.empty()) overrides->strategy = c.identity.strategy;
+  if (overrides->pool_size <= 0) overrides->pool_size = c.identity.pool_size;
+  if (overrides->test_size <= 0) overrides->test_size = c.identity.test_size;
+}
+
+Scenario ScenarioFromJournal(const JournalContents& c) {
+  // The scenario text as journaled, its relative paths resolved as at the start.
+  const fs::path original(c.scenario_path);
+  Scenario s = LoadScenarioString(c.scenario_text, original.filename().string(),
+                                  original.parent_path().string());
+  s.path = c.scenario_path;
+  return s;
+}
+
+JournalIdentity IdentityOf(const Scenario& s) {
+  JournalIdentity identity;
+  identity.scenario_hash = HashHex(s.text);
+  identity.seed = s.seed;
+  identity.budget = s.calibrator.budget;
+  identity.strategy = s.strategy.name;
+  identity.pool_size = s.calibrator.pool.size;
+  identity.test_size = s.test_set.random_size;
+  return identity;
+}
+
+}  // namespace twincal::app

@@ -1,0 +1,206 @@
+// SPDX-License-Identifier: MIT
+// twincal session start|status|report, twincal ask, twincal tell: a calibration whose
+// measurements come from outside (a live arm), one journaled call at a time (live_session.h).
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "live_session.h"
+#include "tell_input.h"
+#include "twincal/kinematics/error.h"
+
+namespace twincal::app {
+namespace {
+
+nlohmann::json PoseLine(const calib::PendingPose& p) {
+  return {{"round", p.round},
+          {"slot", p.slot},
+          {"q", std::vector<double>(p.q.data(), p.q.data() + p.q.size())}};
+}
+
+nlohmann::json Status(const LiveSession& live) {
+  const calib::ActiveSession& s = live.session();
+  nlohmann::json j;
+  j["scenario"] = live.scenario().name;
+  j["strategy"] = live.scenario().strategy.name;
+  j["seed"] = live.scenario().seed;
+  j["source"] = live.scenario().external ? "external" : "simulated scenario, told";
+  j["measurements"] = s.num_measurements();
+  j["budget"] = live.scenario().calibrator.budget;
+  j["round"] = s.round();
+  j["done"] = s.done();
+  nlohmann::json pending = nlohmann::json::array();
+  for (const auto& p : s.pending()) pending.push_back(PoseLine(p));
+  j["pending"] = pending;
+  const calib::Metrics& m =
+      s.result().curve.empty() ? s.result().initial : s.result().curve.back();
+  j["last_scored"] = {{"num_measurements", m.num_measurements},
+                      {"position_rms", m.position_rms},
+                      {"rotation_rms", m.rotation_rms}};
+  return j;
+}
+
+// A told measurement that is already in the journal, bit for bit (a tell repeated after a
+// kill): skipped, not taken twice.
+bool AlreadyRecorded(const LiveSession& live, const calib::Measurement& m) {
+  for (const calib::Measurement& r : live.measurements())
+    if (r.q.size() == m.q.size() && r.q == m.q &&
+        r.X_meas_tool.translation() == m.X_meas_tool.translation() &&
+        (m.position_only || r.X_meas_tool.linear() == m.X_meas_tool.linear()))
+      return true;
+  return false;
+}
+
+int Tell(const std::string& dir, const std::string& file, bool unplanned, bool quiet) {
+  std::unique_ptr<LiveSession> live = LiveSession::Open(dir);
+  std::string text;
+  if (file.empty() || file == "-") {
+    text.assign(std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>());
+  } else {
+    std::ifstream f(file);
+    if (!f) throw std::invalid_argument(file + ": cannot read");
+    text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  const std::string source = file.empty() || file == "-" ? "<stdin>" : file;
+  const std::vector<ToldMeasurement> told = ParseTellInput(
+      text, live->scenario(), live->nominal().num_joints(), source, unplanned);
+  // Every line is checked against the session before the first is journaled: a bad line
+  // refuses the whole input and changes nothing.
+  std::vector<calib::Measurement> ms;
+  std::vector<bool> flags;
+  std::vector<int> lines;
+  int skipped = 0;
+  for (const ToldMeasurement& t : told) {
+    if (AlreadyRecorded(*live, t.m)) {
+      ++skipped;
+      continue;
+    }
+    ms.push_back(t.m);
+    flags.push_back(t.unplanned);
+    lines.push_back(t.line);
+  }
+  std::string why;
+  const int bad = live->session().FirstRefused(ms, flags, &why);
+  if (bad >= 0)
+    throw kinematics::ModelError(source, lines[bad], "",
+                                 why + "; nothing of this input was recorded");
+  for (size_t i = 0; i < ms.size(); ++i) live->Tell(ms[i], flags[i]);
+  const calib::ActiveSession& s = live->session();
+  if (!quiet)
+    std::cerr << "told " << ms.size() << " measurement(s)"
+              << (skipped ? " (" + std::to_string(skipped) + " already recorded, skipped)" : "")
+              << "; " << s.num_measurements() << " of " << live->scenario().calibrator.budget
+              << ", " << s.pending().size() << " pending\n";
+  if (s.done() && !ms.empty()) {
+    live->WriteResults();
+    if (!quiet) std::cerr << "session done: results in " << dir << "/results.json\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner RegisterSession(CLI::App* app) {
+  struct Options {
+    std::string scenario, out, dir, check;
+    RunOverrides overrides;
+    bool measured = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app->add_subcommand(
+      "session",
+      "A calibration whose measurements come from outside (a live arm): start it, then "
+      "twincal ask / twincal tell; status and report");
+  cmd->require_subcommand(1);
+  CLI::App* start = cmd->add_subcommand(
+      "start", "Create a session directory (journal.sqlite) from a scenario");
+  start->add_option("scenario", o->scenario, "Scenario YAML file (source: external, or a "
+                                             "simulated one told by a stand-in robot)")
+      ->required();
+  start->add_option("--out", o->out, "Session directory to create")->required();
+  start->add_option("--check", o->check,
+                    "Measured check poses (measurement CSV) to score the learning curve on "
+                    "(source: external)");
+  start->add_option("--budget", o->overrides.budget, "Override the budget")
+      ->check(CLI::PositiveNumber);
+  start->add_option("--seed", o->overrides.seed, "Override the master seed")
+      ->check(CLI::PositiveNumber);
+  start->add_option("--strategy", o->overrides.strategy, "Override the strategy");
+  CLI::App* status = cmd->add_subcommand("status", "Print the session's state as JSON");
+  status->add_option("dir", o->dir, "Session directory")->required();
+  status->add_flag("--measured", o->measured,
+                   "Print the journaled measurements' joint values instead, one JSON line "
+                   "{\"q\": [...]} each, in order");
+  CLI::App* report = cmd->add_subcommand(
+      "report", "Write the results files of twincal run (results.json, curve.csv, model.yaml, "
+                "...) for the measurements told so far");
+  report->add_option("dir", o->dir, "Session directory")->required();
+  return [o, start, status, report]() {
+    if (start->parsed()) {
+      std::unique_ptr<LiveSession> live =
+          LiveSession::Start(o->scenario, o->out, o->overrides, o->check);
+      std::cout << Status(*live).dump() << std::endl;
+    } else if (status->parsed()) {
+      const std::unique_ptr<LiveSession> live = LiveSession::Open(o->dir);
+      if (!o->measured) {
+        std::cout << Status(*live).dump() << std::endl;
+      } else {
+        for (const calib::Measurement& m : live->measurements())
+          std::cout << nlohmann::json{{"q", std::vector<double>(m.q.data(), m.q.data() + m.q.size())}}
+                           .dump()
+                    << "\n";
+      }
+    } else if (report->parsed()) {
+      std::unique_ptr<LiveSession> live = LiveSession::Open(o->dir);
+      live->WriteResults();
+      std::cout << o->dir << "/results.json" << std::endl;
+    }
+    return kExitOk;
+  };
+}
+
+CommandRunner RegisterAsk(CLI::App* app) {
+  struct Options {
+    std::string dir;
+    int count = 0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app->add_subcommand(
+      "ask",
+      "Print the next poses to measure as JSON lines {round, slot, q} and record them as "
+      "pending (asking again before telling prints the same poses)");
+  cmd->add_option("dir", o->dir, "Session directory")->required();
+  cmd->add_option("--count", o->count,
+                  "Poses in a new round (default: the scenario's batch size)")
+      ->check(CLI::PositiveNumber);
+  return [o]() {
+    std::unique_ptr<LiveSession> live = LiveSession::Open(o->dir);
+    for (const calib::PendingPose& p : live->Ask(o->count))
+      std::cout << PoseLine(p).dump() << "\n";
+    std::cout.flush();
+    return kExitOk;
+  };
+}
+
+CommandRunner RegisterTell(CLI::App* app) {
+  struct Options {
+    std::string dir, file;
+    bool unplanned = false, quiet = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app->add_subcommand(
+      "tell",
+      "Read measurements (JSON lines or measurement CSV) from FILE or standard input, check "
+      "every line, journal each, then update the model; writes the results files when the "
+      "budget is reached");
+  cmd->add_option("dir", o->dir, "Session directory")->required();
+  cmd->add_option("file", o->file, "Input file (default: standard input)");
+  cmd->add_flag("--unplanned", o->unplanned,
+                "Every measurement is at a pose the session did not ask for");
+  cmd->add_flag("--quiet,-q", o->quiet, "No summary on standard error");
+  return [o]() { return Tell(o->dir, o->file, o->unplanned, o->quiet); };
+}
+
+}  // namespace twincal::app
