@@ -9,3 +9,23 @@ target_compile_definitions(app_run_test PRIVATE TWINCAL_EXE="$<TARGET_FILE:twinc
 foreach(t app_scenario_test app_journal_test app_run_test)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
+# Ask/tell sessions through the CLI with `twincal measure --scenario` as the robot: results
+# bit-identical to `twincal run`, also with 25 SIGKILLs of either side at random moments
+# (docs/live.md). Debian's interpreter: the tests need nothing beyond the standard library.
+if(EXISTS /usr/bin/python3)
+  set(TWINCAL_TEST_PYTHON /usr/bin/python3)
+else()
+  find_program(TWINCAL_TEST_PYTHON python3 REQUIRED)
+endif()
+set(session_test ${CMAKE_CURRENT_SOURCE_DIR}/session_cli_test.py)
+add_test(NAME app_session_planar2r_test
+         COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
+                 ${PROJECT_SOURCE_DIR}/scenarios/planar2r.yaml --refusals)
+add_test(NAME app_session_kill_test
+         COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
+                 ${PROJECT_SOURCE_DIR}/scenarios/planar2r.yaml --seed 3 --kills 25)
+add_test(NAME app_session_lander_test
+         COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
+                 ${PROJECT_SOURCE_DIR}/scenarios/lander_tracker.yaml --budget 12)
+set_tests_properties(app_session_planar2r_test app_session_kill_test app_session_lander_test
+                     PROPERTIES LABELS "app;session" TIMEOUT 1500)

@@ -86,6 +86,7 @@ class Driver:
                 p.stdin.close()
             except BrokenPipeError:
                 pass
+            p.stdin = None
             time.sleep(delay)
             if p.poll() is None:
                 os.kill(p.pid, signal.SIGKILL)
@@ -102,9 +103,11 @@ class Driver:
         return out.decode()
 
     def run(self):
-        while self.call("start", ["session", "start", self.scenario, "--out", self.session] +
-                        self.overrides) is None:
-            shutil.rmtree(self.session, ignore_errors=True)  # killed before the journal existed
+        # A killed start leaves either no journal (start again) or a complete one.
+        journal = os.path.join(self.session, "journal.sqlite")
+        while (self.call("start", ["session", "start", self.scenario, "--out", self.session] +
+                         self.overrides) is None and not os.path.exists(journal)):
+            pass
         done_file = os.path.join(self.work, "measured.jsonl")
         while True:
             asked = self.call("ask", ["ask", self.session])
@@ -136,6 +139,47 @@ class Driver:
         return json.loads(status)
 
 
+def check_refusals(exe, scenario, work):
+    """A bad line is refused with its line number and nothing of the input is recorded."""
+    problems = []
+    d = os.path.join(work, "refusals")
+    subprocess.run([exe, "session", "start", scenario, "--out", d], check=True,
+                   stdout=subprocess.DEVNULL)
+    asked = [json.loads(l) for l in subprocess.run([exe, "ask", d], check=True,
+                                                   capture_output=True, text=True).stdout.split()]
+    told = subprocess.run([exe, "measure", "--scenario", scenario, "--q", "-"], check=True,
+                          capture_output=True, text=True,
+                          input="\n".join(json.dumps(a) for a in asked) + "\n").stdout
+    good = json.loads(told.splitlines()[0])
+    bad_quaternion = dict(good, unplanned=True, quaternion_wxyz=[2, 0, 0, 0])
+    del bad_quaternion["rotation"]
+    cases = [
+        ("%s\n%s\n" % (json.dumps(good), json.dumps(bad_quaternion)), "<stdin>:2: quaternion_wxyz"),
+        ("# comment\n%s\n" % json.dumps(dict(good, q=good["q"][:1])), "<stdin>:2: q"),
+        ("%s\n" % json.dumps(dict(good, q=[0.5, 0.5])), "<stdin>:1: q is not a pending pose"),
+        ("%s\n%s\n" % (json.dumps(good), json.dumps(good).replace("]", ", NaN]", 1)),
+         "<stdin>:2:"),
+    ]
+    for text, expected in cases:
+        r = subprocess.run([exe, "tell", d], input=text, capture_output=True, text=True)
+        if r.returncode != 2 or expected not in r.stderr:
+            problems.append("tell %r: exit %d, %r (expected exit 2 and %r)" %
+                            (text[:80], r.returncode, r.stderr.strip(), expected))
+    status = json.loads(subprocess.run([exe, "session", "status", d], check=True,
+                                       capture_output=True, text=True).stdout)
+    if status["measurements"] != 0 or len(status["pending"]) != len(asked):
+        problems.append("a refused input changed the session: %r" % status)
+    # The good line alone is taken; telling it again is skipped, not duplicated.
+    for _ in range(2):
+        subprocess.run([exe, "tell", d, "-q"], input=told.splitlines()[0] + "\n", check=True,
+                       text=True)
+    status = json.loads(subprocess.run([exe, "session", "status", d], check=True,
+                                       capture_output=True, text=True).stdout)
+    if status["measurements"] != 1:
+        problems.append("expected 1 measurement after telling one twice: %r" % status)
+    return problems
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("twincal")
@@ -144,6 +188,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kills", type=int, default=0)
     ap.add_argument("--random-seed", type=int, default=20261216)
+    ap.add_argument("--refusals", action="store_true", help="also check refused tells")
     args = ap.parse_args()
     overrides = []
     if args.budget:
@@ -171,6 +216,8 @@ def main():
         if not status.get("done"):
             problems.append("the session did not finish: %r" % status)
         problems += compare(run_dir, session)
+        if args.refusals:
+            problems += check_refusals(args.twincal, args.scenario, work)
         for p in problems:
             print("FAIL:", p)
         if problems:

@@ -20,3 +20,6 @@ twincal_add_test(calib_identifiability_test SOURCES identifiability_test.cc LIBS
 target_include_directories(calib_identifiability_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 twincal_add_test(calib_measurement_csv_test SOURCES measurement_csv_test.cc LIBS twincal::calib
                  LABELS calib)
+twincal_add_test(calib_active_session_test SOURCES active_session_test.cc LIBS twincal::calib
+                 LABELS calib)
+target_include_directories(calib_active_session_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
