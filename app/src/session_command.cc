@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // twincal session start|status|report, twincal ask, twincal tell: a calibration whose
 // measurements come from outside (a live arm), one journaled call at a time (live_session.h).
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -143,11 +144,13 @@ CommandRunner RegisterSession(CLI::App* app) {
           LiveSession::Start(o->scenario, o->out, o->overrides, o->check);
       std::cout << Status(*live).dump() << std::endl;
     } else if (status->parsed()) {
-      const std::unique_ptr<LiveSession> live = LiveSession::Open(o->dir);
       if (!o->measured) {
-        std::cout << Status(*live).dump() << std::endl;
+        std::cout << Status(*LiveSession::Open(o->dir)).dump() << std::endl;
       } else {
-        for (const calib::Measurement& m : live->measurements())
+        // The journal alone (read-only, checked): no replay needed.
+        const JournalContents c =
+            Journal::Inspect((std::filesystem::path(o->dir) / Journal::kFileName).string());
+        for (const calib::Measurement& m : c.measurements)
           std::cout << nlohmann::json{{"q", std::vector<double>(m.q.data(), m.q.data() + m.q.size())}}
                            .dump()
                     << "\n";

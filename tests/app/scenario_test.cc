@@ -144,6 +144,23 @@ TEST(ScenarioTest, WrongTypes) {
   EXPECT_EQ(p.size(), 4u);
 }
 
+TEST(ScenarioTest, ExternalSourceRefusesDistortionsAndTestSet) {
+  const std::string external =
+      "name: t\nrobot:\n  file: planar2r.dh.yaml\nsimulator: kinematic\nbudget: 10\n"
+      "source: external\n";  // 6
+  EXPECT_TRUE(LoadScenarioString(external, "s.yaml", kUrdfDir).external);
+  EXPECT_FALSE(LoadScenarioString(Base(), "s.yaml", kUrdfDir).external);
+  const auto p = Problems(external +
+                          "distortions: {encoder_offsets: [0.01, 0.0]}\n"  // 7
+                          "test_set: {size: 5}\n");                        // 8
+  EXPECT_THAT(p, Contains(HasSubstr("s.yaml:7: distortions: source: external takes its "
+                                    "measurements from outside")));
+  EXPECT_THAT(p, Contains(HasSubstr("s.yaml:8: test_set: source: external has no truth")));
+  std::string bad = external;
+  bad.replace(bad.find("external"), 8, "outside");
+  EXPECT_THAT(Problems(bad), Contains(HasSubstr("s.yaml:6: source:")));
+}
+
 TEST(ScenarioTest, CrossFieldChecks) {
   const auto p = Problems(Base() +
                           "distortions: {payload: {mass: 1.0}}\n"  // 7
