@@ -32,3 +32,6 @@ target_include_directories(calib_physical_recovery_test PRIVATE ${PROJECT_SOURCE
 twincal_add_test(calib_batched_prediction_test SOURCES batched_prediction_test.cc
                  LIBS twincal::calib LABELS calib)
 target_include_directories(calib_batched_prediction_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_active_session_test SOURCES active_session_test.cc LIBS twincal::calib
+                 LABELS calib)
+target_include_directories(calib_active_session_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
