@@ -9,9 +9,9 @@
 #include <sstream>
 #include <vector>
 
+#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/error.h"
-#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/kinematics/yaml_diagnostics.h"
 
@@ -44,7 +44,6 @@ void Indent(std::ostringstream& os, const std::string& text, const char* prefix)
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) os << prefix << line << "\n";
 }
-
 
 // A YAML list of numbers, or a ModelError at its line naming `field`.
 std::vector<double> NumberList(const YAML::Node& n, const std::string& path,
@@ -83,6 +82,8 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
     os << "physics:\n  gravity: " << List(e.gravity_base) << "\n  phi: " << List(e.physics)
        << "\n  nominal_urdf: |\n";
     Indent(os, kinematics::ExportUrdf(e.nominal), "    ");
+    os << "  load_urdf: |\n";  // the geometry the gravity loads are computed on
+    Indent(os, kinematics::ExportUrdf(e.load_model), "    ");
   }
   if (calibrator.options().model != ModelKind::kNonparametric && e.covariance.size() > 0) {
     // The parametric estimate and its posterior covariance (informative; not read back).
@@ -151,9 +152,9 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     }
   }
   if (!kind_ok) {
-    throw kinematics::ModelError(path, line(root["model"]), "model",
-                                 "expected nonparametric, hybrid or parametric, got \"" + kind +
-                                     "\"");
+    throw kinematics::ModelError(
+        path, line(root["model"]), "model",
+        "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
   }
   ResidualModelOptions o;
   const std::string outputs = need("outputs").as<std::string>();
@@ -170,11 +171,13 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
                                  "expected position-rotation, position-quaternion or position");
   }
   const YAML::Node kernel = need("kernel");
-  if (!kernel.IsMap()) throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
+  if (!kernel.IsMap())
+    throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
   kinematics::CheckYamlKeys(path, kernel, "kernel.", {"type", "ard", "shared"});
   for (const char* k : {"type", "ard", "shared"}) {
-    if (!kernel[k]) throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
-                                                 "missing required field");
+    if (!kernel[k])
+      throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
+                                   "missing required field");
   }
   const std::string type = kernel["type"].as<std::string>();
   if (type != "matern52" && type != "squared-exponential") {
@@ -195,18 +198,28 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
       throw kinematics::ModelError(path, line(ph), "physics",
                                    "expected a mapping with gravity, phi and nominal_urdf");
     }
+    kinematics::CheckYamlKeys(path, ph, "physics.",
+                              {"gravity", "phi", "nominal_urdf", "load_urdf"});
     pb->nominal = kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {},
                                              path + " (physics.nominal_urdf)");
-    pb->beams = BeamGeometry::Of(pb->nominal);
+    pb->load_model = pb->nominal;
+    if (const YAML::Node lu = ph["load_urdf"]) {
+      if (!lu.IsScalar())
+        throw kinematics::ModelError(path, line(lu), "physics.load_urdf", "expected a URDF text");
+      pb->load_model = kinematics::LoadUrdfString(lu.Scalar(), {}, path + " (physics.load_urdf)");
+    }
+    pb->beams = BeamGeometry::Of(pb->load_model);
     const auto phi = NumberList(ph["phi"], path, "physics.phi");
     const auto g = NumberList(ph["gravity"], path, "physics.gravity");
     const int size = PhysicalLayout{base.num_joints()}.size();
     if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
-        pb->nominal.num_joints() != base.num_joints()) {
-      throw kinematics::ModelError(path, line(ph), "physics",
-                                   "expected phi of " + std::to_string(size) +
-                                       " numbers, gravity of 3 and a nominal_urdf with " +
-                                       std::to_string(base.num_joints()) + " joints");
+        pb->nominal.num_joints() != base.num_joints() ||
+        pb->load_model.num_joints() != base.num_joints()) {
+      throw kinematics::ModelError(
+          path, line(ph), "physics",
+          "expected phi of " + std::to_string(size) +
+              " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
+              std::to_string(base.num_joints()) + " joints");
     }
     pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
     pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
@@ -242,9 +255,9 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
   const int n = base.num_joints();
   const YAML::Node rows = need("measurements");
   if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
-    throw kinematics::ModelError(path, line(rows), "measurements",
-                                 "expected a list of 1 to " +
-                                     std::to_string(kMaxModelMeasurements) + " rows");
+    throw kinematics::ModelError(
+        path, line(rows), "measurements",
+        "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows");
   }
   std::vector<Measurement> measurements;
   for (std::size_t i = 0; i < rows.size(); ++i) {

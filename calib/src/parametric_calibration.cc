@@ -447,7 +447,8 @@ class MeasurementCost final : public ceres::CostFunction {
         numeric_geometry_(numeric_geometry) {
     set_num_residuals(NumResiduals(m));
     *mutable_parameter_block_sizes() = {static_cast<int>(shared->params.size()), kFrameSize,
-                                        kMarkerSize, PhysicalLayout{static_cast<int>(m.q.size())}.size()};
+                                        kMarkerSize,
+                                        PhysicalLayout{static_cast<int>(m.q.size())}.size()};
   }
 
   /// Evaluate the identification Jacobian (EvaluateResidual) instead of the exact one.
@@ -574,7 +575,7 @@ Eigen::Isometry3d NonlinearCalibrationResult::PredictMeasurement(
   if (physics.size() == 0 || physics.isZero(0)) {
     X_base_tool = model.ToolPose(q);
   } else {
-    const PoseLoads loads = ComputeLoads(nominal, beams, q, gravity_base, q_previous);
+    const PoseLoads loads = ComputeLoads(load_model, beams, q, gravity_base, q_previous, &nominal);
     X_base_tool = PhysicalToolPose(model, beams, loads, q, physics);
   }
   Eigen::Isometry3d X = X_meas_base * X_base_tool;
@@ -617,8 +618,8 @@ Eigen::VectorXd PriorSigma(const RobotModel& nominal, ParameterSet set,
         continue;
       }
       const std::string suffix = names[i].substr(names[i].rfind('.') + 1);
-      const bool length = suffix == "d" || suffix == "a" || suffix == "x" || suffix == "y" ||
-                          suffix == "z";
+      const bool length =
+          suffix == "d" || suffix == "a" || suffix == "x" || suffix == "y" || suffix == "z";
       sigma[i] = offsets[i] ? o.encoder_offset_rad : length ? o.length_m : o.angle_rad;
     }
   }
@@ -669,8 +670,7 @@ Eigen::MatrixXd PosteriorCovariance(const std::vector<MeasurementCost*>& costs,
     const double s = prior_sigma[idx[a]];
     if (std::isfinite(s) && s > 0) Hs(a, a) += 1.0 / (s * s);
   }
-  const Eigen::MatrixXd Cs =
-      Hs.completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::MatrixXd Cs = Hs.completeOrthogonalDecomposition().pseudoInverse();
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(total, total);
   for (Eigen::Index a = 0; a < m; ++a) {
     for (Eigen::Index b = 0; b < m; ++b) C(idx[a], idx[b]) = Cs(a, b);
@@ -689,6 +689,11 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
   NonlinearCalibrationResult result;
   result.model = nominal;
   result.nominal = nominal;
+  result.load_model = options.load_model ? *options.load_model : nominal;
+  if (result.load_model.num_joints() != nominal.num_joints())
+    throw std::invalid_argument("CalibrateNonlinear: load_model has " +
+                                std::to_string(result.load_model.num_joints()) +
+                                " joints, the nominal " + std::to_string(nominal.num_joints()));
   result.parameter_set = ResolveParameterSet(nominal, options.parameter_set);
   const ParameterSet set = result.parameter_set;
   const int P = NumGeometricParameters(nominal, set);
@@ -717,7 +722,7 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
   check_size(options.priors.geometry_sigma, P, "priors.geometry_sigma");
   PhysicalTerms terms = options.physics;
   terms.joint_compliance = terms.joint_compliance || options.estimate_compliance;
-  result.beams = BeamGeometry::Of(nominal);
+  result.beams = BeamGeometry::Of(result.load_model);
 
   // Parameter blocks (owned here, Ceres works in place).
   Eigen::VectorXd geometry =
@@ -762,11 +767,12 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
   // Loads in the measurements' order (the last-move side of unloaded joints).
   std::vector<Eigen::VectorXd> qs;
   for (const Measurement& m : measurements) qs.push_back(m.q);
-  std::vector<PoseLoads> loads = ComputeSequenceLoads(nominal, qs, options.gravity_base);
+  std::vector<PoseLoads> loads =
+      ComputeSequenceLoads(result.load_model, qs, options.gravity_base, &nominal);
   bool numeric_geometry = terms.link_bending;
   for (int i = 0; i < n; ++i) {
-    numeric_geometry = numeric_geometry || physics[lay.bending(i, 0)] != 0.0 ||
-                       physics[lay.bending(i, 1)] != 0.0;
+    numeric_geometry =
+        numeric_geometry || physics[lay.bending(i, 0)] != 0.0 || physics[lay.bending(i, 1)] != 0.0;
   }
   int num_residuals = 0;
   for (size_t k = 0; k < measurements.size(); ++k) {
@@ -853,11 +859,11 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
   }
 
   // Priors: one whitened linear residual block per parameter block.
-  const Eigen::VectorXd prior_mean = PriorMean(result.nominal_parameters, frame, marker,
-                                               options.physics_prior_mean, nphi);
-  const Eigen::VectorXd prior_sigma =
-      options.priors.enabled ? PriorSigma(nominal, set, bounds, options.priors, nphi)
-                             : Eigen::VectorXd::Constant(total, kInf);
+  const Eigen::VectorXd prior_mean =
+      PriorMean(result.nominal_parameters, frame, marker, options.physics_prior_mean, nphi);
+  const Eigen::VectorXd prior_sigma = options.priors.enabled
+                                          ? PriorSigma(nominal, set, bounds, options.priors, nphi)
+                                          : Eigen::VectorXd::Constant(total, kInf);
   if (options.priors.enabled) {
     for (int b = 0; b < 4; ++b) {
       const int size = offsets[b + 1] - offsets[b];
@@ -937,8 +943,14 @@ NonlinearCalibrationResult CalibrateNonlinearImpl(const RobotModel& nominal,
       physics;
   result.covariance = PosteriorCovariance(costs, blocks, estimated, prior_sigma, P, nphi);
   result.stddev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
-  const ResidualStatistics stats = Statistics(
-      measurements, [&](const Eigen::VectorXd& q) { return result.PredictMeasurement(q); });
+  // Each measurement predicted as it was taken: reached from the one before (the side of a
+  // free play with no static load depends on it).
+  const Eigen::VectorXd home = Eigen::VectorXd::Zero(n);
+  size_t index = 0;
+  const ResidualStatistics stats = Statistics(measurements, [&](const Eigen::VectorXd& q) {
+    const size_t k = index++;
+    return result.PredictMeasurement(q, PreviousCommand(qs, k, home));
+  });
   summary.rms_position = stats.rms_position;
   summary.max_position = stats.max_position;
   summary.rms_rotation = stats.rms_rotation;
@@ -979,7 +991,8 @@ std::string ExportCalibratedUrdf(const RobotModel& calibrated, const std::string
   if (comment.empty()) return urdf;
   std::string safe = comment;  // "--" may not appear inside an XML comment
   for (size_t k; (k = safe.find("--")) != std::string::npos;) safe.replace(k, 2, "- ");
-  const size_t at = urdf.rfind("?>", urdf.find('\n')) != std::string::npos ? urdf.find('\n') + 1 : 0;
+  const size_t at =
+      urdf.rfind("?>", urdf.find('\n')) != std::string::npos ? urdf.find('\n') + 1 : 0;
   urdf.insert(at, "<!-- " + safe + " -->\n");
   return urdf;
 }

@@ -14,6 +14,8 @@ constexpr double kRigidFirstAboveM = 1e-3;
 // The physical terms correct a rigid fit by millimetres: a rigid fit worse than this (m)
 // leaves them at their prior mean (something larger is still wrong).
 constexpr double kPhysicsOnlyBelowM = 5e-3;
+// Geometry change (m or rad, largest entry) below which the loads are at their fixed point.
+constexpr double kLoadGeometryTolerance = 1e-5;
 
 // Least-squares rigid registration (Kabsch): X minimising sum |X a_i - b_i|^2, for >= 3
 // points not on a line; nullopt otherwise. a: base frame, b: measurement frame (m).
@@ -55,6 +57,7 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
   ParametricEstimate e;
   e.model = nominal;
   e.nominal = nominal;
+  e.load_model = nominal;
   e.parameter_set = ResolveParameterSet(nominal, ParameterSet::kAuto);
   e.parameter_names = GeometricParameterNames(nominal, e.parameter_set);
   e.nominal_parameters = e.parameters = GetGeometricParameters(nominal, e.parameter_set);
@@ -99,6 +102,8 @@ ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
   o.X_meas_base_initial = previous.X_meas_base;
   o.p_tool_marker_initial = previous.p_tool_marker;
   o.physics_initial = previous.physics;
+  // Loads on the best geometry known so far (the nominal's until a first fit).
+  o.load_model = previous.model;
   if (!options.use_priors) {
     int residuals = 0;
     for (const Measurement& m : measurements) residuals += m.position_only ? 3 : 6;
@@ -142,6 +147,22 @@ ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
   }
   ParametricEstimate r = CalibrateNonlinear(nominal, measurements, o);
   if (!r.summary.IsSolutionUsable()) return previous;
+  // The loads were computed on o.load_model; solve again on the geometry just found until it
+  // stops moving (a few passes: the loads depend on the geometry to first order only through
+  // the centres of mass and the beams).
+  Eigen::VectorXd load_parameters = GetGeometricParameters(*o.load_model, r.parameter_set);
+  for (int pass = 0; o.physics.any() && pass < options.max_load_passes; ++pass) {
+    if ((r.parameters - load_parameters).cwiseAbs().maxCoeff() <= kLoadGeometryTolerance) break;
+    o.load_model = r.model;
+    load_parameters = r.parameters;
+    o.geometry_initial = r.parameters;
+    o.X_meas_base_initial = r.X_meas_base;
+    o.p_tool_marker_initial = r.p_tool_marker;
+    o.physics_initial = r.physics;
+    ParametricEstimate again = CalibrateNonlinear(nominal, measurements, o);
+    if (!again.summary.IsSolutionUsable()) break;
+    r = std::move(again);
+  }
   if (ok) *ok = true;
   return r;
 }

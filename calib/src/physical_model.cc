@@ -11,9 +11,9 @@ using kinematics::RobotModel;
 
 namespace {
 
-constexpr double kMinBeamLength = 1e-3;   // m, shorter links do not bend
+constexpr double kMinBeamLength = 1e-3;  // m, shorter links do not bend
 constexpr double kHingeFraction = 1.0 / 3.0;
-constexpr double kUnloadedAxis = 1e-9;    // |z x g_hat| below: the axis is parallel to gravity
+constexpr double kUnloadedAxis = 1e-9;  // |z x g_hat| below: the axis is parallel to gravity
 
 // A 6-vector twist column [v at the tool origin (m); w (rad)] of a unit rotation about the
 // base-frame axis w through `point`.
@@ -31,7 +31,8 @@ std::vector<std::string> PhysicalParameterNames(const RobotModel& model) {
   std::vector<std::string> names;
   for (int i = 0; i < n; ++i) names.push_back("compliance." + model.joints()[i].name);
   for (int i = 0; i < n; ++i) {
-    for (const char* a : {".e1", ".e2"}) names.push_back("bending." + model.bodies()[i + 1].name + a);
+    for (const char* a : {".e1", ".e2"})
+      names.push_back("bending." + model.bodies()[i + 1].name + a);
   }
   for (const char* s : {"mass", "mx", "my", "mz"}) names.push_back(std::string("payload.") + s);
   for (int i = 0; i < n; ++i) names.push_back("backlash." + model.joints()[i].name);
@@ -75,10 +76,18 @@ BeamGeometry BeamGeometry::Of(const RobotModel& nominal) {
 
 PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
                        const Eigen::Ref<const Eigen::VectorXd>& q,
-                       const Eigen::Vector3d& gravity_base, const Eigen::VectorXd* q_previous) {
+                       const Eigen::Vector3d& gravity_base, const Eigen::VectorXd* q_previous,
+                       const RobotModel* axis_model) {
   const int n = nominal.num_joints();
-  std::vector<Eigen::Isometry3d> F;
+  std::vector<Eigen::Isometry3d> F, F_axis;
   nominal.FramePoses(q, &F);
+  if (axis_model != nullptr) {
+    if (axis_model->num_joints() != n)
+      throw std::invalid_argument("ComputeLoads: the axis model has " +
+                                  std::to_string(axis_model->num_joints()) +
+                                  " joints, the load model " + std::to_string(n));
+    axis_model->FramePoses(q, &F_axis);
+  }
   const Eigen::Vector3d& g = gravity_base;
   const Eigen::Vector3d p_tool = F[n + 1].translation();
   const Eigen::Matrix3d& R_tool = F[n + 1].linear();
@@ -113,7 +122,11 @@ PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
         L.tau0[j] += z.dot((com - o).cross(bodies[c].inertial.mass * g));
       }
       L.A_tau.row(j) = z.transpose() * payload_moment(o);
-      L.unloaded[j] = g_norm == 0.0 || z.cross(g / g_norm).norm() < kUnloadedAxis;
+      const Eigen::Vector3d z_axis =
+          axis_model == nullptr
+              ? z
+              : Eigen::Vector3d(F_axis[b].linear() * axis_model->joints()[j].axis);
+      L.unloaded[j] = g_norm == 0.0 || z_axis.cross(g / g_norm).norm() < kUnloadedAxis;
     }
     if (q_previous != nullptr && q[j] < (*q_previous)[j]) L.play_side[j] = 1.0;
     if (!beams.bends[j]) continue;
@@ -122,8 +135,9 @@ PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
     const Eigen::Vector3d u = beams.hinge[j].normalized();
     const double L_beam = beams.hinge[j].norm() / kHingeFraction;
     const kinematics::Inertial& own = bodies[b].inertial;
-    const Eigen::Vector3d c_distal_body = own.p_body_com - own.p_body_com.dot(u) * u +
-                                          (kHingeFraction + 0.5 * (1 - kHingeFraction)) * L_beam * u;
+    const Eigen::Vector3d c_distal_body =
+        own.p_body_com - own.p_body_com.dot(u) * u +
+        (kHingeFraction + 0.5 * (1 - kHingeFraction)) * L_beam * u;
     Eigen::Vector3d M = (F[b] * c_distal_body - h).cross((1 - kHingeFraction) * own.mass * g);
     for (int c = b + 1; c <= n; ++c) {
       M += (F[c] * bodies[c].inertial.p_body_com - h).cross(bodies[c].inertial.mass * g);
@@ -138,15 +152,22 @@ PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
   return L;
 }
 
+const Eigen::VectorXd* PreviousCommand(const std::vector<Eigen::VectorXd>& q, size_t k,
+                                       const Eigen::VectorXd& home) {
+  return k > 0 ? &q[k - 1] : &home;
+}
+
 std::vector<PoseLoads> ComputeSequenceLoads(const RobotModel& nominal,
                                             const std::vector<Eigen::VectorXd>& q,
-                                            const Eigen::Vector3d& gravity_base) {
+                                            const Eigen::Vector3d& gravity_base,
+                                            const RobotModel* axis_model) {
   const BeamGeometry beams = BeamGeometry::Of(nominal);
   std::vector<PoseLoads> out;
   out.reserve(q.size());
   const Eigen::VectorXd home = Eigen::VectorXd::Zero(nominal.num_joints());
   for (size_t k = 0; k < q.size(); ++k) {
-    out.push_back(ComputeLoads(nominal, beams, q[k], gravity_base, k > 0 ? &q[k - 1] : &home));
+    out.push_back(
+        ComputeLoads(nominal, beams, q[k], gravity_base, PreviousCommand(q, k, home), axis_model));
   }
   return out;
 }
@@ -161,8 +182,8 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
   if (q.size() != n || phi.size() != lay.size()) {
     throw std::invalid_argument("PhysicalToolPose: expected " + std::to_string(n) +
                                 " joint values and " + std::to_string(lay.size()) +
-                                " physical parameters, got " + std::to_string(q.size()) +
-                                " and " + std::to_string(phi.size()));
+                                " physical parameters, got " + std::to_string(q.size()) + " and " +
+                                std::to_string(phi.size()));
   }
   const Eigen::Vector4d pi = phi.segment<4>(lay.payload(0));
   const Eigen::VectorXd tau = loads.tau0 + loads.A_tau * pi;

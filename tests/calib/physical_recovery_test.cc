@@ -1,14 +1,18 @@
 // SPDX-License-Identifier: MIT
 // Each physical term of the parametric model recovered from the Bullet twin with that term
 // alone injected (the way the twin's distortions are tested): link bending, backlash (on a
-// loaded and on an unloaded joint) and an unknown payload on bending links. The WAM (DH, its
-// nominal inertials), a position-only sensor with 1 um noise, measurements in sequence.
+// loaded and on an unloaded joint) and an unknown payload on bending links; then all of them
+// with the paper's geometric errors, where the loads must come from the fitted geometry. The
+// WAM (DH, its nominal inertials), a position-only sensor with 1 um noise, measurements in
+// sequence.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <random>
 
 #include "parametric_test_util.h"
+#include "twincal/calib/parameter_bounds.h"
+#include "twincal/calib/parametric_refresh.h"
 #include "twincal/calib/physical_model.h"
 #include "twincal/twin/twin.h"
 
@@ -114,7 +118,7 @@ TEST(PhysicalRecovery, LinkBendingFromTheTwin) {
 TEST(PhysicalRecovery, BacklashOnLoadedAndUnloadedJointsFromTheTwin) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   twin::TwinOptions o = PositionSensor();
-  constexpr double kWidth = 2e-3;  // rad, total play
+  constexpr double kWidth = 2e-3;             // rad, total play
   for (const char* j : {"j1", "j2", "j4"}) {  // j1's axis is vertical: no static load
     twin::JointBacklash b;
     b.joint = j;
@@ -148,6 +152,70 @@ TEST(PhysicalRecovery, UnknownPayloadOnBendingLinksFromTheTwin) {
   EXPECT_LT(r.holdout_rms, kHoldoutRmsM);
   const PhysicalLayout lay{7};
   EXPECT_NEAR(r.result.physics[lay.payload(0)], 2.0, 0.2) << "payload mass (kg)";
+}
+
+// Loads on the fitted geometry (IdentifyParametric's fixed point) against loads on the nominal:
+// with Table I errors of up to 0.2 m in link offsets the nominal's gravity torques change sign
+// near zero load, and each flipped backlash side costs b/2 times the reach at that pose.
+TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFittedGeometry) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  twin::TwinOptions o = PositionSensor();
+  o.geometric.parameters = twin::GeometricPerturbation::Parameters::kDh;
+  o.geometric.bounds_file = twincal::testing::DataPath("urdf/wam7.bounds.yaml");
+  o.encoder_offsets.values =
+      (Eigen::VectorXd(7) << 2e-3, -3e-3, 1e-3, 2.5e-3, -2e-3, 3e-3, -1e-3).finished();
+  AddBending(wam, &o);
+  for (const char* j : {"j1", "j2", "j3", "j4"}) {
+    twin::JointBacklash b;
+    b.joint = j;
+    b.width = 1e-3;
+    o.backlash.push_back(b);
+  }
+  o.payload.mass = 2.0;
+  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.1);
+  twin::Twin twin(wam, o, 21);
+  std::mt19937_64 rng(22);
+  std::vector<Measurement> ms;
+  for (const Eigen::VectorXd& q : RandomConfigurations(wam, 150, rng)) {
+    Measurement m;
+    m.q = q;
+    m.X_meas_tool = twin.Measure(q).X_tracker_marker_measured;
+    m.position_only = true;
+    m.sigma_position = kSensorSigma;
+    ms.push_back(m);
+  }
+  std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
+  std::vector<Eigen::Vector3d> p_true;
+  for (const Eigen::VectorXd& q : holdout) {
+    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
+    p_true.push_back(twin.Measure(q).X_tracker_marker_truth.translation());
+  }
+  ParametricStepOptions step;
+  step.physics.link_bending = step.physics.backlash = step.physics.payload = true;
+  step.gravity_base = o.simulation.gravity;
+  step.use_priors = true;  // as scenarios/wam7_real.yaml: the Table I bounds as priors
+  step.priors.bounds = LoadDhBounds(o.geometric.bounds_file, wam);
+  auto holdout_rms = [&](int load_passes) {
+    step.max_load_passes = load_passes;
+    bool ok = false;
+    const ParametricEstimate e = IdentifyParametric(wam, NominalEstimate(wam, step), ms, step, &ok);
+    EXPECT_TRUE(ok);
+    double s = 0;
+    for (size_t i = 0; i < holdout.size(); ++i)
+      s += (e.PredictMeasurement(holdout[i]).translation() - p_true[i]).squaredNorm();
+    const double rms = std::sqrt(s / holdout.size());
+    std::printf("load passes %d: fit RMS %.3g m, hold-out RMS %.3g m\n", load_passes,
+                e.summary.rms_position, rms);
+    return std::make_pair(e.summary.rms_position, rms);
+  };
+  const auto [fit_nominal_loads, rms_nominal_loads] = holdout_rms(0);
+  const auto [fit, rms] = holdout_rms(2);
+  // The fit RMS replays the sequence (each pose reached from the one before), so it is the
+  // sensor noise (sqrt(3) sigma for a position) once the model is right.
+  EXPECT_LT(fit, 4 * kSensorSigma);
+  EXPECT_LT(rms, 4 * kHoldoutRmsM);
+  EXPECT_GT(rms_nominal_loads, 3 * rms);
+  (void)fit_nominal_loads;
 }
 
 }  // namespace

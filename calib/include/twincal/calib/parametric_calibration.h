@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,11 @@ struct NonlinearCalibrationOptions {
   /// 4 n + 4, PhysicalLayout; empty: zeros, then compliance_initial).
   PhysicalTerms physics;
   Eigen::VectorXd physics_initial;
+  /// The geometry the gravity loads and the bending beams are computed on (empty: the
+  /// nominal). The loads are held fixed during a solve; IdentifyParametric passes the
+  /// previous estimate's geometry and solves again until it stops moving (a fixed point), so
+  /// that link-length errors of centimetres do not bias the sag or flip a backlash side.
+  std::optional<kinematics::RobotModel> load_model;
   /// Starting geometry (size NumGeometricParameters; empty: the nominal's). With priors the
   /// prior stays centred on the nominal: a warm start moves only the initial point.
   Eigen::VectorXd geometry_initial;
@@ -178,8 +184,8 @@ struct NonlinearCalibrationOptions {
     double marker_m = 0.1;               ///< p_tool_marker
     double compliance = 1e-4;            ///< rad/(N m), joint and bending
     double payload_mass_kg = 2.0;
-    double payload_moment_kgm = 0.2;     ///< first moment m p (kg m)
-    double backlash_rad = 1e-3;          ///< half-width
+    double payload_moment_kgm = 0.2;  ///< first moment m p (kg m)
+    double backlash_rad = 1e-3;       ///< half-width
     /// Geometric bounds that set geometry sigmas only (not hard bounds); empty: `bounds`.
     ParameterBounds bounds;
   };
@@ -218,8 +224,10 @@ struct NonlinearCalibrationResult {
   Eigen::VectorXd compliance;  ///< size n (zeros unless estimated): physics.head(n)
   Eigen::VectorXd physics;     ///< phi, size 4 n + 4 (PhysicalLayout)
   Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
-  /// Loads come from the nominal model.
+  /// The nominal model: which joints carry no static load is judged on it.
   kinematics::RobotModel nominal;
+  /// The loads and beams come from load_model (NonlinearCalibrationOptions::load_model).
+  kinematics::RobotModel load_model;
   BeamGeometry beams;
   CalibrationSummary summary;
   /// The whole parameter vector [geometry (P), X_meas_base (6), p_tool_marker (3), physics

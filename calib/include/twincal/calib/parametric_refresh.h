@@ -26,6 +26,9 @@ struct ParametricStepOptions {
   double huber_delta = 0.0;             ///< Huber loss scale (whitened units); 0: squared loss
   /// Physical terms (kNonlinear only): joint compliance, link bending, payload, backlash.
   PhysicalTerms physics;
+  /// Solves again with the loads on the geometry just found, at most this many times, until
+  /// no geometric parameter moves by more than 1e-5 (m or rad) between passes (>= 0).
+  int max_load_passes = 2;
   /// Maximum a posteriori (kNonlinear): Gaussian priors on every estimated entry, so that the
   /// step runs from the first measurement. Off (the default): least squares with rank
   /// analysis, skipped while there are fewer residuals than twice the unknowns. Off by

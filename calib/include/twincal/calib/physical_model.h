@@ -87,9 +87,9 @@ struct PoseLoads {
 
 /// Beam geometry of the nominal model, shared by every configuration.
 struct BeamGeometry {
-  std::vector<bool> bends;                  ///< per link (n), beam >= 1 mm, revolute joint
-  std::vector<Eigen::Vector3d> hinge;       ///< body frame, m
-  std::vector<Eigen::Vector3d> e1, e2;      ///< body frame, unit
+  std::vector<bool> bends;              ///< per link (n), beam >= 1 mm, revolute joint
+  std::vector<Eigen::Vector3d> hinge;   ///< body frame, m
+  std::vector<Eigen::Vector3d> e1, e2;  ///< body frame, unit
   static BeamGeometry Of(const kinematics::RobotModel& nominal);
 };
 
@@ -97,23 +97,35 @@ struct BeamGeometry {
 /// q_previous: -1 where the command increased or repeated, +1 where it decreased (nullptr:
 /// approached from below, every side -1). A repeated command keeps the twin's side; the
 /// model takes -1 there, which only matters for a joint held still across measurements.
-PoseLoads ComputeLoads(const kinematics::RobotModel& nominal, const BeamGeometry& beams,
+/// The torques and moments come from `load_model` (the nominal, or the geometry of an earlier
+/// estimate: link lengths and encoder offsets move the centres of mass), `beams` should be
+/// BeamGeometry::Of(load_model); which joints carry no static load (axis parallel to gravity,
+/// a property of the design that a fitted tilt of a few urad must not change) is judged on
+/// `axis_model` (nullptr: load_model).
+PoseLoads ComputeLoads(const kinematics::RobotModel& load_model, const BeamGeometry& beams,
                        const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Vector3d& gravity_base,
-                       const Eigen::VectorXd* q_previous = nullptr);
+                       const Eigen::VectorXd* q_previous = nullptr,
+                       const kinematics::RobotModel* axis_model = nullptr);
+
+/// The command a pose of a measurement sequence was reached from: the previous pose, or for
+/// the first one (k = 0) q = 0, the home pose a twin or a controller starts in (*home).
+const Eigen::VectorXd* PreviousCommand(const std::vector<Eigen::VectorXd>& q, size_t k,
+                                       const Eigen::VectorXd& home);
 
 /// Loads of a measurement sequence in its order (the order the arm visited the poses); the
 /// first pose is taken as reached from q = 0, the home pose a twin or a controller starts in.
-std::vector<PoseLoads> ComputeSequenceLoads(const kinematics::RobotModel& nominal,
+std::vector<PoseLoads> ComputeSequenceLoads(const kinematics::RobotModel& load_model,
                                             const std::vector<Eigen::VectorXd>& q,
-                                            const Eigen::Vector3d& gravity_base);
+                                            const Eigen::Vector3d& gravity_base,
+                                            const kinematics::RobotModel* axis_model = nullptr);
 
 /// X_base_tool of `geometry` (calibrated geometry, offsets included) at commanded q with the
 /// physical parameters phi (size 4 n + 4). With J_phi set, fills d X_base_tool / d phi
 /// (6 x (4 n + 4), rows and frame as in the file comment). *q_eff (n), if given, receives the
 /// effective joint values q + c_joint tau + beta s.
-Eigen::Isometry3d PhysicalToolPose(const kinematics::RobotModel& geometry, const BeamGeometry& beams,
-                                   const PoseLoads& loads,
+Eigen::Isometry3d PhysicalToolPose(const kinematics::RobotModel& geometry,
+                                   const BeamGeometry& beams, const PoseLoads& loads,
                                    const Eigen::Ref<const Eigen::VectorXd>& q,
                                    const Eigen::Ref<const Eigen::VectorXd>& phi,
                                    Eigen::MatrixXd* J_phi = nullptr,
