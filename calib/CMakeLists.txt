@@ -20,6 +20,7 @@ twincal_add_library(calib
     src/strategy.cc
     src/active_session.cc
     src/calibrator.cc
+    src/parametric_posterior.cc
     src/parametric_refresh.cc
     src/physical_model.cc
     src/measurement_csv.cc

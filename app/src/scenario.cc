@@ -622,6 +622,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                     "estimate_encoder_offsets",
                     "estimate_tracker_frame",
                     "estimate_marker",
+                    "full_posterior",
                     "huber_delta",
                     "parametric_method",
                     "physics",
@@ -664,6 +665,10 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
       if (ca["estimate_tracker_frame"]) {
         if (auto v = c.Bool(ca["estimate_tracker_frame"], cp + ".estimate_tracker_frame"))
           o.parametric.estimate_X_meas_base = *v;
+      }
+      if (ca["full_posterior"]) {
+        if (auto v = c.Bool(ca["full_posterior"], cp + ".full_posterior"))
+          o.select_on_full_posterior = *v;
       }
       if (ca["estimate_marker"]) {
         if (auto v = c.Bool(ca["estimate_marker"], cp + ".estimate_marker"))

@@ -55,8 +55,27 @@ ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const S
   posterior_ = std::make_unique<PoolPosterior>(pool.q, ppo);
   taken_.assign(pool.q.cols(), false);
 
+  if (const int rows = ParametricRows())
+    parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
+
   result_.initial = calibrator_.Score(test_set_);
   result_.initial.seconds = Elapsed();
+}
+
+int ActiveSession::ParametricRows() const {
+  const CalibratorOptions& o = calibrator_.options_;
+  if (!o.select_on_full_posterior || o.model == ModelKind::kNonparametric ||
+      !strategy_.has_acquisition())
+    return 0;
+  switch (o.residual.outputs) {
+    case ResidualOutputs::kPosition:
+      return 3;
+    case ResidualOutputs::kPositionRotation:
+      return 6;
+    case ResidualOutputs::kPositionQuaternion:
+      return 0;  // a quaternion residual has no rotation-vector Jacobian here
+  }
+  return 0;
 }
 
 ActiveSession::~ActiveSession() = default;
@@ -83,6 +102,7 @@ const std::vector<PendingPose>& ActiveSession::Ask(int k) {
   ctx.taken = &taken_;
   ctx.t = t_;
   ctx.domain_side = domain_side_;
+  if (ParametricRows() > 0) ctx.extra_variance = &parametric_posterior_.variance();
   const PoolRefinementOptions& refine = o.pool.refine;
   if (refine.enabled && ctx.posterior != nullptr) {
     // Deterministic in (pool seed, t) and the model: a replayed session refines identically.
@@ -94,6 +114,7 @@ const std::vector<PendingPose>& ActiveSession::Ask(int k) {
       result_.refined_rejected_out_of_limits += add.rejected_out_of_box;
       result_.refined_rejected_unsafe += add.rejected_unsafe;
       posterior_->AddCandidates(add.q, *calibrator_.residual_->gp());
+      if (ParametricRows() > 0) parametric_posterior_.AddCandidates(add.q);
       taken_.resize(candidates.cols(), false);
     }
   }
@@ -193,6 +214,10 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
   if (o.model != ModelKind::kNonparametric && o.parametric_every > 0 &&
       (n <= o.parametric_every || n % o.parametric_every == 0)) {
     calibrator_.RefreshParametric(result_.measurements);
+    if (const int rows = ParametricRows())
+      parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
+  } else if (ParametricRows() > 0) {
+    parametric_posterior_.Observe(m);
   }
   if (o.refit_every > 0 && n % o.refit_every == 0 && n <= o.refit_until) {
     calibrator_.residual_->RefitHyperparameters();

@@ -583,6 +583,53 @@ Eigen::Isometry3d NonlinearCalibrationResult::PredictMeasurement(
   return X;
 }
 
+Eigen::MatrixXd NonlinearCalibrationResult::PredictionJacobians(const Eigen::MatrixXd& Q,
+                                                                bool position_only) const {
+  const int K = static_cast<int>(all_values.size());
+  const int P = static_cast<int>(parameters.size());
+  const int n = nominal.num_joints();
+  const int nphi = static_cast<int>(physics.size());
+  if (K == 0 || nphi != PhysicalLayout{n}.size()) return {};
+  if (Q.rows() != n || K != P + kFrameSize + kMarkerSize + nphi) {
+    throw std::invalid_argument("PredictionJacobians: expected " + std::to_string(n) +
+                                " joint rows and an estimate with all_values, got " +
+                                std::to_string(Q.rows()) + " rows");
+  }
+  const Eigen::Index M = Q.cols();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero((position_only ? 3 : 6) * M, K);
+  SharedModel shared{nominal, parameter_set,
+                     Eigen::VectorXd::Constant(P, std::numeric_limits<double>::quiet_NaN())};
+  double frame[kFrameSize];
+  const Eigen::Vector3d w = RotationLog(X_meas_base.linear());
+  for (int i = 0; i < 3; ++i) {
+    frame[i] = X_meas_base.translation()[i];
+    frame[3 + i] = w[i];
+  }
+  const double* x[] = {parameters.data(), frame, p_tool_marker.data(), physics.data()};
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  for (Eigen::Index j = 0; j < M; ++j) {
+    Measurement m;  // measured = predicted: the Jacobian at zero error, unit weights
+    m.q = Q.col(j);
+    m.X_meas_tool = PredictMeasurement(m.q);
+    m.position_only = position_only;
+    m.sigma_position = m.sigma_rotation = 1.0;
+    MeasurementCost cost(&shared, &beams, m,
+                         ComputeLoads(load_model, beams, m.q, gravity_base, nullptr, &nominal),
+                         /*numeric_geometry=*/false);
+    cost.set_identification(true);
+    const int k = cost.num_residuals();
+    RowMajor J0(k, P), J1(k, kFrameSize), J2(k, kMarkerSize), J3(k, nphi);
+    double* jac[] = {J0.data(), J1.data(), J2.data(), J3.data()};
+    Eigen::VectorXd r(k);
+    cost.Evaluate(x, r.data(), jac);
+    RowMajor row(k, K);
+    row << J0, J1, J2, J3;
+    J.middleRows(3 * j, 3) = row.topRows(3);
+    if (!position_only) J.middleRows(3 * M + 3 * j, 3) = row.bottomRows(3);
+  }
+  return J;
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();

@@ -57,6 +57,20 @@ bool HasData(const SelectionContext& ctx) {
          ctx.model->gp() != nullptr;
 }
 
+// The GP's posterior variance at every candidate plus the parametric part's (M x P, output
+// units^2).
+Eigen::MatrixXd TotalVariance(const SelectionContext& ctx) {
+  const Eigen::MatrixXd& gp = ctx.posterior->variance();
+  if (ctx.extra_variance == nullptr) return gp;
+  if (ctx.extra_variance->rows() != gp.rows() || ctx.extra_variance->cols() != gp.cols()) {
+    throw std::logic_error("SelectionContext: extra_variance is " +
+                           std::to_string(ctx.extra_variance->rows()) + " x " +
+                           std::to_string(ctx.extra_variance->cols()) + ", the pool's " +
+                           std::to_string(gp.rows()) + " x " + std::to_string(gp.cols()));
+  }
+  return gp + *ctx.extra_variance;
+}
+
 // Per-output normalisation scale s_i (output units).
 Eigen::VectorXd Scales(const SelectionContext& ctx) { return ctx.model->gp()->normalizer().scale; }
 
@@ -306,12 +320,12 @@ double BetaSchedule::operator()(int t, int d, double r_domain) const {
 
 Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
                           UcbMeanTerm mean_term) {
-  return UcbFromVariance(ctx, ctx.posterior->variance(), beta, mean_term);
+  return UcbFromVariance(ctx, TotalVariance(ctx), beta, mean_term);
 }
 
 Eigen::VectorXd EiScores(const SelectionContext& ctx, double xi) {
   const Eigen::MatrixXd& mean = ctx.posterior->mean();
-  const Eigen::MatrixXd& variance = ctx.posterior->variance();
+  const Eigen::MatrixXd variance = TotalVariance(ctx);
   const Eigen::VectorXd s = Scales(ctx);
   // Best observed residual per output (the incumbent of a maximisation).
   Eigen::VectorXd best =
@@ -380,8 +394,8 @@ bool StrategyHasAcquisition(const std::string& name) {
 }
 
 const std::vector<std::string>& StrategyNames() {
-  static const std::vector<std::string> kNames = {"gp-ucb", "ei", "random", "d-optimal",
-                                                  "batch-ucb", "ivr"};
+  static const std::vector<std::string> kNames = {"gp-ucb",    "ei",        "random",
+                                                  "d-optimal", "batch-ucb", "ivr"};
   return kNames;
 }
 

@@ -35,3 +35,6 @@ target_include_directories(calib_batched_prediction_test PRIVATE ${PROJECT_SOURC
 twincal_add_test(calib_active_session_test SOURCES active_session_test.cc LIBS twincal::calib
                  LABELS calib)
 target_include_directories(calib_active_session_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_parametric_posterior_test SOURCES parametric_posterior_test.cc
+                 LIBS twincal::calib LABELS calib)
+target_include_directories(calib_parametric_posterior_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "twincal/calib/calibrator.h"
+#include "twincal/calib/parametric_posterior.h"
 #include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/strategy.h"
 
@@ -86,6 +87,8 @@ class ActiveSession {
  private:
   void CloseRound();
   double Elapsed() const;
+  /// Rows of the parametric posterior (3 or 6), or 0 when selection uses the GP's alone.
+  int ParametricRows() const;
 
   Calibrator& calibrator_;
   Strategy& strategy_;
@@ -97,6 +100,7 @@ class ActiveSession {
   double domain_side_ = 1.0;
   long halton_size_ = 0;
   std::unique_ptr<PoolPosterior> posterior_;
+  ParametricPosterior parametric_posterior_;  // when ParametricRows() > 0
   std::vector<bool> taken_;
   std::vector<PendingPose> pending_;
   int t_ = 0;

@@ -60,6 +60,10 @@ struct CalibratorOptions {
   int batch_size = 1;            ///< poses chosen per round (batch-ucb)
   int refit_every = 5;           ///< hyperparameter refit period (measurements); 0: never
   int refit_until = 200;         ///< no periodic refits past this many measurements
+  /// Hybrid and parametric models: gp-ucb and ei rank candidates on the whole model's
+  /// predictive variance, the GP's plus the parametric part's (parametric_posterior.h); false:
+  /// the GP's alone (the paper's form).
+  bool select_on_full_posterior = true;
   /// Hybrid/parametric refresh period (measurements): after each of the first
   /// parametric_every measurements (the MAP step needs no minimum count), then every
   /// parametric_every.

@@ -53,6 +53,9 @@ struct SelectionContext {
   const std::vector<bool>* taken = nullptr;  ///< size M, candidates already measured
   int t = 1;                                 ///< iteration (1-based)
   double domain_side = 1.0;                  ///< largest joint range of the pool (rad)
+  /// M x P: the parametric part's predictive variance at each candidate (output units^2,
+  /// parametric_posterior.h), added to the GP's by gp-ucb and ei; null: the GP's alone.
+  const Eigen::MatrixXd* extra_variance = nullptr;
 };
 
 class Strategy {
