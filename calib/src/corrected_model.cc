@@ -9,9 +9,9 @@
 #include <sstream>
 #include <vector>
 
+#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/error.h"
-#include "twincal/calib/physical_model.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/kinematics/yaml_diagnostics.h"
 
@@ -44,7 +44,6 @@ void Indent(std::ostringstream& os, const std::string& text, const char* prefix)
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) os << prefix << line << "\n";
 }
-
 
 // A YAML list of numbers, or a ModelError at its line naming `field`.
 std::vector<double> NumberList(const YAML::Node& n, const std::string& path,
@@ -151,9 +150,9 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     }
   }
   if (!kind_ok) {
-    throw kinematics::ModelError(path, line(root["model"]), "model",
-                                 "expected nonparametric, hybrid or parametric, got \"" + kind +
-                                     "\"");
+    throw kinematics::ModelError(
+        path, line(root["model"]), "model",
+        "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
   }
   ResidualModelOptions o;
   const std::string outputs = need("outputs").as<std::string>();
@@ -170,11 +169,13 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
                                  "expected position-rotation, position-quaternion or position");
   }
   const YAML::Node kernel = need("kernel");
-  if (!kernel.IsMap()) throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
+  if (!kernel.IsMap())
+    throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
   kinematics::CheckYamlKeys(path, kernel, "kernel.", {"type", "ard", "shared"});
   for (const char* k : {"type", "ard", "shared"}) {
-    if (!kernel[k]) throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
-                                                 "missing required field");
+    if (!kernel[k])
+      throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
+                                   "missing required field");
   }
   const std::string type = kernel["type"].as<std::string>();
   if (type != "matern52" && type != "squared-exponential") {
@@ -207,6 +208,18 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
                                    "expected phi of " + std::to_string(size) +
                                        " numbers, gravity of 3 and a nominal_urdf with " +
                                        std::to_string(base.num_joints()) + " joints");
+    }
+    // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
+    // huge one would make every prediction non-finite.
+    for (const auto* values : {&phi, &g}) {
+      for (double x : *values) {
+        if (!std::isfinite(x) || std::abs(x) > kMaxModelValue) {
+          throw kinematics::ModelError(path, line(ph),
+                                       values == &phi ? "physics.phi" : "physics.gravity",
+                                       "expected finite values of at most " + Num(kMaxModelValue) +
+                                           " in magnitude, got " + Num(x));
+        }
+      }
     }
     pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
     pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
@@ -242,9 +255,9 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
   const int n = base.num_joints();
   const YAML::Node rows = need("measurements");
   if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
-    throw kinematics::ModelError(path, line(rows), "measurements",
-                                 "expected a list of 1 to " +
-                                     std::to_string(kMaxModelMeasurements) + " rows");
+    throw kinematics::ModelError(
+        path, line(rows), "measurements",
+        "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows");
   }
   std::vector<Measurement> measurements;
   for (std::size_t i = 0; i < rows.size(); ++i) {
