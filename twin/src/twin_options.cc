@@ -105,11 +105,16 @@ bool TwinOptions::IsValid(std::string* error) const {
   }
   if (s.settle_steps < 1)
     return Fail(error, "simulation.settle_steps", "an integer >= 1", s.settle_steps);
-  if (s.max_steps < s.settle_steps) {
-    return Fail(error, "simulation.max_steps", "an integer >= settle_steps", s.max_steps);
+  // Caps on the work of one Measure (a never-settling arm runs to max_steps): 50 and 10
+  // times the defaults.
+  constexpr int kMaxSteps = 1000000, kMaxSolverIterations = 10000;
+  if (s.max_steps < s.settle_steps || s.max_steps > kMaxSteps) {
+    return Fail(error, "simulation.max_steps", "an integer in [settle_steps, 1000000]",
+                s.max_steps);
   }
-  if (s.solver_iterations < 1) {
-    return Fail(error, "simulation.solver_iterations", "an integer >= 1", s.solver_iterations);
+  if (s.solver_iterations < 1 || s.solver_iterations > kMaxSolverIterations) {
+    return Fail(error, "simulation.solver_iterations", "an integer in [1, 10000]",
+                s.solver_iterations);
   }
   if (!(s.motor_max_torque > 0)) {
     return Fail(error, "simulation.motor_max_torque", "a value > 0 (N m)", s.motor_max_torque);
