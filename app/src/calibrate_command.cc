@@ -5,9 +5,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
-#include <stdexcept>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "commands.h"
 #include "q_parse.h"
@@ -37,7 +38,8 @@ std::pair<double, double> FitRms(const calib::Calibrator& c,
   double sp = 0, sr = 0;
   int nr = 0;
   for (size_t i = 0; i < ms.size(); ++i) {
-    const kinematics::Vector6d e = kinematics::PoseError(ms[i].X_meas_tool, predicted[i].X_meas_tool);
+    const kinematics::Vector6d e =
+        kinematics::PoseError(ms[i].X_meas_tool, predicted[i].X_meas_tool);
     sp += e.head<3>().squaredNorm();
     if (!ms[i].position_only) {
       sr += e.tail<3>().squaredNorm();
@@ -78,7 +80,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   cmd->add_option("--max-gp-rows", opt->max_gp_rows,
                   "Most measurements a hybrid or nonparametric model fits with its exact GP "
                   "(memory 8 N^2 bytes per output, time N^3); 0: no cap")
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntegerIn(0, std::numeric_limits<int>::max()));
   return [opt]() {
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());

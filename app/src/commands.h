@@ -4,7 +4,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstdlib>
 #include <functional>
+#include <string>
 
 namespace twincal::app {
 
@@ -13,6 +16,25 @@ constexpr int kExitRuntimeFailure = 1;
 constexpr int kExitBadInput = 2;
 
 using CommandRunner = std::function<int()>;
+
+/// A decimal integer in [lo, hi] for a numeric flag. Stricter than CLI11's own conversion,
+/// which reads "-1" as 2^64 - 1 for an unsigned option and an overflowing number as the
+/// largest value: here an overflow, a sign on an unsigned range, hex, a fraction, "nan" and
+/// "inf" are all refused, with the allowed range in the message.
+inline CLI::Validator IntegerIn(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        errno = 0;
+        char* end = nullptr;
+        const long long v = std::strtoll(s.c_str(), &end, 10);
+        const bool digits = !s.empty() && s.find_first_not_of("+-0123456789") == std::string::npos;
+        if (!digits || end != s.c_str() + s.size() || errno == ERANGE || v < lo || v > hi)
+          return "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                 "], got '" + s.substr(0, 40) + "'";
+        return {};
+      },
+      "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
 
 CommandRunner RegisterFk(CLI::App* app);
 CommandRunner RegisterMeasure(CLI::App* app);

@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "q_parse.h"
 #include "robot_args.h"
+#include "run_limits.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/twin/options_yaml.h"
 #include "twincal/twin/twin.h"
@@ -27,7 +28,8 @@ CommandRunner RegisterMeasure(CLI::App* app) {
   AddRobotOptions(cmd, &opt->robot);
   cmd->add_option("--twin", opt->twin, "Twin options YAML (docs/twin_options.md)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--seed", opt->seed, "Seed of drawn distortions and sensor noise (default 1)");
+  cmd->add_option("--seed", opt->seed, "Seed of drawn distortions and sensor noise (default 1)")
+      ->check(IntegerIn(1, kMaxSeed));
   cmd->add_option("--q", opt->q,
                   "Joint values \"q1 q2 ...\" (rad or m), or - to read one configuration per "
                   "line from standard input")

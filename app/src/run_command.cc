@@ -43,8 +43,33 @@ std::string Timestamp() {
 
 void CheckOverrideRange(const char* flag, long long value, long long hi, const char* unit) {
   if (value < 0 || value > hi)
-    throw std::invalid_argument(std::string(flag) + ": expected 1 to " + std::to_string(hi) +
-                                " " + unit + ", got " + std::to_string(value));
+    throw std::invalid_argument(std::string(flag) + ": expected 1 to " + std::to_string(hi) + " " +
+                                unit + ", got " + std::to_string(value));
+}
+
+// The journaled rows must fit the run they resume: as many joints as the robot, inside its
+// limits, no more rows than the budget. A hand-edited or foreign journal is refused (exit 2)
+// naming the row, instead of being read past its end or blamed on the pose choice.
+void CheckRecordedFitsRun(const std::string& journal_path,
+                          const std::vector<calib::Measurement>& recorded,
+                          const kinematics::RobotModel& robot, int budget) {
+  auto refuse = [&](const std::string& why) {
+    return JournalError(journal_path + ": " + why + "; the journal is left untouched");
+  };
+  if (static_cast<int>(recorded.size()) > budget) {
+    throw refuse(std::to_string(recorded.size()) + " measurement rows, more than the budget of " +
+                 std::to_string(budget));
+  }
+  for (std::size_t i = 0; i < recorded.size(); ++i) {
+    const Eigen::VectorXd& q = recorded[i].q;
+    const std::string row = "measurement row " + std::to_string(i);
+    if (q.size() != robot.num_joints()) {
+      throw refuse(row + ": " + std::to_string(q.size()) + " joint values, the robot has " +
+                   std::to_string(robot.num_joints()) + " joints");
+    }
+    if (const std::string why = robot.CheckLimits(q); !why.empty())
+      throw refuse(row + ": outside the joint limits (" + why + ")");
+  }
 }
 
 }  // namespace
@@ -95,8 +120,17 @@ int RunScenario(const RunRequest& req) {
     if (req.scenario.empty()) {
       // The scenario text as journaled, its relative paths resolved as at the start.
       const fs::path original(c.scenario_path);
-      Scenario s0 = LoadScenarioString(c.scenario_text, original.filename().string(),
+      std::optional<Scenario> journaled;
+      try {
+        journaled = LoadScenarioString(c.scenario_text, original.filename().string(),
                                        original.parent_path().string());
+      } catch (const ScenarioError& e) {
+        // The text is the journal's copy: name the journal, not the original file.
+        throw JournalError((fs::path(run_dir) / Journal::kFileName).string() +
+                           ": header field scenario_text (the journaled copy of " +
+                           c.scenario_path + "): " + e.what());
+      }
+      Scenario s0 = std::move(*journaled);
       s0.path = c.scenario_path;
       loaded = std::move(s0);
     }
@@ -138,6 +172,7 @@ int RunScenario(const RunRequest& req) {
   std::optional<Journal> journal;
   if (resume) {
     journal.emplace(Journal::Resume(journal_path, identity, &recorded));
+    CheckRecordedFitsRun(journal_path, recorded, nominal, s.calibrator.budget);
   } else {
     journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
     kinematics::WriteFileAtomically((fs::path(run_dir) / "scenario.yaml").string(), s.text);
@@ -223,17 +258,17 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_flag("--quiet,-q", req->quiet, "No progress and no summary");
   cmd->add_option("--budget", req->overrides.budget,
                   "Override the scenario's budget (measurements)")
-      ->check(CLI::Range(1LL, kMaxBudget));
+      ->check(IntegerIn(1, kMaxBudget));
   cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
-      ->check(CLI::Range(1LL, kMaxSeed));
+      ->check(IntegerIn(1, kMaxSeed));
   cmd->add_option("--strategy", req->overrides.strategy,
                   "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb, ivr");
   cmd->add_option("--pool-size", req->overrides.pool_size,
                   "Override calibrator.pool.size (candidates)")
-      ->check(CLI::Range(1LL, kMaxPoolSize));
+      ->check(IntegerIn(1, kMaxPoolSize));
   cmd->add_option("--test-size", req->overrides.test_size,
                   "Override test_set.size (random hold-out configurations)")
-      ->check(CLI::Range(1LL, kMaxTestSize));
+      ->check(IntegerIn(1, kMaxTestSize));
   cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };

@@ -73,13 +73,13 @@ CommandRunner RegisterSweep(CLI::App* app) {
                   "Comma-separated strategies (gp-ucb, ei, random, d-optimal, batch-ucb, ivr)")
       ->capture_default_str();
   cmd->add_option("--seeds", opt->seeds, "Number of seeds (1..N), shared by every strategy")
-      ->check(CLI::Range(1, 100000))
+      ->check(IntegerIn(1, 100000))
       ->capture_default_str();
   cmd->add_option("--jobs,-j", opt->jobs, "Parallel runs (default: the number of cores)")
-      ->check(CLI::Range(0, 4096));
+      ->check(IntegerIn(0, 4096));
   cmd->add_option("--out", opt->out, "Sweep directory (default runs/sweep-NAME)");
   cmd->add_option("--budget", opt->budget, "Override the scenario's budget")
-      ->check(CLI::Range(1LL, kMaxBudget));
+      ->check(IntegerIn(1, kMaxBudget));
   cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->add_flag("--quiet,-q", opt->quiet, "Only errors");
   return [opt]() {
@@ -194,8 +194,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
       sweep["strategies"][st] = entry;
     }
     kinematics::WriteFileAtomically((fs::path(out) / "sweep_curve.csv").string(), curve.str());
-    kinematics::WriteFileAtomically((fs::path(out) / "sweep.json").string(),
-                                    sweep.dump(2) + "\n");
+    kinematics::WriteFileAtomically((fs::path(out) / "sweep.json").string(), sweep.dump(2) + "\n");
     if (!opt->quiet) {
       for (const auto& [name, e] : sweep["strategies"].items())
         std::printf("%-10s final position RMS mean %.6g mm over %d runs\n", name.c_str(),
