@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -64,6 +64,10 @@ void SyncDirectory(const std::string& dir) {
   ::fsync(fd);
   ::close(fd);
 }
+
+// How far from orthonormal a journaled rotation may be (the journal stores the exact doubles
+// of a rotation matrix, so only a damaged or hand-edited row is off by more).
+constexpr double kRotationTolerance = 1e-9;
 
 JournalError Refuse(const std::string& path, const std::string& why) {
   return JournalError(path + ": " + why + "; the journal is left untouched");
@@ -297,6 +301,15 @@ JournalContents Journal::Inspect(const std::string& path) {
       m.sigma_position = sqlite3_column_double(st, 4);
       m.sigma_rotation = sqlite3_column_double(st, 5);
       const bool same_size = out.measurements.empty() || out.measurements[0].q.size() == m.q.size();
+      const Eigen::Matrix3d R = m.X_meas_tool.linear();
+      if (m.X_meas_tool.matrix().allFinite() &&
+          ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() >
+               kRotationTolerance ||
+           R.determinant() < 0)) {
+        sqlite3_finalize(st);
+        throw fail("measurement row " + std::to_string(idx) +
+                   ": the measured pose's rotation is not a rotation matrix");
+      }
       if (!m.q.allFinite() || !m.X_meas_tool.matrix().allFinite() ||
           !std::isfinite(m.sigma_position) || !std::isfinite(m.sigma_rotation) ||
           m.sigma_position < 0 || m.sigma_rotation < 0 || !same_size) {
@@ -319,8 +332,8 @@ Journal Journal::Resume(const std::string& path, const JournalIdentity& identity
   // A journal that cannot be appended to is read-only, not corrupt: say so first.
   for (const std::string& p : {path, std::filesystem::path(path).parent_path().string()}) {
     if (::access(p.empty() ? "." : p.c_str(), W_OK) != 0)
-      throw Refuse(path, "the journal is read-only (" + (p == path ? p : "its folder " + p) +
-                             ": " + std::strerror(errno) + "); make it writable to resume");
+      throw Refuse(path, "the journal is read-only (" + (p == path ? p : "its folder " + p) + ": " +
+                             std::strerror(errno) + "); make it writable to resume");
   }
   JournalContents c = Inspect(path);
   {

@@ -161,6 +161,18 @@ TEST(JournalTest, NonFiniteRowIsCorruptNotForeign) {
   EXPECT_THAT(InspectError(path), HasSubstr("measurement row 0: a non-finite or negative value"));
 }
 
+TEST(JournalTest, RowWhoseRotationIsNotARotationIsRefused) {
+  const fs::path path = TempDir("zero-rotation") / Journal::kFileName;
+  {
+    Journal j = Journal::Create(path.string(), Id(), "t", "");
+    j.Append(0, M(0));
+    calib::Measurement m = M(1);
+    m.X_meas_tool.linear().setZero();  // finite, but no rotation (a damaged or edited row)
+    j.Append(1, m);
+  }
+  EXPECT_THAT(InspectError(path), HasSubstr("measurement row 1: the measured pose's rotation"));
+}
+
 TEST(JournalTest, CreateLeavesNoTemporary) {
   const fs::path dir = TempDir("no-temporary");
   { Journal j = Journal::Create((dir / Journal::kFileName).string(), Id(), "t", ""); }
