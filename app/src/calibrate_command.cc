@@ -97,7 +97,8 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                 << " offline calibration takes (a GP over every row); calibrate from a subset\n";
       return kExitBadInput;
     }
-    if (fs::exists(opt->out) && !fs::is_directory(opt->out)) {
+    std::error_code out_ec;
+    if (fs::exists(opt->out, out_ec) && !fs::is_directory(opt->out, out_ec)) {
       std::cerr << "twincal: error: --out: " << opt->out << " exists and is not a directory\n";
       return kExitBadInput;
     }

@@ -120,7 +120,8 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
                         const std::string& scenario_name, const std::string& scenario_text,
                         const std::string& scenario_path) {
   namespace fs = std::filesystem;
-  if (fs::exists(path))
+  std::error_code exists_ec;
+  if (fs::exists(path, exists_ec))
     throw Refuse(path,
                  "a journal already exists (resume it with --resume, or choose another "
                  "--out)");
@@ -216,7 +217,8 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
 }
 
 JournalContents Journal::Inspect(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw JournalError(path + ": no journal here");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw JournalError(path + ": no journal here");
   if (::access(path.c_str(), R_OK) != 0)
     throw Refuse(path, std::string("cannot read the journal: ") + std::strerror(errno));
   Db d;

@@ -105,7 +105,8 @@ int RunScenario(const RunRequest& req) {
   std::optional<Scenario> loaded;
   if (resume) {
     run_dir = req.resume;
-    if (!fs::is_directory(run_dir))
+    std::error_code ec;
+    if (!fs::is_directory(run_dir, ec))
       throw std::invalid_argument("--resume: " + run_dir + " is not a run directory");
     // The journal is checked (read-only) before anything else: a corrupt or foreign one is
     // refused untouched.
@@ -158,9 +159,9 @@ int RunScenario(const RunRequest& req) {
                                : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
                                                       std::to_string(s.seed) + "-" + Timestamp()))
                                      .string();
-    if (fs::exists(run_dir) && !fs::is_directory(run_dir))
-      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
     std::error_code ec;
+    if (fs::exists(run_dir, ec) && !fs::is_directory(run_dir, ec))
+      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
     fs::create_directories(run_dir, ec);
     if (ec)
       throw std::invalid_argument("--out: cannot create the run directory " + run_dir + ": " +

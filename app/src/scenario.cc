@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "scenario.h"
 
-#include "run_limits.h"
-
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -14,6 +12,7 @@
 #include <limits>
 #include <sstream>
 
+#include "run_limits.h"
 #include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
@@ -25,6 +24,13 @@ namespace twincal::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Whether a file named in the scenario exists; false (not an exception) for a name the
+// file system cannot even look up (a component past NAME_MAX, a loop of links).
+bool Exists(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec) && !ec;
+}
 
 std::string JoinProblems(const std::vector<std::string>& problems) {
   std::string s;
@@ -390,7 +396,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
       c.Error(robot, "robot.file", "required (a URDF or DH YAML file)");
     } else if (auto v = c.String(robot["file"], "robot.file", "a file name")) {
       s.robot_file = resolve(*v);
-      if (!fs::exists(s.robot_file))
+      if (!Exists(s.robot_file))
         c.Error(robot["file"], "robot.file", "no such file: " + s.robot_file);
     }
     if (robot["base_link"]) {
@@ -431,7 +437,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
             s.distortions.geometric.mode = GeometricDistortion::Mode::kRandom;
             if (auto v = c.String(g["bounds"], gp + ".bounds", "a bounds file")) {
               s.distortions.geometric.bounds_file = resolve(*v);
-              if (!fs::exists(s.distortions.geometric.bounds_file))
+              if (!Exists(s.distortions.geometric.bounds_file))
                 c.Error(g["bounds"], gp + ".bounds",
                         "no such file: " + s.distortions.geometric.bounds_file);
             }
@@ -717,7 +723,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
           if (pr["bounds"]) {
             if (auto v = c.String(pr["bounds"], pp + ".bounds", "a bounds file path")) {
               o.parametric.prior_bounds_file = resolve(*v);
-              if (!fs::exists(o.parametric.prior_bounds_file))
+              if (!Exists(o.parametric.prior_bounds_file))
                 c.Error(pr["bounds"], pp + ".bounds",
                         "no such file: " + o.parametric.prior_bounds_file);
             }
@@ -728,8 +734,8 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         const std::string pp = cp + ".payload_guess";
         if (c.CheckMap(pg, pp, {"mass", "com"})) {
           if (pg["mass"]) {
-            if (auto v = c.Number(pg["mass"], pp + ".mass", "a non-negative mass in kg",
-                                  kNonNegative))
+            if (auto v =
+                    c.Number(pg["mass"], pp + ".mass", "a non-negative mass in kg", kNonNegative))
               o.parametric.payload_guess_mass = *v;
           }
           if (pg["com"]) {
@@ -970,8 +976,8 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
     const std::string tp = "test_set";
     if (c.CheckMap(ts, tp, {"size", "seed", "line"})) {
       if (ts["size"]) {
-        if (auto v =
-                c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0, kMaxTestSize))
+        if (auto v = c.Integer(ts["size"], tp + ".size", "a non-negative number of poses", 0,
+                               kMaxTestSize))
           s.test_set.random_size = static_cast<int>(*v);
       }
       if (ts["seed"]) {
@@ -985,7 +991,8 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         } else if (c.CheckMap(ln, lp, {"points", "length", "direction", "center_q"})) {
           auto& l = s.test_set.line;
           if (ln["points"]) {
-            if (auto v = c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, kMaxLinePoints))
+            if (auto v =
+                    c.Integer(ln["points"], lp + ".points", "at least 2 points", 2, kMaxLinePoints))
               l.points = static_cast<int>(*v);
           }
           if (ln["length"]) {
@@ -1036,7 +1043,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                 s.strategy.name + " (remove the refine block or set it to false)");
 
   // ---- per-joint checks against the robot
-  if (check_robot && !s.robot_file.empty() && fs::exists(s.robot_file)) {
+  if (check_robot && !s.robot_file.empty() && Exists(s.robot_file)) {
     try {
       const kinematics::RobotModel model = kinematics::LoadRobot(s.robot_file, s.load);
       const size_t n = static_cast<size_t>(model.num_joints());
@@ -1047,7 +1054,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                       "), got " + std::to_string(jl.size));
       }
       if (s.distortions.geometric.mode == GeometricDistortion::Mode::kRandom &&
-          fs::exists(s.distortions.geometric.bounds_file)) {
+          Exists(s.distortions.geometric.bounds_file)) {
         if (!model.dh()) {
           c.Error(root["distortions"]["geometric"]["bounds"], "distortions.geometric.bounds",
                   "DH bounds need a robot with a DH table (a .dh.yaml robot file)");

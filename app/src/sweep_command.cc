@@ -98,7 +98,8 @@ CommandRunner RegisterSweep(CLI::App* app) {
     }
     if (strategies.empty()) throw std::invalid_argument("--strategies: empty list");
     const std::string out = !opt->out.empty() ? opt->out : "runs/sweep-" + s.name;
-    if (fs::exists(fs::path(out) / "sweep.json"))
+    std::error_code ec;
+    if (fs::exists(fs::path(out) / "sweep.json", ec))
       throw std::invalid_argument(out + ": a sweep is already there; choose another --out");
     const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
     const std::string scenario_abs = fs::absolute(opt->scenario).string();
