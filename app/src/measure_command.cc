@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
 #include "q_parse.h"
@@ -38,7 +39,15 @@ CommandRunner RegisterMeasure(CLI::App* app) {
     const kinematics::RobotModel model = LoadRobotFromArgs(opt->robot, /*require_meshes=*/true);
     const twin::TwinOptions options =
         opt->twin.empty() ? twin::TwinOptions{} : twin::LoadTwinOptionsFile(opt->twin);
-    twin::Twin tw(model, options, opt->seed);
+    // The twin checks its options against the robot (joint names, list sizes): name the file.
+    std::optional<twin::Twin> built;
+    try {
+      built.emplace(model, options, opt->seed);
+    } catch (const std::invalid_argument& e) {
+      if (opt->twin.empty()) throw;
+      throw std::invalid_argument(opt->twin + ": " + e.what());
+    }
+    twin::Twin& tw = *built;
     std::optional<Eigen::Vector4d> prev_meas, prev_truth;
     auto emit = [&](const Eigen::VectorXd& q) {
       const twin::Measurement m = tw.Measure(q);

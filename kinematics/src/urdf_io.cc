@@ -146,9 +146,9 @@ class XmlChecker {
     if (const TiXmlElement* o = parent->FirstChildElement("origin")) {
       for (double v : Numbers(o, "xyz", 3, what, false)) {
         if (std::abs(v) > kMaxOriginOffset) {
-          throw ModelError(source_, o->Row(), what,
-                           "<origin xyz>: expected offsets of at most 1e4 m, got \"" +
-                               Attr(o, "xyz") + "\"");
+          throw ModelError(
+              source_, o->Row(), what,
+              "<origin xyz>: expected offsets of at most 1e4 m, got \"" + Attr(o, "xyz") + "\"");
         }
       }
       Numbers(o, "rpy", 3, what, false);
@@ -179,7 +179,13 @@ class XmlChecker {
       if (Attr(m, "filename").empty()) {
         throw ModelError(source_, m->Row(), what, "<mesh> is missing attribute 'filename'");
       }
-      Numbers(m, "scale", 3, what, false);
+      for (double v : Numbers(m, "scale", 3, what, false)) {
+        if (v == 0) {
+          throw ModelError(
+              source_, m->Row(), what,
+              "<mesh scale>: a zero factor flattens the mesh, got \"" + Attr(m, "scale") + "\"");
+        }
+      }
     }
   }
 
@@ -297,9 +303,9 @@ class XmlChecker {
       const auto a = Numbers(axis, "xyz", 3, what, true);
       const double norm = Eigen::Vector3d(a[0], a[1], a[2]).norm();
       if (!(norm >= 1e-12) || !std::isfinite(norm)) {  // 1e308 1e308 0 overflows to inf
-        throw ModelError(source_, axis->Row(), what,
-                         "expected a non-zero axis of finite length, got \"" +
-                             Attr(axis, "xyz") + "\"");
+        throw ModelError(
+            source_, axis->Row(), what,
+            "expected a non-zero axis of finite length, got \"" + Attr(axis, "xyz") + "\"");
       }
     }
     if (const TiXmlElement* limit = joint->FirstChildElement("limit")) {
@@ -501,10 +507,8 @@ RobotModel LoadUrdfString(const std::string& xml, const LoadOptions& options,
   // Folds `link` (at X_body_link in body `b`) and every link rigidly attached to it off the
   // path into body b. Iterative (depth-first, children in file order): no recursion on the
   // file's tree.
-  auto fold = [&](const urdf::LinkConstSharedPtr& top, const Eigen::Isometry3d& X_body_top,
-                  int b) {
-    std::vector<std::pair<urdf::LinkConstSharedPtr, Eigen::Isometry3d>> stack = {
-        {top, X_body_top}};
+  auto fold = [&](const urdf::LinkConstSharedPtr& top, const Eigen::Isometry3d& X_body_top, int b) {
+    std::vector<std::pair<urdf::LinkConstSharedPtr, Eigen::Isometry3d>> stack = {{top, X_body_top}};
     while (!stack.empty()) {
       const auto [link, X_body_link] = stack.back();
       stack.pop_back();

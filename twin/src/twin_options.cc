@@ -80,6 +80,20 @@ bool TwinOptions::IsValid(std::string* error) const {
     return Fail(error, "sensor.sigma_orientation", "a finite value >= 0 (rad)",
                 sensor.sigma_orientation);
   }
+  // A pose of 1e308 or NaN composes into NaN measurements (the translation stays within
+  // 1e4 m of the base, as the URDF origins do).
+  for (const auto& [X, field] : {std::pair{&sensor.X_tracker_base, "sensor.X_tracker_base"},
+                                 std::pair{&sensor.X_tool_marker, "sensor.X_tool_marker"}}) {
+    if (!X->matrix().allFinite() || X->translation().cwiseAbs().maxCoeff() > 1e4)
+      return Fail(error, field, "a finite pose within 1e4 m", NAN);
+  }
+  for (size_t i = 0; i < environment.keep_out.size(); ++i) {
+    const Eigen::Isometry3d& X = environment.keep_out[i].X_base_box;
+    if (!X.matrix().allFinite() || X.translation().cwiseAbs().maxCoeff() > 1e4) {
+      return Fail(error, "environment.keep_out[" + std::to_string(i) + "].xyz",
+                  "a finite pose within 1e4 m", NAN);
+    }
+  }
   if (!std::isfinite(environment.ground_height)) {
     return Fail(error, "environment.ground.height", "a finite value (m)",
                 environment.ground_height);
