@@ -9,8 +9,10 @@ names the file and the line or field. Usage:
 
     badinput.py TWINCAL_EXE SOURCE_DIR WORK_DIR [--list] [--only SUBSTRING]
 
-Prints one line per failing case and a summary; exit code 0 when every case passed.
+Runs as many cases at once as there are cores. Prints one line per failing case and a
+summary; exit code 0 when every case passed. The second round of cases is more_cases.py.
 """
+import concurrent.futures
 import json
 import os
 import re
@@ -20,6 +22,8 @@ import struct
 import subprocess
 import sys
 import time
+
+import more_cases
 
 TIMEOUT_S = 60  # a case past this is a hang
 
@@ -43,37 +47,43 @@ class Suite:
     def add(self, name, argv, expect, stdin=None):
         self.cases.append((name, argv, expect, stdin))
 
-    def run(self, only=None, listing=False):
-        failures, ran, worst = [], 0, 0.0
-        for name, argv, expect, stdin in self.cases:
-            if only and only not in name:
-                continue
-            if listing:
-                print(name)
-                continue
-            ran += 1
-            t0 = time.time()
-            try:
-                p = subprocess.run([self.exe] + argv, input=stdin, capture_output=True,
-                                   timeout=TIMEOUT_S, text=True, errors="replace")
-                rc, out = p.returncode, p.stdout + p.stderr
-            except subprocess.TimeoutExpired:
-                rc, out = "timeout", ""
-            worst = max(worst, time.time() - t0)
-            problems = []
-            if rc != 2:
-                problems.append("exit %s, expected 2" % rc)
-            for rx in expect:
-                if not re.search(rx, out):
-                    problems.append("message lacks /%s/" % rx)
-            if "terminate called" in out or "what():" in out or "json.exception" in out:
-                problems.append("raw exception text")
-            if problems:
-                failures.append(name)
-                print("FAIL %s: %s\n  argv: %s\n  output: %s" %
-                      (name, "; ".join(problems), " ".join(argv), out.strip()[:400]))
-        if not listing:
-            print("badinput: %d cases, %d failed, slowest %.1f s" % (ran, len(failures), worst))
+    def check(self, case):
+        """Runs one case; returns (name, argv, problems, output, seconds)."""
+        name, argv, expect, stdin = case
+        t0 = time.time()
+        try:
+            p = subprocess.run([self.exe] + argv, input=stdin, capture_output=True,
+                               timeout=TIMEOUT_S, text=True, errors="replace")
+            rc, out = p.returncode, p.stdout + p.stderr
+        except subprocess.TimeoutExpired:
+            rc, out = "timeout", ""
+        seconds = time.time() - t0
+        problems = []
+        if rc != 2:
+            problems.append("exit %s, expected 2" % rc)
+        for rx in expect:
+            if not re.search(rx, out):
+                problems.append("message lacks /%s/" % rx)
+        if "terminate called" in out or "what():" in out or "json.exception" in out:
+            problems.append("raw exception text")
+        return name, argv, problems, out, seconds
+
+    def run(self, only=None, listing=False, jobs=1):
+        cases = [c for c in self.cases if not only or only in c[0]]
+        if listing:
+            for c in cases:
+                print(c[0])
+            return 0
+        # The cases are independent processes (each in its own folder): run `jobs` at once.
+        with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            results = list(pool.map(self.check, cases))
+        failures = [r for r in results if r[2]]
+        for name, argv, problems, out, _ in failures:
+            print("FAIL %s: %s\n  argv: %s\n  output: %s" %
+                  (name, "; ".join(problems), " ".join(argv), out.strip()[:400]))
+        worst = max([r[4] for r in results] or [0.0])
+        print("badinput: %d cases, %d failed, slowest %.1f s" % (len(results), len(failures),
+                                                                  worst))
         return 1 if failures else 0
 
 
@@ -566,7 +576,17 @@ def main():
     for gen in (urdf_cases, dh_cases, scenario_cases, q_cases, csv_cases, model_cases,
                 journal_cases, report_cases, twin_cases):
         gen(s)
-    return s.run(only=only, listing="--list" in sys.argv)
+    good_scenario = s.file("planar2r.yaml", scenario_text(s))
+    more_cases.urdf_nan_cases(s)
+    more_cases.dh_nan_cases(s)
+    more_cases.flag_cases(s, good_scenario)
+    more_cases.lander_cases(s)
+    more_cases.twin_option_cases(s)
+    more_cases.mesh_cases(s)
+    more_cases.model_shape_cases(s, "\n".join([CSV_HEADER] + CSV_ROWS) + "\n")
+    more_cases.journal_row_cases(s, scenario_text(s))
+    more_cases.long_name_cases(s, scenario_text(s))
+    return s.run(only=only, listing="--list" in sys.argv, jobs=os.cpu_count() or 1)
 
 
 if __name__ == "__main__":
