@@ -27,11 +27,13 @@ inline Eigen::MatrixXd UniformMatrix(int rows, int cols, std::mt19937_64& rng) {
   return A;
 }
 
-/// A smooth residual-like function of q (first three joints), output o in 0..6 (m-scale).
+/// A smooth residual-like function of q (first three joints, repeated when q has fewer),
+/// output o in 0..6 (m-scale).
 inline double SmoothFunction(const Eigen::VectorXd& q, int o) {
   const double a = 1.0 + 0.3 * o;
+  const double q1 = q(1 % q.size());  // q(1) of a 1-D q read past the end (ASan)
   return 1e-3 *
-         (std::sin(a * q(0)) * std::cos(q(1)) + 0.5 * q(2 % q.size()) * std::sin(q(1)) + 0.2 * o);
+         (std::sin(a * q(0)) * std::cos(q1) + 0.5 * q(2 % q.size()) * std::sin(q1) + 0.2 * o);
 }
 
 /// N x P targets of SmoothFunction plus Gaussian noise of standard deviation noise.
