@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 # Builds the libFuzzer harnesses (tests/fuzz) with clang, ASan and UBSan (leak detection
 # on) and runs each for a fixed number of executions from a seed corpus of shipped files.
-# Usage: scripts/fuzz.sh [RUNS_PER_HARNESS] [BUILD_DIR]   (default 20000, build-fuzz)
+# Usage: scripts/fuzz.sh [RUNS_PER_HARNESS] [BUILD_DIR]   (default 20000, build-fuzz);
+# FUZZ_JOBS harnesses run at once (default: the number of cores).
 # Exit code: 0 when no harness found a crash, a leak or a sanitizer error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -58,8 +59,9 @@ done
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:symbolize=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp"
-status=0
-for h in "${harnesses[@]}"; do
+# One harness per core at a time (each is single-threaded); a summary line per harness.
+run_one() {
+  local h="$1" start log verdict execs
   start=$(date +%s)
   log="$build/fuzz_$h.log"
   if "$build/tests/fuzz/fuzz_$h" -runs="$runs" -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
@@ -67,10 +69,21 @@ for h in "${harnesses[@]}"; do
     verdict=ok
   else
     verdict=FAILED
-    status=1
   fi
   execs=$(grep -oE 'Done [0-9]+ runs' "$log" | grep -oE '[0-9]+' || echo "?")
-  echo "fuzz_$h: $verdict, $execs executions in $(($(date +%s) - start)) s (log $log)"
-  if [ "$verdict" = FAILED ]; then tail -40 "$log"; fi
+  echo "fuzz_$h: $verdict, $execs executions in $(($(date +%s) - start)) s (log $log)" \
+    >"$build/fuzz_$h.summary"
+  if [ "$verdict" = FAILED ]; then tail -40 "$log" >>"$build/fuzz_$h.summary"; fi
+  [ "$verdict" = ok ]
+}
+parallel="${FUZZ_JOBS:-$(nproc)}"
+pids=()
+for h in "${harnesses[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$parallel" ]; do sleep 1; done
+  run_one "$h" &
+  pids+=($!)
 done
+status=0
+for pid in "${pids[@]}"; do wait "$pid" || status=1; done
+for h in "${harnesses[@]}"; do cat "$build/fuzz_$h.summary"; done
 exit $status
