@@ -1028,8 +1028,9 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
             "bending, backlash and payload need simulator: bullet (the kinematic simulator "
             "applies geometric errors and encoder offsets only)");
   if (s.sensor.position_only && s.calibrator.residual.outputs != calib::ResidualOutputs::kPosition)
-    c.Error(root["calibrator"] && root["calibrator"]["outputs"] ? root["calibrator"]["outputs"]
-                                                                : root["sensor"],
+    c.Error(root["calibrator"].IsMap() && root["calibrator"]["outputs"]
+                ? root["calibrator"]["outputs"]
+                : root["sensor"],
             "calibrator.outputs", "a position-only sensor needs outputs: position");
   if (s.calibrator.batch_size > 1 && s.strategy.name != "batch-ucb" &&
       s.strategy.name != "random" && s.strategy.name != "ivr")

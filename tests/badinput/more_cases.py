@@ -129,6 +129,9 @@ LANDER = {
         ("length: 0.4", "length: .nan", "length"),
         ("length: 0.4", "length: -.inf", "length"),
         ("center_q: [0.05,", "center_q: [.nan,", "center_q"),
+        # fuzz_scenario: a scalar calibrator with a position sensor threw YAML::BadSubscript
+        ("calibrator:\n  model: hybrid\n", "calibrator: 3\nx_calibrator:\n  model: hybrid\n",
+         "calibrator"),
     ],
     "lander_backlash.yaml": [
         ("joints: [0, 0.002,", "joints: [.nan, 0.002,", "joints"),

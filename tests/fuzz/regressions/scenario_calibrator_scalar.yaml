@@ -1,0 +1,26 @@
+# The 7-DOF Barrett WAM as a real arm is: Table I geometric errors, encoder offsets of a few
+# mrad, links that sag under gravity (0.02 to 0.9 mm at the tool), 1 mrad of backlash on
+# joints 1 to 4, a 2 kg payload 0.1 m off the flange, seen by a position-only laser tracker
+# (10 um) at an unknown placement. The hybrid model estimates geometry, offsets, the tracker
+# frame, link bending, the payload and the backlash (maximum a posteriori from the first
+# measurement) and the GP learns what remains (docs/calibration.md).
+name: wam7_real
+description: "WAM, geometry + offsets + bending + backlash + payload, 10 um tracker, hybrid"
+robot:
+  file: ../urdf/wam7.dh.yaml
+simulator: bullet
+distortions:
+  geometric:
+    bounds: ../urdf/wam7.bounds.yaml
+  encoder_offsets: [0.002, -0.003, 0.001, 0.0025, -0.002, 0.003, -0.001]
+  bending:
+    stiffness: [0, 0, 3.0e4, 2.0e4, 1.0e4, 0, 5.0e3]
+  backlash:
+    joints: [0.001, 0.001, 0.001, 0.001, 0, 0, 0]
+  payload: {mass: 2.0, com: [0, 0, 0.1]}
+sensor:
+  type: position
+  p‘Œ–‹ion_noise: 1.0e-5
+  X_meas_base: {xyz: [1.5, -0.-05 2.,], rpy: [0, 0, 0.4]}
+calibrator:
+  model.
