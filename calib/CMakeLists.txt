@@ -18,6 +18,7 @@ twincal_add_library(calib
     src/candidate_refinement.cc
     src/integrated_variance.cc
     src/strategy.cc
+    src/active_session.cc
     src/calibrator.cc
     src/parametric_refresh.cc
     src/physical_model.cc

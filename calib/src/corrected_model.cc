@@ -82,6 +82,8 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
     os << "physics:\n  gravity: " << List(e.gravity_base) << "\n  phi: " << List(e.physics)
        << "\n  nominal_urdf: |\n";
     Indent(os, kinematics::ExportUrdf(e.nominal), "    ");
+    os << "  load_urdf: |\n";  // the geometry the gravity loads are computed on
+    Indent(os, kinematics::ExportUrdf(e.load_model), "    ");
   }
   if (calibrator.options().model != ModelKind::kNonparametric && e.covariance.size() > 0) {
     // The parametric estimate and its posterior covariance (informative; not read back).
@@ -196,18 +198,28 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
       throw kinematics::ModelError(path, line(ph), "physics",
                                    "expected a mapping with gravity, phi and nominal_urdf");
     }
+    kinematics::CheckYamlKeys(path, ph, "physics.",
+                              {"gravity", "phi", "nominal_urdf", "load_urdf"});
     pb->nominal = kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {},
                                              path + " (physics.nominal_urdf)");
-    pb->beams = BeamGeometry::Of(pb->nominal);
+    pb->load_model = pb->nominal;
+    if (const YAML::Node lu = ph["load_urdf"]) {
+      if (!lu.IsScalar())
+        throw kinematics::ModelError(path, line(lu), "physics.load_urdf", "expected a URDF text");
+      pb->load_model = kinematics::LoadUrdfString(lu.Scalar(), {}, path + " (physics.load_urdf)");
+    }
+    pb->beams = BeamGeometry::Of(pb->load_model);
     const auto phi = NumberList(ph["phi"], path, "physics.phi");
     const auto g = NumberList(ph["gravity"], path, "physics.gravity");
     const int size = PhysicalLayout{base.num_joints()}.size();
     if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
-        pb->nominal.num_joints() != base.num_joints()) {
-      throw kinematics::ModelError(path, line(ph), "physics",
-                                   "expected phi of " + std::to_string(size) +
-                                       " numbers, gravity of 3 and a nominal_urdf with " +
-                                       std::to_string(base.num_joints()) + " joints");
+        pb->nominal.num_joints() != base.num_joints() ||
+        pb->load_model.num_joints() != base.num_joints()) {
+      throw kinematics::ModelError(
+          path, line(ph), "physics",
+          "expected phi of " + std::to_string(size) +
+              " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
+              std::to_string(base.num_joints()) + " joints");
     }
     // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
     // huge one would make every prediction non-finite.
