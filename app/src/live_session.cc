@@ -56,7 +56,7 @@ std::unique_ptr<LiveSession> LiveSession::Open(const std::string& dir) {
   const JournalContents c = Journal::Inspect(path);
   RunOverrides o;
   OverridesFromJournal(c, &o);
-  Scenario s = ScenarioFromJournal(c);
+  Scenario s = ScenarioFromJournal(c, path);
   ApplyOverrides(o, &s);
   std::unique_ptr<LiveSession> live(new LiveSession);
   live->Build(dir, std::move(s), /*create=*/false, "");

@@ -3,10 +3,12 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
 #include "q_parse.h"
 #include "robot_args.h"
+#include "run_limits.h"
 #include "run_options.h"
 #include "sim_source.h"
 #include "test_set.h"
@@ -21,8 +23,8 @@ namespace {
 // set measured on it, then `replay`'s configurations measured silently), measuring each
 // configuration of `q_arg`: a stand-in for a real arm told to a session (twincal tell's
 // JSON lines, the rotation as a matrix so that it survives bit for bit).
-int MeasureScenario(const std::string& scenario_path, std::uint64_t seed,
-                    const std::string& replay, const std::string& q_arg) {
+int MeasureScenario(const std::string& scenario_path, std::uint64_t seed, const std::string& replay,
+                    const std::string& q_arg) {
   Scenario s = LoadScenario(scenario_path);
   RunOverrides o;
   o.seed = seed;
@@ -66,7 +68,8 @@ CommandRunner RegisterMeasure(CLI::App* app) {
   cmd->get_option("--robot")->required(false);
   cmd->add_option("--twin", opt->twin, "Twin options YAML (docs/twin_options.md)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--seed", opt->seed, "Seed of drawn distortions and sensor noise (default 1)");
+  cmd->add_option("--seed", opt->seed, "Seed of drawn distortions and sensor noise (default 1)")
+      ->check(IntegerIn(1, kMaxSeed));
   cmd->add_option("--q", opt->q,
                   "Joint values \"q1 q2 ...\" (rad or m), or - to read one configuration per "
                   "line from standard input")
@@ -88,11 +91,20 @@ CommandRunner RegisterMeasure(CLI::App* app) {
     if (!opt->scenario.empty())
       return MeasureScenario(opt->scenario, cmd->count("--seed") ? opt->seed : 0, opt->replay,
                              opt->q);
-    if (opt->robot.robot.empty()) throw std::invalid_argument("measure: give --robot or --scenario");
+    if (opt->robot.robot.empty())
+      throw std::invalid_argument("measure: give --robot or --scenario");
     const kinematics::RobotModel model = LoadRobotFromArgs(opt->robot, /*require_meshes=*/true);
     const twin::TwinOptions options =
         opt->twin.empty() ? twin::TwinOptions{} : twin::LoadTwinOptionsFile(opt->twin);
-    twin::Twin tw(model, options, opt->seed);
+    // The twin checks its options against the robot (joint names, list sizes): name the file.
+    std::optional<twin::Twin> built;
+    try {
+      built.emplace(model, options, opt->seed);
+    } catch (const std::invalid_argument& e) {
+      if (opt->twin.empty()) throw;
+      throw std::invalid_argument(opt->twin + ": " + e.what());
+    }
+    twin::Twin& tw = *built;
     std::optional<Eigen::Vector4d> prev_meas, prev_truth;
     auto emit = [&](const Eigen::VectorXd& q) {
       const twin::Measurement m = tw.Measure(q);

@@ -41,6 +41,31 @@ std::string Timestamp() {
   return buf;
 }
 
+// The journaled rows must fit the run they resume: as many joints as the robot, inside its
+// limits, no more rows than the budget. A hand-edited or foreign journal is refused (exit 2)
+// naming the row, instead of being read past its end or blamed on the pose choice.
+void CheckRecordedFitsRun(const std::string& journal_path,
+                          const std::vector<calib::Measurement>& recorded,
+                          const kinematics::RobotModel& robot, int budget) {
+  auto refuse = [&](const std::string& why) {
+    return JournalError(journal_path + ": " + why + "; the journal is left untouched");
+  };
+  if (static_cast<int>(recorded.size()) > budget) {
+    throw refuse(std::to_string(recorded.size()) + " measurement rows, more than the budget of " +
+                 std::to_string(budget));
+  }
+  for (std::size_t i = 0; i < recorded.size(); ++i) {
+    const Eigen::VectorXd& q = recorded[i].q;
+    const std::string row = "measurement row " + std::to_string(i);
+    if (q.size() != robot.num_joints()) {
+      throw refuse(row + ": " + std::to_string(q.size()) + " joint values, the robot has " +
+                   std::to_string(robot.num_joints()) + " joints");
+    }
+    if (const std::string why = robot.CheckLimits(q); !why.empty())
+      throw refuse(row + ": outside the joint limits (" + why + ")");
+  }
+}
+
 }  // namespace
 
 int RunScenario(const RunRequest& req) {
@@ -51,13 +76,15 @@ int RunScenario(const RunRequest& req) {
   std::optional<Scenario> loaded;
   if (resume) {
     run_dir = req.resume;
-    if (!fs::is_directory(run_dir))
+    std::error_code ec;
+    if (!fs::is_directory(run_dir, ec))
       throw std::invalid_argument("--resume: " + run_dir + " is not a run directory");
     // The journal is checked (read-only) before anything else: a corrupt or foreign one is
     // refused untouched.
     const JournalContents c = Journal::Inspect((fs::path(run_dir) / Journal::kFileName).string());
     OverridesFromJournal(c, &overrides);
-    if (req.scenario.empty()) loaded = ScenarioFromJournal(c);
+    if (req.scenario.empty())
+      loaded = ScenarioFromJournal(c, (fs::path(run_dir) / Journal::kFileName).string());
   } else if (req.scenario.empty()) {
     throw std::invalid_argument("run: give SCENARIO or --resume RUN_DIR");
   }
@@ -81,9 +108,9 @@ int RunScenario(const RunRequest& req) {
                                : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
                                                       std::to_string(s.seed) + "-" + Timestamp()))
                                      .string();
-    if (fs::exists(run_dir) && !fs::is_directory(run_dir))
-      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
     std::error_code ec;
+    if (fs::exists(run_dir, ec) && !fs::is_directory(run_dir, ec))
+      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
     fs::create_directories(run_dir, ec);
     if (ec)
       throw std::invalid_argument("--out: cannot create the run directory " + run_dir + ": " +
@@ -95,6 +122,7 @@ int RunScenario(const RunRequest& req) {
   std::optional<Journal> journal;
   if (resume) {
     journal.emplace(Journal::Resume(journal_path, identity, &recorded));
+    CheckRecordedFitsRun(journal_path, recorded, nominal, s.calibrator.budget);
   } else {
     journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
     kinematics::WriteFileAtomically((fs::path(run_dir) / "scenario.yaml").string(), s.text);
@@ -180,17 +208,17 @@ CommandRunner RegisterRun(CLI::App* app) {
   cmd->add_flag("--quiet,-q", req->quiet, "No progress and no summary");
   cmd->add_option("--budget", req->overrides.budget,
                   "Override the scenario's budget (measurements)")
-      ->check(CLI::Range(1LL, kMaxBudget));
+      ->check(IntegerIn(1, kMaxBudget));
   cmd->add_option("--seed", req->overrides.seed, "Override the scenario's master seed")
-      ->check(CLI::Range(1LL, kMaxSeed));
+      ->check(IntegerIn(1, kMaxSeed));
   cmd->add_option("--strategy", req->overrides.strategy,
                   "Override the strategy: gp-ucb, ei, random, d-optimal, batch-ucb, ivr");
   cmd->add_option("--pool-size", req->overrides.pool_size,
                   "Override calibrator.pool.size (candidates)")
-      ->check(CLI::Range(1LL, kMaxPoolSize));
+      ->check(IntegerIn(1, kMaxPoolSize));
   cmd->add_option("--test-size", req->overrides.test_size,
                   "Override test_set.size (random hold-out configurations)")
-      ->check(CLI::Range(1LL, kMaxTestSize));
+      ->check(IntegerIn(1, kMaxTestSize));
   cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };

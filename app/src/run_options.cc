@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include "journal.h"
@@ -57,13 +58,20 @@ void OverridesFromJournal(const JournalContents& c, RunOverrides* overrides) {
   if (overrides->test_size <= 0) overrides->test_size = c.identity.test_size;
 }
 
-Scenario ScenarioFromJournal(const JournalContents& c) {
+Scenario ScenarioFromJournal(const JournalContents& c, const std::string& journal_path) {
   // The scenario text as journaled, its relative paths resolved as at the start.
   const fs::path original(c.scenario_path);
-  Scenario s = LoadScenarioString(c.scenario_text, original.filename().string(),
-                                  original.parent_path().string());
-  s.path = c.scenario_path;
-  return s;
+  std::optional<Scenario> journaled;
+  try {
+    journaled = LoadScenarioString(c.scenario_text, original.filename().string(),
+                                   original.parent_path().string());
+  } catch (const ScenarioError& e) {
+    // The text is the journal's copy: name the journal, not the original file.
+    throw JournalError(journal_path + ": header field scenario_text (the journaled copy of " +
+                       c.scenario_path + "): " + e.what());
+  }
+  journaled->path = c.scenario_path;
+  return std::move(*journaled);
 }
 
 JournalIdentity IdentityOf(const Scenario& s) {

@@ -35,8 +35,8 @@ struct JournalIdentity;
 /// Completes `overrides` from the journal's identity where they are not given.
 void OverridesFromJournal(const JournalContents& contents, RunOverrides* overrides);
 /// The scenario a journal was started with (its journaled text, relative paths resolved as
-/// at the start).
-Scenario ScenarioFromJournal(const JournalContents& contents);
+/// at the start). A journaled text that no longer parses is a JournalError naming journal_path.
+Scenario ScenarioFromJournal(const JournalContents& contents, const std::string& journal_path);
 /// What a journal records of a scenario (after overrides) to recognise its run.
 JournalIdentity IdentityOf(const Scenario& scenario);
 

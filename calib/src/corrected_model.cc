@@ -221,6 +221,18 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
               " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
               std::to_string(base.num_joints()) + " joints");
     }
+    // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
+    // huge one would make every prediction non-finite.
+    for (const auto* values : {&phi, &g}) {
+      for (double x : *values) {
+        if (!std::isfinite(x) || std::abs(x) > kMaxModelValue) {
+          throw kinematics::ModelError(path, line(ph),
+                                       values == &phi ? "physics.phi" : "physics.gravity",
+                                       "expected finite values of at most " + Num(kMaxModelValue) +
+                                           " in magnitude, got " + Num(x));
+        }
+      }
+    }
     pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
     pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
     out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {

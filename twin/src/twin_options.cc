@@ -80,6 +80,20 @@ bool TwinOptions::IsValid(std::string* error) const {
     return Fail(error, "sensor.sigma_orientation", "a finite value >= 0 (rad)",
                 sensor.sigma_orientation);
   }
+  // A pose of 1e308 or NaN composes into NaN measurements (the translation stays within
+  // 1e4 m of the base, as the URDF origins do).
+  for (const auto& [X, field] : {std::pair{&sensor.X_tracker_base, "sensor.X_tracker_base"},
+                                 std::pair{&sensor.X_tool_marker, "sensor.X_tool_marker"}}) {
+    if (!X->matrix().allFinite() || X->translation().cwiseAbs().maxCoeff() > 1e4)
+      return Fail(error, field, "a finite pose within 1e4 m", NAN);
+  }
+  for (size_t i = 0; i < environment.keep_out.size(); ++i) {
+    const Eigen::Isometry3d& X = environment.keep_out[i].X_base_box;
+    if (!X.matrix().allFinite() || X.translation().cwiseAbs().maxCoeff() > 1e4) {
+      return Fail(error, "environment.keep_out[" + std::to_string(i) + "].xyz",
+                  "a finite pose within 1e4 m", NAN);
+    }
+  }
   if (!std::isfinite(environment.ground_height)) {
     return Fail(error, "environment.ground.height", "a finite value (m)",
                 environment.ground_height);
@@ -105,11 +119,16 @@ bool TwinOptions::IsValid(std::string* error) const {
   }
   if (s.settle_steps < 1)
     return Fail(error, "simulation.settle_steps", "an integer >= 1", s.settle_steps);
-  if (s.max_steps < s.settle_steps) {
-    return Fail(error, "simulation.max_steps", "an integer >= settle_steps", s.max_steps);
+  // Caps on the work of one Measure (a never-settling arm runs to max_steps): 50 and 10
+  // times the defaults.
+  constexpr int kMaxSteps = 1000000, kMaxSolverIterations = 10000;
+  if (s.max_steps < s.settle_steps || s.max_steps > kMaxSteps) {
+    return Fail(error, "simulation.max_steps", "an integer in [settle_steps, 1000000]",
+                s.max_steps);
   }
-  if (s.solver_iterations < 1) {
-    return Fail(error, "simulation.solver_iterations", "an integer >= 1", s.solver_iterations);
+  if (s.solver_iterations < 1 || s.solver_iterations > kMaxSolverIterations) {
+    return Fail(error, "simulation.solver_iterations", "an integer in [1, 10000]",
+                s.solver_iterations);
   }
   if (!(s.motor_max_torque > 0)) {
     return Fail(error, "simulation.motor_max_torque", "a value > 0 (N m)", s.motor_max_torque);
