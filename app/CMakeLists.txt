@@ -3,7 +3,8 @@
 # linked by tests/app).
 add_library(twincal_app_core STATIC src/scenario.cc src/journal.cc src/progress.cc
             src/results.cc src/report_html.cc src/run_memory.cc src/sim_source.cc
-            src/test_set.cc src/twin_source.cc)
+            src/test_set.cc src/twin_source.cc src/sweep_plan.cc src/sweep_summary.cc
+            src/slurm_script.cc)
 target_include_directories(twincal_app_core PUBLIC src)
 target_link_libraries(twincal_app_core PUBLIC twincal_options twincal::kinematics twincal::calib
                       yaml-cpp::yaml-cpp SQLite::SQLite3 nlohmann_json::nlohmann_json
@@ -14,7 +15,7 @@ target_compile_definitions(twincal_app_core PUBLIC
 
 add_executable(twincal src/main.cc src/fk_command.cc src/measure_command.cc src/q_parse.cc src/run_command.cc
                src/validate_command.cc src/sweep_command.cc src/report_command.cc
-               src/calibrate_command.cc src/robot_args.cc)
+               src/calibrate_command.cc src/robot_args.cc src/sweep_task_command.cc)
 target_include_directories(twincal PRIVATE src)
 target_link_libraries(twincal PRIVATE twincal::kinematics twincal_app_core CLI11::CLI11
                       nlohmann_json::nlohmann_json)

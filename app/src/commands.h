@@ -19,6 +19,7 @@ CommandRunner RegisterMeasure(CLI::App* app);
 CommandRunner RegisterRun(CLI::App* app);
 CommandRunner RegisterValidate(CLI::App* app);
 CommandRunner RegisterSweep(CLI::App* app);
+CommandRunner RegisterSweepTask(CLI::App* app);
 CommandRunner RegisterReport(CLI::App* app);
 CommandRunner RegisterCalibrate(CLI::App* app);
 CommandRunner RegisterPredict(CLI::App* app);

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   add(&RegisterRun);
   add(&RegisterValidate);
   add(&RegisterSweep);
+  add(&RegisterSweepTask);
   add(&RegisterReport);
   add(&RegisterCalibrate);
   add(&RegisterPredict);

@@ -9,6 +9,8 @@
 #include "commands.h"
 #include "report_html.h"
 #include "results.h"
+#include "sweep_plan.h"
+#include "sweep_summary.h"
 
 namespace twincal::app {
 namespace {
@@ -68,12 +70,39 @@ void CheckResults(const json& j, const std::string& file) {
   for (const char* k : {"name", "strategy", "model"}) c.String(sc, k, "scenario.");
   for (const char* part : {"initial", "final"}) {
     const json& m = c.Object(j, part, "");
-    for (const char* k : {"num_measurements", "position_rms", "position_max", "rotation_rms",
-                          "paper_norm"})
+    for (const char* k :
+         {"num_measurements", "position_rms", "position_max", "rotation_rms", "paper_norm"})
       c.Number(m, k, std::string(part) + ".");
   }
   c.String(j, "stop_reason", "");
   c.Number(c.Object(j, "timings", ""), "total_seconds", "timings.");
+}
+
+// A `twincal sweep --slurm` folder: reads every task's state, writes sweep.json and
+// sweep_curve.csv from the done ones, lists the others with the command that re-submits
+// them; returns how many are not done.
+int GatherPlannedSweep(const std::string& dir) {
+  const SweepPlan plan = SweepPlan::Load(dir);
+  const std::vector<SweepTask> tasks = plan.Tasks();
+  std::vector<TaskOutcome> outcomes;
+  std::string redo;
+  int not_done = 0;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const TaskState st = InspectTask(tasks[i]);
+    outcomes.push_back({tasks[i], TaskStateName(st.kind), st.exit_code});
+    if (st.kind == TaskState::kDone) continue;
+    if (not_done++ == 0) std::cout << "tasks not done:\n";
+    std::printf("  %-10s task %zu (%s, seed %d): %s\n", TaskStateName(st.kind), i,
+                tasks[i].strategy.c_str(), tasks[i].seed, st.detail.c_str());
+    redo += (redo.empty() ? "" : ",") + std::to_string(i);
+  }
+  WriteSweepSummary(plan, outcomes);
+  std::printf("slurm sweep %s: %zu of %zu tasks done\n", dir.c_str(), tasks.size() - not_done,
+              tasks.size());
+  if (not_done > 0)
+    std::printf("  re-submit what did not finish (running tasks aside): sbatch --array=%s %s\n",
+                redo.c_str(), (std::filesystem::path(dir) / "sweep.sbatch").c_str());
+  return not_done;
 }
 
 // A number, or 0 for null (a metric never computed).
@@ -91,7 +120,8 @@ CommandRunner RegisterReport(CLI::App* app) {
   CLI::App* cmd = app->add_subcommand(
       "report",
       "Print the final metrics of a run or sweep directory and draw its PNG plots "
-      "(scripts/plot_results.py, python3-matplotlib)");
+      "(scripts/plot_results.py, python3-matplotlib). For a `sweep --slurm` directory: first "
+      "gather the finished tasks into sweep.json and list the others (exit 1 if any)");
   cmd->add_option("run_dir", opt->dir,
                   "Run directory (results.json) or sweep directory "
                   "(sweep.json)")
@@ -104,6 +134,7 @@ CommandRunner RegisterReport(CLI::App* app) {
   return [opt]() {
     namespace fs = std::filesystem;
     const fs::path dir(opt->dir);
+    const int not_done = fs::exists(dir / SweepPlan::kFileName) ? GatherPlannedSweep(opt->dir) : 0;
     const bool sweep = fs::exists(dir / "sweep.json");
     const fs::path file = dir / (sweep ? "sweep.json" : "results.json");
     std::ifstream in(file);
@@ -147,14 +178,15 @@ CommandRunner RegisterReport(CLI::App* app) {
                   Num(j["timings"]["total_seconds"]));
     }
     if (opt->html) std::cout << "  report: " << WriteHtmlReport(opt->dir) << "\n";
-    if (opt->no_plots) return kExitOk;
+    const int done_code = not_done > 0 ? kExitRuntimeFailure : kExitOk;
+    if (opt->no_plots) return done_code;
     std::string msg;
     if (!DrawPlots(opt->dir, &msg)) {
       std::cerr << "twincal report: plots failed: " << msg << "\n";
       return kExitRuntimeFailure;
     }
     std::cout << "  plots: " << opt->dir << "/*.png\n";
-    return kExitOk;
+    return done_code;
   };
 }
 

@@ -2,11 +2,13 @@
 // twincal sweep: a paired comparison of strategies over seeds. Every (strategy, seed) is one
 // `twincal run` child process (same seed: same twin, pool and test set for every strategy),
 // at most --jobs at a time; the results are gathered into sweep.json and sweep_curve.csv.
+// With --slurm DIR the same tasks become a Slurm job array (slurm_script.h) instead.
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,8 +23,9 @@
 #include "results.h"
 #include "run_limits.h"
 #include "scenario.h"
-#include "twincal/calib/strategy.h"
-#include "twincal/kinematics/atomic_file.h"
+#include "slurm_script.h"
+#include "sweep_plan.h"
+#include "sweep_summary.h"
 
 namespace twincal::app {
 namespace {
@@ -30,12 +33,29 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Job {
-  std::string strategy;
-  int seed = 0;
-  std::string dir;
+  SweepTask task;
   pid_t pid = -1;
   int status = -1;
 };
+
+std::vector<std::string> RunArgs(const RunRequest& r) {
+  std::vector<std::string> args = {"twincal",
+                                   "run",
+                                   r.scenario,
+                                   "--out",
+                                   r.out,
+                                   "--seed",
+                                   std::to_string(r.overrides.seed),
+                                   "--strategy",
+                                   r.overrides.strategy,
+                                   "--quiet",
+                                   "--no-plots"};
+  if (r.overrides.budget > 0) {
+    args.push_back("--budget");
+    args.push_back(std::to_string(r.overrides.budget));
+  }
+  return args;
+}
 
 pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path) {
   const pid_t pid = fork();
@@ -53,19 +73,72 @@ pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path) {
   _exit(127);
 }
 
+// Runs every task of the plan as a child `twincal run`, at most `jobs` at a time.
+std::vector<TaskOutcome> RunLocally(const SweepPlan& plan, int jobs, bool quiet) {
+  std::vector<Job> all;
+  for (const SweepTask& t : plan.Tasks()) all.push_back({t});
+  size_t next = 0, done = 0;
+  std::map<pid_t, size_t> running;
+  while (done < all.size()) {
+    while (running.size() < static_cast<size_t>(jobs) && next < all.size()) {
+      Job& j = all[next];
+      fs::create_directories(j.task.dir);
+      j.pid = Spawn(RunArgs(plan.FreshRun(j.task)), (fs::path(j.task.dir) / "log.txt").string());
+      if (j.pid < 0) throw std::runtime_error("sweep: fork failed");
+      running[j.pid] = next++;
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0) break;
+    auto it = running.find(pid);
+    if (it == running.end()) continue;
+    Job& j = all[it->second];
+    j.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    running.erase(it);
+    ++done;
+    if (!quiet)
+      std::fprintf(stderr, "[%zu/%zu] %s seed %d: %s\n", done, all.size(), j.task.strategy.c_str(),
+                   j.task.seed,
+                   j.status == 0 ? "done" : ("failed, see " + j.task.dir + "/log.txt").c_str());
+  }
+  std::vector<TaskOutcome> outcomes;
+  for (const Job& j : all)
+    outcomes.push_back({j.task, j.status == 0 ? "done" : "failed", j.status});
+  return outcomes;
+}
+
+// A path that goes verbatim into #SBATCH lines: no whitespace, quotes or '%'.
+void CheckSlurmDir(const std::string& dir) {
+  const std::string abs = fs::absolute(dir).string();
+  for (char c : abs)
+    if (std::isspace(static_cast<unsigned char>(c)) || c == '\'' || c == '"' || c == '%' ||
+        c == '\\')
+      throw std::invalid_argument("--slurm: " + abs +
+                                  ": the sweep directory's path must not contain whitespace, "
+                                  "quotes, backslashes or '%' (it goes into #SBATCH lines)");
+  if (fs::exists(dir) && !fs::is_directory(dir))
+    throw std::invalid_argument("--slurm: " + dir + " exists and is not a directory");
+  if (fs::exists(fs::path(dir) / SweepPlan::kFileName) || fs::exists(fs::path(dir) / "sweep.json"))
+    throw std::invalid_argument("--slurm: " + dir +
+                                ": a sweep is already there; re-submit it with sbatch " + dir +
+                                "/sweep.sbatch, or choose another directory");
+}
+
 }  // namespace
 
 CommandRunner RegisterSweep(CLI::App* app) {
   struct Options {
-    std::string scenario, strategies = "gp-ucb,random", out;
+    std::string scenario, strategies = "gp-ucb,random", out, slurm;
     int seeds = 3, jobs = 0, budget = 0;
+    SlurmOptions slurm_options;
     bool no_plots = false, quiet = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
       "sweep",
       "Paired comparison of strategies over seeds 1..N (one `twincal run` process per "
-      "strategy and seed, --jobs at a time); writes DIR/sweep.json, DIR/sweep_curve.csv, plots");
+      "strategy and seed, --jobs at a time); writes DIR/sweep.json, DIR/sweep_curve.csv, plots. "
+      "With --slurm DIR: writes a Slurm job array DIR/sweep.sbatch instead (docs/slurm.md)");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML file")
       ->required()
       ->check(CLI::ExistingFile);
@@ -75,141 +148,75 @@ CommandRunner RegisterSweep(CLI::App* app) {
   cmd->add_option("--seeds", opt->seeds, "Number of seeds (1..N), shared by every strategy")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  cmd->add_option("--jobs,-j", opt->jobs, "Parallel runs (default: the number of cores)")
+  cmd->add_option("--jobs,-j", opt->jobs,
+                  "Parallel runs (default: the number of cores; with --slurm: at most this many "
+                  "array tasks at once, default no limit)")
       ->check(CLI::Range(0, 4096));
   cmd->add_option("--out", opt->out, "Sweep directory (default runs/sweep-NAME)");
   cmd->add_option("--budget", opt->budget, "Override the scenario's budget")
       ->check(CLI::Range(1LL, kMaxBudget));
+  cmd->add_option("--slurm", opt->slurm,
+                  "Do not run: write the sweep directory DIR with sweep_plan.json and the job "
+                  "array DIR/sweep.sbatch (one task per strategy and seed) to submit with sbatch");
+  cmd->add_option("--time", opt->slurm_options.time,
+                  "With --slurm: time limit per task (sbatch --time: MM, HH:MM:SS, D-HH:MM...)")
+      ->capture_default_str();
+  cmd->add_option("--mem", opt->slurm_options.mem,
+                  "With --slurm: memory per task (sbatch --mem: e.g. 500M, 4G)")
+      ->capture_default_str();
   cmd->add_flag("--no-plots", opt->no_plots, "Do not draw the PNG plots nor write report.html");
   cmd->add_flag("--quiet,-q", opt->quiet, "Only errors");
+  cmd->get_option("--slurm")->excludes("--out");
+  cmd->get_option("--time")->needs("--slurm");
+  cmd->get_option("--mem")->needs("--slurm");
   return [opt]() {
     const Scenario s = LoadScenario(opt->scenario);
-    std::vector<std::string> strategies;
-    {
-      std::stringstream ss(opt->strategies);
-      std::string item;
-      const auto& names = calib::StrategyNames();
-      while (std::getline(ss, item, ',')) {
-        if (item.empty()) continue;
-        if (std::find(names.begin(), names.end(), item) == names.end())
-          throw std::invalid_argument("--strategies: unknown strategy '" + item + "'");
-        strategies.push_back(item);
-      }
-    }
-    if (strategies.empty()) throw std::invalid_argument("--strategies: empty list");
-    const std::string out = !opt->out.empty() ? opt->out : "runs/sweep-" + s.name;
-    if (fs::exists(fs::path(out) / "sweep.json"))
-      throw std::invalid_argument(out + ": a sweep is already there; choose another --out");
-    const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
-    const std::string scenario_abs = fs::absolute(opt->scenario).string();
-
-    std::vector<Job> all;
-    for (int seed = 1; seed <= opt->seeds; ++seed)
-      for (const auto& st : strategies)
-        all.push_back({st, seed, (fs::path(out) / st / ("seed-" + std::to_string(seed))).string()});
-
-    size_t next = 0, done = 0;
-    std::map<pid_t, size_t> running;
-    while (done < all.size()) {
-      while (running.size() < static_cast<size_t>(jobs) && next < all.size()) {
-        Job& j = all[next];
-        fs::create_directories(j.dir);
-        std::vector<std::string> args = {"twincal",
-                                         "run",
-                                         scenario_abs,
-                                         "--out",
-                                         j.dir,
-                                         "--seed",
-                                         std::to_string(j.seed),
-                                         "--strategy",
-                                         j.strategy,
-                                         "--quiet",
-                                         "--no-plots"};
-        if (opt->budget > 0) {
-          args.push_back("--budget");
-          args.push_back(std::to_string(opt->budget));
-        }
-        j.pid = Spawn(args, (fs::path(j.dir) / "log.txt").string());
-        if (j.pid < 0) throw std::runtime_error("sweep: fork failed");
-        running[j.pid] = next++;
-      }
-      int status = 0;
-      const pid_t pid = waitpid(-1, &status, 0);
-      if (pid < 0) break;
-      auto it = running.find(pid);
-      if (it == running.end()) continue;
-      Job& j = all[it->second];
-      j.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      running.erase(it);
-      ++done;
+    SweepPlan plan;
+    plan.strategies = ParseStrategies(opt->strategies);
+    plan.scenario_name = s.name;
+    plan.scenario_file = fs::absolute(opt->scenario).string();
+    plan.seeds = opt->seeds;
+    plan.budget = opt->budget;
+    if (!opt->slurm.empty()) {
+      CheckSlurmDir(opt->slurm);
+      CheckSlurmTime(opt->slurm_options.time);
+      CheckSlurmMem(opt->slurm_options.mem);
+      opt->slurm_options.max_running = opt->jobs;
+      plan.out = opt->slurm;
+      fs::create_directories(plan.out);
+      plan.Save();
+      const std::string script =
+          WriteSlurmScript(plan, opt->slurm_options, fs::read_symlink("/proc/self/exe").string());
       if (!opt->quiet)
-        std::fprintf(stderr, "[%zu/%zu] %s seed %d: %s\n", done, all.size(), j.strategy.c_str(),
-                     j.seed,
-                     j.status == 0 ? "done" : ("failed, see " + j.dir + "/log.txt").c_str());
+        std::printf(
+            "%zu array tasks (%zu strategies x %d seeds)\nsubmit: sbatch %s\nthen:   "
+            "twincal report %s\n",
+            plan.Tasks().size(), plan.strategies.size(), plan.seeds, script.c_str(),
+            plan.out.c_str());
+      return kExitOk;
     }
-
-    nlohmann::json sweep;
-    sweep["scenario"] = s.name;
-    sweep["scenario_file"] = scenario_abs;
-    sweep["seeds"] = nlohmann::json::array();
-    for (int seed = 1; seed <= opt->seeds; ++seed) sweep["seeds"].push_back(seed);
-    std::ostringstream curve;  // written atomically below
-    curve.precision(17);
-    curve << "strategy,seed,num_measurements,position_rms_m,rotation_rms_rad,paper_norm\n";
+    plan.out = !opt->out.empty() ? opt->out : "runs/sweep-" + s.name;
+    if (fs::exists(fs::path(plan.out) / "sweep.json"))
+      throw std::invalid_argument(plan.out + ": a sweep is already there; choose another --out");
+    const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
+    const std::vector<TaskOutcome> outcomes = RunLocally(plan, jobs, opt->quiet);
+    const nlohmann::json sweep = WriteSweepSummary(plan, outcomes);
     int failures = 0;
-    for (const auto& st : strategies) {
-      std::vector<double> finals;
-      nlohmann::json runs = nlohmann::json::array();
-      for (const Job& j : all) {
-        if (j.strategy != st) continue;
-        runs.push_back({{"seed", j.seed}, {"dir", j.dir}, {"exit_code", j.status}});
-        if (j.status != 0) {
-          ++failures;
-          continue;
-        }
-        std::ifstream in(fs::path(j.dir) / "results.json");
-        nlohmann::json r;
-        in >> r;
-        finals.push_back(r["final"].value("position_rms", 0.0));
-        auto row = [&](const nlohmann::json& m) {
-          curve << st << ',' << j.seed << ',' << m.value("num_measurements", 0) << ','
-                << m.value("position_rms", 0.0) << ',' << m.value("rotation_rms", 0.0) << ','
-                << m.value("paper_norm", 0.0) << '\n';
-        };
-        row(r["initial"]);
-        for (const auto& m : r["curve"]) row(m);
-      }
-      nlohmann::json entry;
-      entry["runs"] = runs;
-      entry["runs_ok"] = finals.size();
-      if (!finals.empty()) {
-        double mean = 0;
-        for (double f : finals) mean += f / finals.size();
-        std::sort(finals.begin(), finals.end());
-        const size_t m = finals.size();
-        entry["final_position_rms_mean"] = mean;
-        entry["final_position_rms_median"] =
-            m % 2 ? finals[m / 2] : 0.5 * (finals[m / 2 - 1] + finals[m / 2]);
-      }
-      sweep["strategies"][st] = entry;
-    }
-    kinematics::WriteFileAtomically((fs::path(out) / "sweep_curve.csv").string(), curve.str());
-    kinematics::WriteFileAtomically((fs::path(out) / "sweep.json").string(),
-                                    sweep.dump(2) + "\n");
+    for (const TaskOutcome& o : outcomes) failures += o.state != "done";
     if (!opt->quiet) {
       for (const auto& [name, e] : sweep["strategies"].items())
         std::printf("%-10s final position RMS mean %.6g mm over %d runs\n", name.c_str(),
                     e.value("final_position_rms_mean", 0.0) * 1e3, e.value("runs_ok", 0));
-      std::printf("sweep: %s/sweep.json\n", out.c_str());
+      std::printf("sweep: %s/sweep.json\n", plan.out.c_str());
     }
     if (!opt->no_plots) {
       std::string msg;
-      if (DrawPlots(out, &msg)) {
-        if (!opt->quiet) std::printf("plots: %s/*.png\n", out.c_str());
+      if (DrawPlots(plan.out, &msg)) {
+        if (!opt->quiet) std::printf("plots: %s/*.png\n", plan.out.c_str());
       } else if (!opt->quiet) {
         std::printf("plots: none (%s)\n", msg.c_str());
       }
-      const bool html = TryWriteHtmlReport(out, &msg);
+      const bool html = TryWriteHtmlReport(plan.out, &msg);
       if (!opt->quiet) std::printf("report: %s%s\n", html ? "" : "none: ", msg.c_str());
     }
     return failures == 0 ? kExitOk : kExitRuntimeFailure;
