@@ -9,6 +9,11 @@ generator=()
 if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
 cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
 cmake --build "$build" -j "$(nproc)" --target twincal
+# The Python module (when pybind11 is installed), then `import twincal` for python3.
+if grep -q '^TWINCAL_BUILD_PYTHON:BOOL=ON' "$build/CMakeCache.txt"; then
+  cmake --build "$build" -j "$(nproc)" --target twincal_python
+  bash scripts/install_python.sh "$build"
+fi
 echo "twincal fk: nominal tool pose of the 7-DOF Barrett WAM (urdf/wam7.urdf)"
 "$build/app/twincal" fk --robot urdf/wam7.urdf --q "0.1 0.5 -0.2 1.2 0.3 -0.4 0.5"
 echo

@@ -20,6 +20,8 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-sklearn python3-threadpoolctl
   libopenblas0-pthread libopenblas-pthread-dev
   hyperfine
+  pybind11-dev python3-pybind11 python3-pytest
+  slurm-wlm munge
   chromium
 )
 # The HTML report's bundler and browser test run on node; a machine with node and npm from
