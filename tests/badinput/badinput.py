@@ -303,6 +303,20 @@ def scenario_cases(s):
     s.add("sweep --seeds 0", ["sweep", good, "--seeds", "0"], ["--seeds"])
     s.add("sweep --jobs -1", ["sweep", good, "--jobs", "-1"], ["--jobs"])
     s.add("sweep --budget 0", ["sweep", good, "--budget", "0"], ["--budget"])
+    slurm_dir = os.path.join(s.work, "slurm-never")
+    for t in ("0", "00:00", "1:75:00", "5:60", "1-24", "1-2:3:4:5", "abc", "1h"):
+        s.add("sweep --slurm --time %s" % t, ["sweep", good, "--slurm", slurm_dir, "--time", t],
+              [re.escape("--time: '%s'" % t)])
+    for m in ("0", "2GB", "1.5G", "4g", "G", "1234567890123M"):
+        s.add("sweep --slurm --mem %s" % m, ["sweep", good, "--slurm", slurm_dir, "--mem", m],
+              [re.escape("--mem: '%s'" % m)])
+    s.add("sweep --time without --slurm", ["sweep", good, "--time", "10"], ["--slurm"])
+    s.add("sweep --slurm path with a space",
+          ["sweep", good, "--slurm", os.path.join(s.work, "a b")], ["--slurm", "whitespace"])
+    s.add("sweep --slurm with --out", ["sweep", good, "--slurm", slurm_dir, "--out", slurm_dir],
+          ["--out|--slurm"])
+    s.add("sweep --strategies twice", ["sweep", good, "--strategies", "ei,ei", "--slurm",
+                                       slurm_dir], ["'ei' given twice"])
 
 
 # ---------------------------------------------------------------- --q values
@@ -530,7 +544,31 @@ def report_cases(s):
         p = s.file("sweep.json", json.dumps(content))
         s.add("report sweep %s" % name, ["report", os.path.dirname(p), "--no-plots"],
               [r"sweep\.json"])
+    plan = {"format": "twincal-sweep-plan-1", "scenario": "x", "scenario_file": "/x.yaml",
+            "strategies": ["gp-ucb"], "seeds": 2, "budget": 0}
+    plans = {"empty object": ({}, "field format"),
+             "unknown strategy": (dict(plan, strategies=["gp-ucb", "nope"]),
+                                  "field strategies: --strategies: unknown strategy 'nope'"),
+             "seeds 0": (dict(plan, seeds=0), "field seeds"),
+             "seeds a string": (dict(plan, seeds="2"), "field seeds: expected an integer"),
+             "budget negative": (dict(plan, budget=-1), "field budget"),
+             "scenario_file missing": ({k: v for k, v in plan.items() if k != "scenario_file"},
+                                       "field scenario_file")}
+    for name, (content, expect) in plans.items():
+        p = s.file("sweep_plan.json", json.dumps(content))
+        s.add("report sweep plan %s" % name, ["report", os.path.dirname(p), "--no-plots"],
+              [r"sweep_plan\.json", re.escape(expect)])
+        s.add("sweep-task plan %s" % name, ["sweep-task", os.path.dirname(p), "0"],
+              [r"sweep_plan\.json", re.escape(expect)])
+    p = s.file("sweep_plan.json", "{not json")
+    s.add("report sweep plan not JSON", ["report", os.path.dirname(p), "--no-plots"],
+          [r"sweep_plan\.json: not a JSON object"])
+    p = s.file("sweep_plan.json", json.dumps(plan))
+    s.add("sweep-task index past the plan", ["sweep-task", os.path.dirname(p), "2"],
+          [r"index: 2 is past the plan's 2 tasks \(0\.\.1\)"])
     p = s.file("nothing.txt", "")
+    s.add("sweep-task not a sweep", ["sweep-task", os.path.dirname(p), "0"],
+          ["no sweep_plan.json here"])
     s.add("report empty folder", ["report", os.path.dirname(p), "--no-plots"],
           ["results.json"])
 
