@@ -2,7 +2,7 @@
 // twincal.Twin: the Bullet twin of a robot (as `twincal measure --robot --twin`), and
 // twincal.SimulatedArm: a scenario's simulated arm set up exactly as `twincal run` sets it up
 // (simulator, distortions, sensor, seeds; the hold-out set measured first), the stand-in for
-// a real arm and tracker.
+// a real arm and tracker: the same measurements as `twincal measure --scenario`.
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
@@ -11,6 +11,7 @@
 
 #include "bindings.h"
 #include "numpy_io.h"
+#include "run_options.h"
 #include "scenario.h"
 #include "sim_source.h"
 #include "test_set.h"
@@ -93,14 +94,13 @@ void BindTwin(py::module_& m) {
       .def(py::init([](const std::string& scenario, std::uint64_t seed) {
              auto a = std::make_unique<PySimulatedArm>();
              a->scenario = app::LoadScenario(scenario);
-             if (seed != 0) {
-               a->scenario.seed = seed;
-               a->scenario.ApplySeeds();
-             }
+             app::RunOverrides o;
+             o.seed = seed;
+             app::ApplyOverrides(o, &a->scenario);
              a->nominal = std::make_unique<kinematics::RobotModel>(
                  kinematics::LoadRobot(a->scenario.robot_file, a->scenario.load));
              a->source = app::MakeSource(a->scenario, *a->nominal);
-             app::BuildHoldOutSet(a->scenario, *a->nominal, *a->source);
+             if (!a->scenario.external) app::BuildHoldOutSet(a->scenario, *a->nominal, *a->source);
              return a;
            }),
            py::arg("scenario"), py::arg("seed") = 0,

@@ -12,5 +12,7 @@ void BindRobot(pybind11::module_& m);
 void BindTwin(pybind11::module_& m);
 /// twincal.CorrectedModel: a model file written by `twincal run` or `calibrate`.
 void BindModel(pybind11::module_& m);
+/// twincal.Session: an ask/tell session directory (docs/live.md).
+void BindSession(pybind11::module_& m);
 
 }  // namespace twincal::python

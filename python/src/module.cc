@@ -17,4 +17,5 @@ PYBIND11_MODULE(twincal, m) {
   twincal::python::BindRobot(m);
   twincal::python::BindTwin(m);
   twincal::python::BindModel(m);
+  twincal::python::BindSession(m);
 }
