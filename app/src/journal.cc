@@ -20,6 +20,10 @@
 namespace twincal::app {
 namespace {
 
+// How long a journal connection waits for another connection's lock (a run being read by
+// `session status` or a test, a resume racing a reader) before SQLITE_BUSY is an error (ms).
+constexpr int kBusyTimeoutMs = 10000;
+
 constexpr const char* kFormat = "twincal-journal-1";
 
 std::string SqliteMessage(sqlite3* db) { return db ? sqlite3_errmsg(db) : "out of memory"; }
@@ -205,6 +209,7 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
     sqlite3_close(db);
     throw std::runtime_error(path + ": cannot open the new journal: " + msg);
   }
+  sqlite3_busy_timeout(db, kBusyTimeoutMs);  // a reader (status, report) may hold a lock
   try {
     Exec(db, "PRAGMA journal_mode=WAL", path);
     Exec(db, "PRAGMA synchronous=FULL", path);
@@ -224,6 +229,7 @@ JournalContents Journal::Inspect(const std::string& path) {
   Db d;
   if (sqlite3_open_v2(path.c_str(), &d.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
     throw Refuse(path, "cannot open the journal read-only: " + SqliteMessage(d.db));
+  sqlite3_busy_timeout(d.db, kBusyTimeoutMs);
   auto fail = [&](const std::string& what) {
     return Refuse(path, "corrupt or foreign journal (" + what + ")");
   };
@@ -352,6 +358,7 @@ Journal Journal::Resume(const std::string& path, const JournalIdentity& identity
     sqlite3_close(db);
     throw std::runtime_error(path + ": cannot open the journal for appending: " + msg);
   }
+  sqlite3_busy_timeout(db, kBusyTimeoutMs);  // a reader (status, report) may hold a lock
   Exec(db, "PRAGMA journal_mode=WAL", path);
   Exec(db, "PRAGMA synchronous=FULL", path);
   const int n = static_cast<int>(c.measurements.size());

@@ -3,6 +3,7 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <cmath>
 #include <optional>
 
 namespace twincal::calib {
@@ -14,6 +15,19 @@ constexpr double kRigidFirstAboveM = 1e-3;
 // The physical terms correct a rigid fit by millimetres: a rigid fit worse than this (m)
 // leaves them at their prior mean (something larger is still wrong).
 constexpr double kPhysicsOnlyBelowM = 5e-3;
+// A warm-started identification whose fit RMS exceeds kRestartNoiseFactor times what the
+// sensor noise alone leaves (sqrt(3) x the median position sigma), and at least
+// kRestartFloorM, is tried again from the nominal.
+constexpr double kRestartNoiseFactor = 5.0;
+constexpr double kRestartFloorM = 1e-5;
+
+double RestartThreshold(const std::vector<Measurement>& measurements) {
+  std::vector<double> sigma;
+  for (const Measurement& m : measurements) sigma.push_back(m.sigma_position);
+  if (sigma.empty()) return kRestartFloorM;
+  std::nth_element(sigma.begin(), sigma.begin() + sigma.size() / 2, sigma.end());
+  return std::max(kRestartFloorM, kRestartNoiseFactor * std::sqrt(3.0) * sigma[sigma.size() / 2]);
+}
 // Geometry change (m or rad, largest entry) below which the loads are at their fixed point.
 constexpr double kLoadGeometryTolerance = 1e-5;
 
@@ -69,10 +83,12 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
   return e;
 }
 
-ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
-                                      const ParametricEstimate& previous,
-                                      const std::vector<Measurement>& measurements,
-                                      const ParametricStepOptions& options, bool* ok) {
+namespace {
+
+ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
+                                const ParametricEstimate& previous,
+                                const std::vector<Measurement>& measurements,
+                                const ParametricStepOptions& options, bool* ok) {
   if (ok) *ok = false;
   if (options.method == ParametricStepOptions::Method::kLinearized) {
     LinearCalibrationOptions lo;
@@ -164,6 +180,33 @@ ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
     r = std::move(again);
   }
   if (ok) *ok = true;
+  return r;
+}
+
+}  // namespace
+
+ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
+                                      const ParametricEstimate& previous,
+                                      const std::vector<Measurement>& measurements,
+                                      const ParametricStepOptions& options, bool* ok) {
+  bool ok_warm = false;
+  ParametricEstimate r = IdentifyFrom(nominal, previous, measurements, options, &ok_warm);
+  // A warm start that ends far above the sensor's noise may sit in the basin an early, poorly
+  // conditioned fit fell into (wam7_real seed 7, an unknown tracker placement: 35 mm fit RMS
+  // from measurement 20 on, where a start from the nominal reaches 20 um). Start once more
+  // from the nominal, with a fresh registration of the tracker frame; keep the better fit.
+  const bool from_nominal = previous.summary.num_measurements == 0;
+  if (options.method == ParametricStepOptions::Method::kNonlinear && !from_nominal &&
+      (!ok_warm || r.summary.rms_position > RestartThreshold(measurements))) {
+    bool ok_fresh = false;
+    ParametricEstimate fresh =
+        IdentifyFrom(nominal, NominalEstimate(nominal, options), measurements, options, &ok_fresh);
+    if (ok_fresh && (!ok_warm || fresh.summary.rms_position < r.summary.rms_position)) {
+      r = std::move(fresh);
+      ok_warm = true;
+    }
+  }
+  if (ok) *ok = ok_warm;
   return r;
 }
 

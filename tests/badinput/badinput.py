@@ -87,14 +87,12 @@ class Suite:
         return 1 if failures else 0
 
 
-def esc(path):
-    return re.escape(os.path.basename(path))
+esc = more_cases.esc  # a file's name as a regular expression
 
 
 # ---------------------------------------------------------------- URDF and meshes
 
-NUMERIC_ATTRS = ("xyz", "rpy", "value", "ixx", "iyy", "izz", "ixy", "ixz", "iyz", "lower",
-                 "upper", "effort", "velocity", "scale", "size", "radius", "length")
+NUMERIC_ATTRS = more_cases.URDF_ATTRS
 
 
 def urdf_cases(s):

@@ -70,7 +70,9 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
 /// docs/reproduction.md). With priors their means stay the nominal: only the starting point
 /// moves. Returns `previous` unchanged when the solver fails, or (without priors) when the
 /// measurements are too few (fewer residuals than twice the unknowns); *ok (if given) tells
-/// which. The linearized method restarts from `nominal` every time, as Kalibrot does.
+/// which. The linearized method restarts from `nominal` every time, as Kalibrot does. A
+/// nonlinear warm start that fails, or ends above 5 times the fit RMS the sensor noise alone
+/// would leave (at least 10 um), is tried again from the nominal; the better fit is kept.
 ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
                                       const ParametricEstimate& previous,
                                       const std::vector<Measurement>& measurements,
