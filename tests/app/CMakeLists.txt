@@ -38,5 +38,10 @@ add_test(NAME app_session_kill_test
 add_test(NAME app_session_lander_test
          COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
                  ${PROJECT_SOURCE_DIR}/scenarios/lander_tracker.yaml --budget 12)
+# The live-style lander calibration with either side killed 20 times (issue 14's check).
+add_test(NAME app_session_lander_kill_test
+         COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
+                 ${PROJECT_SOURCE_DIR}/scenarios/lander_tracker.yaml --budget 30 --kills 20
+                 --seed 3)
 set_tests_properties(app_session_planar2r_test app_session_kill_test app_session_lander_test
-                     PROPERTIES LABELS "app;session" TIMEOUT 1500)
+                     app_session_lander_kill_test PROPERTIES LABELS "app;session" TIMEOUT 1500)
