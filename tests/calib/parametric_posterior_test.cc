@@ -50,6 +50,13 @@ ParametricEstimate Estimate(const kinematics::RobotModel& wam) {
   return e;
 }
 
+// The configurations as the columns of one n x M matrix.
+Eigen::MatrixXd Columns(const std::vector<Eigen::VectorXd>& qs) {
+  Eigen::MatrixXd Q(qs.front().size(), static_cast<Eigen::Index>(qs.size()));
+  for (size_t j = 0; j < qs.size(); ++j) Q.col(static_cast<Eigen::Index>(j)) = qs[j];
+  return Q;
+}
+
 // The prediction with entry i of all_values moved by h.
 Eigen::Vector3d Moved(ParametricEstimate e, int i, double h, const Eigen::VectorXd& q) {
   const int P = static_cast<int>(e.parameters.size());
@@ -75,8 +82,7 @@ TEST(ParametricPosterior, PredictionJacobianMatchesCentralDifferences) {
   const ParametricEstimate e = Estimate(wam);
   std::mt19937_64 rng(6);
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(wam, 3, rng);
-  Eigen::MatrixXd Q(7, 3);
-  for (int j = 0; j < 3; ++j) Q.col(j) = qs[j];
+  const Eigen::MatrixXd Q = Columns(qs);
   const Eigen::MatrixXd J = e.PredictionJacobians(Q, /*position_only=*/true);
   ASSERT_EQ(J.rows(), 9);
   ASSERT_EQ(J.cols(), e.all_values.size());
@@ -95,8 +101,7 @@ TEST(ParametricPosterior, ObservationMatchesTheBatchPosterior) {
   const ParametricEstimate e = Estimate(wam);
   std::mt19937_64 rng(7);
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(wam, 4, rng);
-  Eigen::MatrixXd Q(7, 4);
-  for (int j = 0; j < 4; ++j) Q.col(j) = qs[j];
+  const Eigen::MatrixXd Q = Columns(qs);
   ParametricPosterior post;
   post.Reset(e, Q, 3);
   const Eigen::MatrixXd before = post.variance();
@@ -129,8 +134,7 @@ TEST(ParametricPosterior, ResetKeepsJacobiansWhenOnlyTheCovarianceChanges) {
   ParametricEstimate e = Estimate(wam);
   std::mt19937_64 rng(8);
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(wam, 5, rng);
-  Eigen::MatrixXd Q(7, 5);
-  for (int j = 0; j < 5; ++j) Q.col(j) = qs[j];
+  const Eigen::MatrixXd Q = Columns(qs);
   ParametricPosterior post;
   post.Reset(e, Q, 3);
   const Eigen::MatrixXd v1 = post.variance();
