@@ -376,15 +376,7 @@ def csv_cases(s):
 # ---------------------------------------------------------------- model files
 
 def model_cases(s):
-    robot = os.path.join(s.src, "urdf/planar2r.urdf")
-    data = s.file("good.csv", "\n".join([CSV_HEADER] + CSV_ROWS) + "\n")
-    out = os.path.join(os.path.dirname(data), "model")
-    r = subprocess.run([s.exe, "calibrate", "--robot", robot, "--data", data, "--model",
-                        "hybrid", "--out", out], capture_output=True, text=True)
-    if r.returncode != 0:
-        print("badinput: cannot make the model file: " + r.stdout + r.stderr)
-        sys.exit(1)
-    text = open(os.path.join(out, "model.yaml")).read()
+    text = more_cases.good_model_text(s, "\n".join([CSV_HEADER] + CSV_ROWS) + "\n")
     lines = text.split("\n")
 
     def case(name, new_text, expect):

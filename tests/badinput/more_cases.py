@@ -268,7 +268,9 @@ def mesh_cases(s):
 
 # ---------------------------------------------------------------- model files of the wrong shape
 
-def model_shape_cases(s, csv_text):
+def good_model_text(s, csv_text):
+    """A hybrid model file of the 2R arm calibrated on csv_text (the file every model case
+    breaks); exits the suite when it cannot be made."""
     robot = os.path.join(s.src, "urdf/planar2r.urdf")
     data = s.file("good.csv", csv_text)
     out = os.path.join(os.path.dirname(data), "model")
@@ -277,7 +279,11 @@ def model_shape_cases(s, csv_text):
     if r.returncode != 0:
         print("badinput: cannot make the model file: " + r.stdout + r.stderr)
         sys.exit(1)
-    text = open(os.path.join(out, "model.yaml")).read()
+    return open(os.path.join(out, "model.yaml")).read()
+
+
+def model_shape_cases(s, csv_text):
+    text = good_model_text(s, csv_text)
     # Physical terms (written only when estimated non-zero): a small payload, the nominal
     # robot being base_urdf itself. The file must load before it is broken.
     lines = text.split("\n")
