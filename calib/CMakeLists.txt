@@ -8,6 +8,7 @@ twincal_add_library(calib
     src/dense_cholesky.cc
     src/large_buffer.cc
     src/pool_posterior.cc
+    src/prediction_cache.cc
     src/geometric_parameters.cc
     src/parameter_bounds.cc
     src/bounded_least_squares.cc

@@ -139,9 +139,17 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
   }
   j["stop_reason"] = res.stop_reason;
   j["measurements"] = res.measurements.size();
+  const auto& ph = res.phase_seconds;
   j["timings"] = {{"setup_seconds", r.setup_seconds},
                   {"run_seconds", r.run_seconds},
-                  {"total_seconds", r.total_seconds}};
+                  {"total_seconds", r.total_seconds},
+                  {"phases",
+                   {{"select_seconds", ph.select},
+                    {"parametric_seconds", ph.parametric},
+                    {"refit_seconds", ph.refit},
+                    {"pool_update_seconds", ph.pool_update},
+                    {"score_seconds", ph.score}}},
+                  {"refits", {{"run", res.refits_run}, {"skipped", res.refits_skipped}}}};
   {
     OutFile f(dir / "results.json");
     f << j.dump(2) << "\n";

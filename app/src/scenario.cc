@@ -619,6 +619,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                     "refit_until",
                     "parametric_every",
                     "hyperparameter_starts",
+                    "refit_gate",
                     "initial_lengthscale",
                     "lengthscale_bounds",
                     "initial_noise_std",
@@ -775,6 +776,12 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
         if (auto v = c.Integer(ca["hyperparameter_starts"], cp + ".hyperparameter_starts",
                                "a positive number of starts", 1, 100))
           o.residual.fit.num_starts = static_cast<int>(*v);
+      }
+      if (ca["refit_gate"]) {
+        if (auto v = c.Number(ca["refit_gate"], cp + ".refit_gate",
+                              "a likelihood gain in nats, 0 to 1e6 (0: no gate)",
+                              [](double v) { return v >= 0 && v <= 1e6; }))
+          o.residual.refit_gate_nats = *v;
       }
       if (ca["initial_lengthscale"]) {
         if (auto v = c.Number(ca["initial_lengthscale"], cp + ".initial_lengthscale",

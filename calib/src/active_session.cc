@@ -9,6 +9,24 @@
 #include "twincal/calib/candidate_refinement.h"
 
 namespace twincal::calib {
+namespace {
+
+// Adds the wall time of its scope to *sum (s).
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(double* sum) : sum_(sum), start_(std::chrono::steady_clock::now()) {}
+  ~PhaseTimer() {
+    *sum_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+
+ private:
+  double* sum_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
 
 ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const SafetyCheck& is_safe,
                              TestSet test_set, ProgressCallback on_progress)
@@ -58,7 +76,11 @@ ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const S
   if (const int rows = ParametricRows())
     parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
 
-  result_.initial = calibrator_.Score(test_set_);
+  Eigen::MatrixXd Q(calibrator_.nominal_.num_joints(),
+                    static_cast<Eigen::Index>(test_set_.q.size()));
+  for (size_t i = 0; i < test_set_.q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = test_set_.q[i];
+  score_cache_ = std::make_unique<PredictionCache>(std::move(Q));
+  result_.initial = calibrator_.Score(test_set_, nullptr, score_cache_.get());
   result_.initial.seconds = Elapsed();
 }
 
@@ -94,6 +116,7 @@ const std::vector<PendingPose>& ActiveSession::Ask(int k) {
   const CalibratorOptions& o = calibrator_.options_;
   if (k <= 0) k = o.batch_size;
   ++t_;
+  PhaseTimer timer(&result_.phase_seconds.select);
   const Eigen::MatrixXd& candidates = posterior_->candidates();
   SelectionContext ctx;
   ctx.model = &*calibrator_.residual_;
@@ -211,16 +234,21 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
   result_.measurements.push_back(m);
   calibrator_.residual_->Add(m);
   const int n = num_measurements();
-  if (o.model != ModelKind::kNonparametric && o.parametric_every > 0 &&
-      (n <= o.parametric_every || n % o.parametric_every == 0)) {
-    calibrator_.RefreshParametric(result_.measurements);
-    if (const int rows = ParametricRows())
-      parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
-  } else if (ParametricRows() > 0) {
-    parametric_posterior_.Observe(m);
+  {
+    PhaseTimer timer(&result_.phase_seconds.parametric);
+    if (o.model != ModelKind::kNonparametric && o.parametric_every > 0 &&
+        (n <= o.parametric_every || n % o.parametric_every == 0)) {
+      calibrator_.RefreshParametric(result_.measurements);
+      if (const int rows = ParametricRows())
+        parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
+    } else if (ParametricRows() > 0) {
+      parametric_posterior_.Observe(m);
+    }
   }
   if (o.refit_every > 0 && n % o.refit_every == 0 && n <= o.refit_until) {
-    calibrator_.residual_->RefitHyperparameters();
+    PhaseTimer timer(&result_.phase_seconds.refit);
+    const RefitReport refit = calibrator_.residual_->RefitHyperparameters();
+    ++(refit.skipped ? result_.refits_skipped : result_.refits_run);
   }
   // A round closes with its last pose; an unplanned measurement outside a round is one.
   if (pending_.empty()) CloseRound();
@@ -230,11 +258,18 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
 void ActiveSession::CloseRound() {
   round_open_ = false;
   const CalibratorOptions& o = calibrator_.options_;
-  posterior_->Update(*calibrator_.residual_->gp());
+  {
+    PhaseTimer timer(&result_.phase_seconds.pool_update);
+    posterior_->Update(*calibrator_.residual_->gp());
+  }
   const int n = num_measurements();
   const bool last = n >= o.budget;
   if (last || o.metrics_every <= 1 || n % o.metrics_every == 0) {
-    Metrics metrics = calibrator_.Score(test_set_);
+    Metrics metrics;
+    {
+      PhaseTimer timer(&result_.phase_seconds.score);
+      metrics = calibrator_.Score(test_set_, nullptr, score_cache_.get());
+    }
     metrics.seconds = Elapsed();
     result_.curve.push_back(metrics);
     if (on_progress_) on_progress_(metrics);
@@ -248,9 +283,13 @@ RunResult ActiveSession::Finish() {
   finished_ = true;
   if (calibrator_.options_.model != ModelKind::kNonparametric) {
     // A last identification on every measurement; the final entry of the curve is rescored.
-    calibrator_.RefreshParametric(result_.measurements);
+    {
+      PhaseTimer timer(&result_.phase_seconds.parametric);
+      calibrator_.RefreshParametric(result_.measurements);
+    }
     if (!result_.curve.empty()) {
-      result_.curve.back() = calibrator_.Score(test_set_);
+      PhaseTimer timer(&result_.phase_seconds.score);
+      result_.curve.back() = calibrator_.Score(test_set_, nullptr, score_cache_.get());
       result_.curve.back().seconds = Elapsed();
     }
   }
@@ -260,7 +299,7 @@ RunResult ActiveSession::Finish() {
                               : "finished after " + std::to_string(num_measurements()) + " of " +
                                     std::to_string(calibrator_.options_.budget) + " measurements";
   calibrator_.residual_->Finalize();  // the batch state that SaveCorrectedModel writes
-  calibrator_.Score(test_set_, &result_.final_errors);
+  calibrator_.Score(test_set_, &result_.final_errors, score_cache_.get());
   return std::move(result_);
 }
 

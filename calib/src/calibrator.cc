@@ -65,12 +65,14 @@ Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options
 
 void Calibrator::ResetParametric() {
   estimate_ = NominalEstimate(nominal_, options_.parametric);
+  estimate_version_ = NextModelVersion();
   parametric_ = nominal_;
 }
 
 void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements) {
   if (options_.model == ModelKind::kNonparametric) return;
   estimate_ = IdentifyParametric(nominal_, estimate_, measurements, options_.parametric);
+  estimate_version_ = NextModelVersion();
   parametric_ = FoldedModel(estimate_);
   if (options_.model == ModelKind::kHybrid) {
     auto shared = std::make_shared<const ParametricEstimate>(estimate_);
@@ -105,7 +107,21 @@ std::vector<CorrectedPose> Calibrator::PredictMany(const Eigen::Ref<const Eigen:
   return out;
 }
 
-Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
+std::vector<CorrectedPose> Calibrator::PredictMany(PredictionCache& cache) const {
+  if (options_.model != ModelKind::kParametric) return residual_->PredictMany(cache);
+  const Eigen::MatrixXd& Q = cache.queries();
+  const std::vector<Eigen::Isometry3d>& X = cache.BasePoses(
+      estimate_version_, [&](Eigen::Index j) { return estimate_.PredictMeasurement(Q.col(j)); });
+  std::vector<CorrectedPose> out(X.size());
+  for (size_t j = 0; j < X.size(); ++j) {
+    out[j].X_meas_tool = X[j];
+    out[j].mean = Eigen::VectorXd::Zero(residual_->num_outputs());
+  }
+  return out;
+}
+
+Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors,
+                          PredictionCache* cache) const {
   Metrics m;
   m.num_measurements = residual_->size();
   std::vector<double> ep, er;
@@ -114,7 +130,13 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors) const {
   const bool position_only = options_.residual.outputs == ResidualOutputs::kPosition;
   Eigen::MatrixXd Q(nominal_.num_joints(), static_cast<Eigen::Index>(test_set.q.size()));
   for (size_t i = 0; i < test_set.q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = test_set.q[i];
-  const std::vector<CorrectedPose> predicted = PredictMany(Q, PredictWhat::kMeanOnly);
+  if (cache != nullptr && cache->size() != static_cast<int>(test_set.q.size())) {
+    throw std::invalid_argument("Calibrator::Score: the cache holds " +
+                                std::to_string(cache->size()) + " queries, the test set " +
+                                std::to_string(test_set.q.size()));
+  }
+  const std::vector<CorrectedPose> predicted =
+      cache != nullptr ? PredictMany(*cache) : PredictMany(Q, PredictWhat::kMeanOnly);
   for (size_t i = 0; i < test_set.q.size(); ++i) {
     const Eigen::Isometry3d& X_pred = predicted[i].X_meas_tool;
     const Eigen::Isometry3d& X_true = test_set.X_meas_tool_true[i];
@@ -159,7 +181,7 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   if (!gp) return;
   // One batch factorisation inside the refit (none of the N appends of the online loop); with
   // fewer than 2 measurements there is nothing to fit and Finalize factorises.
-  if (residual_->RefitHyperparameters().empty()) residual_->Finalize();
+  if (residual_->RefitHyperparameters().fits.empty()) residual_->Finalize();
 }
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,

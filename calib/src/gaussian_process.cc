@@ -80,8 +80,26 @@ FactorReport GaussianProcess::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
 
 FactorReport GaussianProcess::SetKernel(const Kernel& kernel) {
   CheckSameKind(kernel);
+  if (ok_ && kernel.log_params() == kernel_.log_params()) {
+    FactorReport unchanged;
+    unchanged.jitter = jitter_;
+    return unchanged;
+  }
   kernel_ = kernel;
   return Factorize();
+}
+
+void GaussianProcess::SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  if (Y.rows() != n_ || Y.cols() != num_outputs()) {
+    throw std::invalid_argument("GaussianProcess::SetTargets: expected Y " +
+                                Size(n_, num_outputs()) + ", got " + Size(Y.rows(), Y.cols()));
+  }
+  if (!ok_) throw std::logic_error("GaussianProcess::SetTargets: the last factorisation failed");
+  ++data_version_;
+  InvalidateAlpha();
+  Y_.topRows(n_) = Y;
+  beta_.topRows(n_) = Y;
+  L_.topLeftCorner(n_, n_).triangularView<Eigen::Lower>().solveInPlace(beta_.topRows(n_));
 }
 
 bool JitteredCholesky(const Eigen::MatrixXd& K, double scale, const GpOptions& options,
@@ -115,6 +133,7 @@ void GaussianProcess::InvalidateAlpha() {
 
 FactorReport GaussianProcess::Factorize() {
   ++factor_version_;
+  ++data_version_;
   InvalidateAlpha();
   FactorReport report;
   const double scale = kernel_.signal_variance() + kernel_.noise_variance();
@@ -196,6 +215,19 @@ const Eigen::MatrixXd& GaussianProcess::Alpha() const {
   return alpha_cache_.alpha;
 }
 
+double FixedOrderDot(const double* a, const double* b, Eigen::Index n) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < n; ++i) s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
+}
+
 GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
                                       PredictWhat what) const {
   if (Xs.rows() != input_dim()) {
@@ -216,11 +248,12 @@ GpPrediction GaussianProcess::Predict(const Eigen::Ref<const Eigen::MatrixXd>& X
     const Eigen::Index b = std::min(kPredictBlock, m - j0);
     Ks.resize(n_, b);
     kernel_.CrossInto(inputs(), Xs.middleCols(j0, b), Ks);
-    // One dot product per (point, output), not a GEMM: a point's mean then has the same
-    // summation order whatever the batch it is predicted in (a GEMM and the GEMV of a single
-    // point differ by eps * cond(A), 5e-12 relative on noisy 2R data).
+    // One fixed-order dot product per (point, output), not a GEMM: a point's mean then has
+    // the same summation order whatever the batch it is predicted in (a GEMM and the GEMV of
+    // a single point differ by eps * cond(A), 5e-12 relative on noisy 2R data).
     for (Eigen::Index c = 0; c < alpha.cols(); ++c) {
-      for (Eigen::Index j = 0; j < b; ++j) out.mean(j0 + j, c) = Ks.col(j).dot(alpha.col(c));
+      for (Eigen::Index j = 0; j < b; ++j)
+        out.mean(j0 + j, c) = FixedOrderDot(Ks.col(j).data(), alpha.col(c).data(), n_);
     }
     if (!variance) continue;
     SolveLowerFromLeftInPlace(cholesky(), Ks);  // V = L^-1 K(X, X*), all b columns at once

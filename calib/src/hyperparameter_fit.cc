@@ -112,7 +112,7 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
   W.triangularView<Eigen::Lower>() *= p;
   W.selfadjointView<Eigen::Lower>().rankUpdate(alpha, -1.0);
   W.triangularView<Eigen::StrictlyUpper>() = W.transpose();
-  out.gradient = 0.5 * kernel.ContractGramGradients(X, W);
+  out.gradient = 0.5 * kernel.ContractGramGradients(X, W, &K);
   return out;
 }
 
@@ -202,20 +202,29 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
   return result;
 }
 
-std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
-                                                        const HyperparameterFitOptions& options,
-                                                        FactorReport* report) {
+std::vector<HyperparameterFitResult> FitGroupHyperparameters(const MultiOutputGp& gp,
+                                                             const HyperparameterFitOptions& options,
+                                                             const std::vector<bool>& which) {
   std::string error;
   if (!options.IsValid(&error)) {
     throw std::invalid_argument("FitHyperparameters: " + error);
   }
   const int groups = gp.num_groups();
+  if (!which.empty() && static_cast<int>(which.size()) != groups) {
+    throw std::invalid_argument("FitHyperparameters: `which` must have " + std::to_string(groups) +
+                                " entries, got " + std::to_string(which.size()));
+  }
   std::vector<HyperparameterFitResult> results(
       groups, HyperparameterFitResult{gp.group(0).kernel(), false, 0.0, 0.0, -1, 0, 0, 0, {}});
   std::atomic<int> next{0};
   auto work = [&] {
     for (int g = next.fetch_add(1); g < groups; g = next.fetch_add(1)) {
       const GaussianProcess& group = gp.group(g);
+      if (!which.empty() && !which[g]) {
+        results[g] = HyperparameterFitResult{group.kernel(), true, 0.0, 0.0, -1, 0, 0, 0,
+                                             "not refitted"};
+        continue;
+      }
       const Eigen::MatrixXd X = group.inputs();
       const Eigen::MatrixXd Y = group.targets();
       results[g] = FitHyperparameters(group.kernel(), X, Y, options, g);
@@ -226,6 +235,14 @@ std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+  return results;
+}
+
+std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
+                                                        const HyperparameterFitOptions& options,
+                                                        FactorReport* report,
+                                                        const std::vector<bool>& which) {
+  std::vector<HyperparameterFitResult> results = FitGroupHyperparameters(gp, options, which);
   std::vector<Kernel> kernels;
   for (const auto& r : results) kernels.push_back(r.kernel);
   const FactorReport r = gp.SetKernels(kernels);

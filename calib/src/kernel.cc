@@ -9,6 +9,7 @@ namespace twincal::calib {
 namespace {
 
 constexpr double kSqrt5 = 2.2360679774997896964;
+constexpr Eigen::Index kExpPadding = 8;  // doubles: a multiple of every packet size (AVX-512: 8)
 
 // Kernel profile at unit signal variance as a function of r2 (element-wise).
 Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
@@ -22,6 +23,21 @@ Eigen::ArrayXd LengthscaleFactor(KernelType type, const Eigen::ArrayXd& r2) {
   if (type == KernelType::kSquaredExponential) return (-0.5 * r2).exp();
   const Eigen::ArrayXd s = (5.0 * r2).sqrt();
   return (5.0 / 3.0) * (1.0 + s) * (-s).exp();
+}
+
+// Profile(type, r2) and LengthscaleFactor(type, r2) with one exp per element; for the squared
+// exponential, with the profile given (known_profile), none.
+void ProfileAndFactor(KernelType type, const Eigen::ArrayXd& r2, bool known_profile,
+                      Eigen::ArrayXd* profile, Eigen::ArrayXd* factor) {
+  if (type == KernelType::kSquaredExponential) {
+    if (!known_profile) *profile = (-0.5 * r2).exp();
+    *factor = *profile;
+    return;
+  }
+  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
+  const Eigen::ArrayXd e = (-s).exp();
+  if (!known_profile) *profile = (1.0 + s + s.square() * (1.0 / 3.0)) * e;
+  *factor = (5.0 / 3.0) * (1.0 + s) * e;
 }
 
 std::string Size(Eigen::Index rows, Eigen::Index cols) {
@@ -139,13 +155,23 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
     throw std::invalid_argument("Kernel::CrossInto: output must be " + Size(A.cols(), B.cols()) +
                                 ", got " + Size(out.rows(), out.cols()));
   }
-  const Eigen::MatrixXd As = inv_lengthscales_.asDiagonal() * A;
-  Eigen::VectorXd b(input_dim_);
-  Eigen::ArrayXd r2(A.cols());
+  // Scaled A transposed (one contiguous column per input dimension), and r2 summed over the
+  // dimensions in their order for every pair: each value depends on its pair alone, not on
+  // how many columns A has or where they sit (Eigen's column-wise norms vectorise by layout),
+  // so a point's kernel values, and the means made of them, are the same in any batch.
+  // The profile runs on whole packets only: r2 is padded to a multiple of kExpPadding, since
+  // Eigen evaluates a trailing partial packet with the scalar exp, which may differ from the
+  // vectorised one in the last bit.
+  const Eigen::Index na = A.cols();
+  const Eigen::MatrixXd AsT = A.transpose() * inv_lengthscales_.asDiagonal();
+  Eigen::ArrayXd r2((na + kExpPadding - 1) / kExpPadding * kExpPadding);
   for (Eigen::Index j = 0; j < B.cols(); ++j) {
-    b = inv_lengthscales_.cwiseProduct(B.col(j));
-    r2 = (As.colwise() - b).colwise().squaredNorm().transpose().array();
-    out.col(j) = signal_variance_ * Profile(type_, r2).matrix();
+    r2.setZero();
+    for (int k = 0; k < input_dim_; ++k) {
+      const double b = inv_lengthscales_(k) * B(k, j);
+      r2.head(na) += (AsT.col(k).array() - b).square();
+    }
+    out.col(j) = signal_variance_ * Profile(type_, r2).head(na).matrix();
   }
 }
 
@@ -189,19 +215,27 @@ Eigen::MatrixXd Kernel::GramGradient(const Eigen::Ref<const Eigen::MatrixXd>& X,
 }
 
 Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::MatrixXd>& X,
-                                              const Eigen::Ref<const Eigen::MatrixXd>& W) const {
+                                              const Eigen::Ref<const Eigen::MatrixXd>& W,
+                                              const Eigen::MatrixXd* gram) const {
   CheckInputs(X, "ContractGramGradients");
   const Eigen::Index n = X.cols();
   if (W.rows() != n || W.cols() != n) {
     throw std::invalid_argument("Kernel::ContractGramGradients: W must be " + Size(n, n) +
                                 ", got " + Size(W.rows(), W.cols()));
   }
+  if (gram != nullptr && (gram->rows() != n || gram->cols() != n)) {
+    throw std::invalid_argument("Kernel::ContractGramGradients: gram must be " + Size(n, n) +
+                                ", got " + Size(gram->rows(), gram->cols()));
+  }
+  // Only the squared exponential's factor follows from the profile alone.
+  const bool reuse = gram != nullptr && type_ == KernelType::kSquaredExponential;
+  const double inv_sf2 = 1.0 / signal_variance_;
   // W is symmetric: the strict lower triangle counts twice, the diagonal (r2 = 0, D = 0,
   // profile 1) adds W_jj to the signal term only.
   Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
   const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
   Eigen::ArrayXXd D;
-  Eigen::ArrayXd r2;
+  Eigen::ArrayXd r2, profile, factor;
   Eigen::VectorXd weight;
   double signal_sum = 0.0;
   for (Eigen::Index j = 0; j + 1 < n; ++j) {
@@ -209,8 +243,10 @@ Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::Matr
     D = (Xs.rightCols(tail).colwise() - Xs.col(j)).array().square();
     r2 = D.colwise().sum().transpose();
     const auto w = W.col(j).tail(tail).array();
-    signal_sum += 2.0 * (w * Profile(type_, r2)).sum();
-    weight = (2.0 * w * LengthscaleFactor(type_, r2)).matrix();
+    if (reuse) profile = gram->col(j).tail(tail).array() * inv_sf2;
+    ProfileAndFactor(type_, r2, reuse, &profile, &factor);
+    signal_sum += 2.0 * (w * profile).sum();
+    weight = (2.0 * w * factor).matrix();
     if (ard_) {
       g.head(input_dim_).noalias() += D.matrix() * weight;
     } else {

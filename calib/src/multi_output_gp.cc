@@ -121,6 +121,22 @@ void MultiOutputGp::Reserve(Eigen::Index capacity) {
   for (GaussianProcess& g : groups_) g.Reserve(capacity);
 }
 
+void MultiOutputGp::SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y) {
+  if (Y.rows() != size() || Y.cols() != num_outputs_) {
+    throw std::invalid_argument("MultiOutputGp::SetTargets: expected Y " + std::to_string(size()) +
+                                " x " + std::to_string(num_outputs_) + ", got " +
+                                std::to_string(Y.rows()) + " x " + std::to_string(Y.cols()));
+  }
+  normalizer_ = options_.normalize_outputs ? OutputNormalizer::FromData(Y)
+                                           : OutputNormalizer::Identity(num_outputs_);
+  const Eigen::MatrixXd Yn = normalizer_.Apply(Y);
+  if (options_.shared_kernel) {
+    groups_[0].SetTargets(Yn);
+  } else {
+    for (int o = 0; o < num_outputs_; ++o) groups_[o].SetTargets(Yn.col(o));
+  }
+}
+
 FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels) {
   if (static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument("MultiOutputGp::SetKernels: expected " +

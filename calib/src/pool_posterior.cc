@@ -160,8 +160,14 @@ void PoolPosterior::ReserveColumns(Eigen::Index cols) {
 }
 
 bool PoolPosterior::CurrentWith(const MultiOutputGp& gp) const {
-  return built_ && gp.factor_version() == factor_version_ && gp.size() == n_ &&
-         static_cast<int>(groups_.size()) == gp.num_groups();
+  if (!built_ || gp.size() != n_ || static_cast<int>(groups_.size()) != gp.num_groups())
+    return false;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    if (groups_[g].factor_version != gp.group(g).factor_version() ||
+        groups_[g].data_version != gp.group(g).data_version())
+      return false;
+  }
+  return true;
 }
 
 void PoolPosterior::CheckGp(const MultiOutputGp& gp) const {
@@ -172,7 +178,8 @@ void PoolPosterior::CheckGp(const MultiOutputGp& gp) const {
   }
 }
 
-void PoolPosterior::FillColumns(const MultiOutputGp& gp, Eigen::Index first, Eigen::Index last) {
+void PoolPosterior::FillColumns(const MultiOutputGp& gp, Eigen::Index first, Eigen::Index last,
+                                const std::vector<bool>& which) {
   const Eigen::Index m = stride_;
   const Eigen::Index n = n_;
   const OutputNormalizer& norm = gp.normalizer();
@@ -185,9 +192,10 @@ void PoolPosterior::FillColumns(const MultiOutputGp& gp, Eigen::Index first, Eig
     Eigen::MatrixXd Vt;
     Eigen::VectorXd var;
     for (int g = 0; g < gp.num_groups(); ++g) {
+      if (!which.empty() && !which[g]) continue;
       const GaussianProcess& gpg = gp.group(g);
-      const Eigen::Ref<const Eigen::MatrixXd> L = gpg.cholesky();
-      const Eigen::MatrixXd beta = gpg.beta();
+      const Eigen::Ref<const Eigen::MatrixXd> L = gpg.cholesky().topLeftCorner(n, n);
+      const Eigen::MatrixXd beta = gpg.beta().topRows(n);
       const double sf2 = gpg.kernel().signal_variance();
       Group& grp = groups_[g];
       for (Eigen::Index j0 = begin; j0 < end; j0 += kRebuildBlock) {
@@ -195,7 +203,7 @@ void PoolPosterior::FillColumns(const MultiOutputGp& gp, Eigen::Index first, Eig
         Vt.resize(b, n);
         var.setConstant(b, sf2);
         if (n > 0) {
-          gpg.kernel().CrossInto(candidates_.middleCols(j0, b), gpg.inputs(), Vt);
+          gpg.kernel().CrossInto(candidates_.middleCols(j0, b), gpg.inputs().leftCols(n), Vt);
           SolveTransposedLowerFromRightInPlace(L, Vt);
         }
         for (Eigen::Index i = 0; i < n; ++i) {
@@ -247,19 +255,80 @@ PoolUpdateReport PoolPosterior::Rebuild(const MultiOutputGp& gp) {
   mean_.resize(m, gp.num_outputs());
   variance_.resize(m, gp.num_outputs());
   FillColumns(gp, 0, m);
-  factor_version_ = gp.factor_version();
+  RecordVersions(gp);
   built_ = true;
   return report;
+}
+
+void PoolPosterior::RecordVersions(const MultiOutputGp& gp) {
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    groups_[g].factor_version = gp.group(g).factor_version();
+    groups_[g].data_version = gp.group(g).data_version();
+  }
+}
+
+void PoolPosterior::RefreshFromV(const MultiOutputGp& gp, int g) {
+  const GaussianProcess& gpg = gp.group(g);
+  const Eigen::Index n = n_;
+  const Eigen::MatrixXd beta = gpg.beta().topRows(n);
+  const double sf2 = gpg.kernel().signal_variance();
+  const OutputNormalizer& norm = gp.normalizer();
+  const bool f32 = options_.storage == PoolStorage::kFloat32;
+  const Group& grp = groups_[g];
+  ParallelRanges(candidates_.cols(), options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
+    Eigen::VectorXd v;
+    for (Eigen::Index c0 = begin; c0 < end; c0 += kUpdateChunk) {
+      const Eigen::Index w = std::min(kUpdateChunk, end - c0);
+      Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(w, beta.cols());
+      Eigen::VectorXd var = Eigen::VectorXd::Constant(w, sf2);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (f32) {
+          v = Eigen::Map<const Eigen::VectorXf>(grp.v32.get() + i * stride_ + c0, w).cast<double>();
+        } else {
+          v = Eigen::Map<const Eigen::VectorXd>(grp.v64.get() + i * stride_ + c0, w);
+        }
+        for (Eigen::Index c = 0; c < beta.cols(); ++c) mean.col(c) += beta(i, c) * v;
+        var -= v.cwiseAbs2();
+      }
+      for (Eigen::Index c = 0; c < beta.cols(); ++c) {
+        const int o = gp.shared_kernel() ? static_cast<int>(c) : g;
+        const double s = norm.scale(o);
+        mean_.col(o).segment(c0, w) = (mean.col(c).array() * s + norm.mean(o)).matrix();
+        variance_.col(o).segment(c0, w) = var * (s * s);
+      }
+    }
+  });
 }
 
 PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
   CheckGp(gp);
   const Eigen::Index n = n_;
-  if (!built_ || gp.factor_version() != factor_version_ || gp.size() != n + 1 ||
-      static_cast<int>(groups_.size()) != gp.num_groups()) {
-    if (CurrentWith(gp)) return {};
-    return Rebuild(gp);
+  const bool same_groups = built_ && static_cast<int>(groups_.size()) == gp.num_groups();
+  if (!same_groups || gp.size() < n || gp.size() > n + 1 || n == 0) return Rebuild(gp);
+  // At most one new observation: rebuild the groups with a new factor, recompute the mean
+  // and variance of those with new targets from their V, then append the new row.
+  PoolUpdateReport report;
+  std::vector<bool> stale(gp.num_groups());
+  bool any_stale = false;
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    if (!gp.group(g).ok()) return Rebuild(gp);  // reports the invalid group
+    stale[g] = groups_[g].factor_version != gp.group(g).factor_version();
+    any_stale = any_stale || stale[g];
   }
+  if (any_stale) {
+    FillColumns(gp, 0, candidates_.cols(), stale);
+    report.rebuilt = true;
+  }
+  for (int g = 0; g < gp.num_groups(); ++g) {
+    if (!stale[g] && groups_[g].data_version != gp.group(g).data_version()) RefreshFromV(gp, g);
+  }
+  RecordVersions(gp);
+  if (gp.size() == n + 1) AppendRow(gp);
+  return report;
+}
+
+void PoolPosterior::AppendRow(const MultiOutputGp& gp) {
+  const Eigen::Index n = n_;
   const Eigen::Index m = candidates_.cols();
   Reserve(n + 1);
   const OutputNormalizer& norm = gp.normalizer();
@@ -321,7 +390,6 @@ PoolUpdateReport PoolPosterior::Update(const MultiOutputGp& gp) {
     }
   });
   n_ = n + 1;
-  return {};
 }
 
 PoolUpdateReport PoolPosterior::AddCandidates(const Eigen::Ref<const Eigen::MatrixXd>& q_new,

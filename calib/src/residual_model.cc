@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/residual_model.h"
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 
@@ -121,6 +122,19 @@ FactorReport ResidualModel::FitAll() {
   return gp_->Fit(X, Y, kernels_);
 }
 
+FactorReport ResidualModel::RetargetAll() {
+  bool valid = gp_ && gp_->size() == size() && size() > 0;
+  for (int g = 0; valid && g < gp_->num_groups(); ++g) valid = gp_->group(g).ok();
+  if (!valid) return FitAll();
+  Eigen::MatrixXd X, Y;
+  DataOf(*this, measurements_, AllRows(size()), &X, &Y);
+  gp_->SetTargets(Y);
+  FactorReport report;
+  for (int g = 0; g < gp_->num_groups(); ++g)
+    report.jitter = std::max(report.jitter, gp_->group(g).jitter());
+  return report;
+}
+
 FactorReport ResidualModel::Add(const Measurement& m) {
   if (m.q.size() != base_model_.num_joints()) {
     throw std::invalid_argument("ResidualModel::Add: expected " +
@@ -150,15 +164,34 @@ FactorReport ResidualModel::SetMeasurements(std::vector<Measurement> measurement
   return measurements_.empty() ? FactorReport{} : FitAll();
 }
 
-std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
-  if (size() < 2) return {};
+RefitReport ResidualModel::RefitHyperparameters() {
+  RefitReport report;
+  if (size() < 2) return report;
   const int n = size();
   const int cap = options_.fit_max_rows;
-  std::vector<HyperparameterFitResult> results;
-  if (cap <= 0 || n <= cap) {
-    FitAll();  // fresh normalisation on all data
-    FactorReport report;
-    results = FitHyperparameters(*gp_, options_.fit, &report);
+  const bool subset_fit = cap > 0 && n > cap;
+  std::vector<bool> refit;  // the groups to fit (empty: all)
+  if (options_.refit_gate_nats > 0.0 && refitted_ && gp_ && !subset_fit) {
+    // The gate: one warm start per group on the GP's current (normalised) data.
+    HyperparameterFitOptions warm = options_.fit;
+    warm.num_starts = 1;
+    const std::vector<HyperparameterFitResult> w = FitGroupHyperparameters(*gp_, warm);
+    bool moved = false;
+    for (const HyperparameterFitResult& r : w) {
+      const double gain = r.ok ? std::max(0.0, r.initial_nlml - r.nlml) : 0.0;
+      report.warm_gain_nats.push_back(gain);
+      refit.push_back(!r.ok || gain >= options_.refit_gate_nats);
+      moved = moved || refit.back();
+    }
+    if (!moved) {
+      report.skipped = true;
+      return report;
+    }
+  }
+  if (!subset_fit) {
+    RetargetAll();  // fresh normalisation on all data, factors kept
+    FactorReport factor;
+    report.fits = FitHyperparameters(*gp_, options_.fit, &factor, refit);
   } else {
     // The fit on evenly strided rows (a recorded trajectory stays covered end to end), in a
     // GP of their own; the full data is factorised once, below.
@@ -168,17 +201,18 @@ std::vector<HyperparameterFitResult> ResidualModel::RefitHyperparameters() {
     DataOf(*this, measurements_, rows, &X, &Y);
     MultiOutputGp subset(kernels_.front(), num_outputs(), options_.gp);
     subset.Fit(X, Y, kernels_);
-    results = FitHyperparameters(subset, options_.fit);
+    report.fits = FitHyperparameters(subset, options_.fit);
   }
   bool all_ok = true;
-  for (size_t g = 0; g < results.size() && g < kernels_.size(); ++g) {
-    if (results[g].ok) kernels_[g] = results[g].kernel;
-    all_ok = all_ok && results[g].ok;
+  for (size_t g = 0; g < report.fits.size() && g < kernels_.size(); ++g) {
+    if (report.fits[g].ok) kernels_[g] = report.fits[g].kernel;
+    all_ok = all_ok && report.fits[g].ok;
   }
+  refitted_ = true;
   // FitHyperparameters left the full-data GP at the fitted kernels (the Finalize state) unless
   // a group failed or the fit ran on a subset.
-  if (!all_ok || (cap > 0 && n > cap)) FitAll();
-  return results;
+  if (!all_ok || subset_fit) FitAll();
+  return report;
 }
 
 FactorReport ResidualModel::SetKernels(std::vector<Kernel> kernels) {
@@ -196,8 +230,9 @@ FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model,
                                          BasePredictor predictor) {
   base_model_ = std::move(base_model);
   predictor_ = std::move(predictor);
+  base_version_ = NextModelVersion();
   if (measurements_.empty()) return {};
-  return FitAll();
+  return RetargetAll();
 }
 
 CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
@@ -216,6 +251,29 @@ CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q)
   return out;
 }
 
+std::vector<CorrectedPose> ResidualModel::Corrected(const std::vector<Eigen::Isometry3d>& X_base,
+                                                    const Eigen::MatrixXd& mean,
+                                                    const Eigen::MatrixXd& variance) const {
+  std::vector<CorrectedPose> out(X_base.size());
+  for (size_t j = 0; j < X_base.size(); ++j) {
+    CorrectedPose& c = out[j];
+    const Eigen::Index r = static_cast<Eigen::Index>(j);
+    if (!gp_) {
+      c.mean = Eigen::VectorXd::Zero(num_outputs());
+      if (variance.size() > 0) {
+        c.stddev =
+            Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());
+      }
+      c.X_meas_tool = X_base[j];
+      continue;
+    }
+    c.mean = mean.row(r).transpose();
+    if (variance.size() > 0) c.stddev = variance.row(r).transpose().cwiseMax(0.0).cwiseSqrt();
+    c.X_meas_tool = ApplyResidual(options_.outputs, X_base[j], c.mean);
+  }
+  return out;
+}
+
 std::vector<CorrectedPose> ResidualModel::PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
                                                       PredictWhat what) const {
   if (Q.rows() != base_model_.num_joints()) {
@@ -223,27 +281,26 @@ std::vector<CorrectedPose> ResidualModel::PredictMany(const Eigen::Ref<const Eig
                                 std::to_string(base_model_.num_joints()) + " rows, got " +
                                 std::to_string(Q.rows()));
   }
-  const bool variance = what == PredictWhat::kMeanAndVariance;
-  std::vector<CorrectedPose> out(Q.cols());
   MultiOutputPrediction p;
   if (gp_) p = gp_->Predict(Q, what);
-  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
-    CorrectedPose& c = out[j];
-    const Eigen::Isometry3d X_model = BasePose(Q.col(j));
-    if (!gp_) {
-      c.mean = Eigen::VectorXd::Zero(num_outputs());
-      if (variance) {
-        c.stddev =
-            Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());
-      }
-      c.X_meas_tool = X_model;
-      continue;
-    }
-    c.mean = p.mean.row(j).transpose();
-    if (variance) c.stddev = p.variance.row(j).transpose().cwiseMax(0.0).cwiseSqrt();
-    c.X_meas_tool = ApplyResidual(options_.outputs, X_model, c.mean);
+  std::vector<Eigen::Isometry3d> X_base(Q.cols());
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) X_base[j] = BasePose(Q.col(j));
+  if (what == PredictWhat::kMeanAndVariance && !gp_) p.variance.resize(Q.cols(), num_outputs());
+  return Corrected(X_base, p.mean, what == PredictWhat::kMeanAndVariance ? p.variance
+                                                                         : Eigen::MatrixXd());
+}
+
+std::vector<CorrectedPose> ResidualModel::PredictMany(PredictionCache& cache) const {
+  const Eigen::MatrixXd& Q = cache.queries();
+  if (Q.rows() != base_model_.num_joints()) {
+    throw std::invalid_argument("ResidualModel::PredictMany: expected queries with " +
+                                std::to_string(base_model_.num_joints()) + " rows, got " +
+                                std::to_string(Q.rows()));
   }
-  return out;
+  const std::vector<Eigen::Isometry3d>& X_base =
+      cache.BasePoses(base_version_, [&](Eigen::Index j) { return BasePose(Q.col(j)); });
+  const Eigen::MatrixXd mean = gp_ ? cache.Mean(*gp_) : Eigen::MatrixXd();
+  return Corrected(X_base, mean, Eigen::MatrixXd());
 }
 
 }  // namespace twincal::calib

@@ -222,7 +222,7 @@ TEST(OfflineFitTest, SubsetHyperparameterFitLeavesTheFinalizedState) {
     ResidualModel model(nominal, o);
     model.SetMeasurements(log, /*fit_gp=*/false);
     EXPECT_EQ(model.gp(), nullptr);
-    const std::vector<HyperparameterFitResult> fits = model.RefitHyperparameters();
+    const std::vector<HyperparameterFitResult> fits = model.RefitHyperparameters().fits;
     ASSERT_EQ(fits.size(), model.kernels().size());
     for (const HyperparameterFitResult& f : fits) EXPECT_TRUE(f.ok) << f.message;
     const Eigen::MatrixXd Q = Configurations(log);

@@ -14,6 +14,7 @@ namespace {
 
 constexpr double kTolClosedForm = 1e-14;
 constexpr double kTolGradient = 1e-6;  // relative, central differences with step 1e-5
+constexpr double kTolSameContraction = 1e-13;  // relative: the same sums, kernel values reused
 constexpr double kFdStep = 1e-5;
 constexpr std::uint64_t kSeed = 42;
 
@@ -81,6 +82,11 @@ TEST(KernelTest, GramGradientsMatchFiniteDifferences) {
       const Eigen::MatrixXd U = UniformMatrix(6, 6, rng);
       const Eigen::MatrixXd W = U + U.transpose();  // the contraction's contract: symmetric
       const Eigen::VectorXd g = k.ContractGramGradients(X, W);
+      // With the Gram matrix at hand (the marginal likelihood's path), the same contraction.
+      const Eigen::MatrixXd gram = k.Gram(X);
+      const Eigen::VectorXd g_from_gram = k.ContractGramGradients(X, W, &gram);
+      EXPECT_LE((g_from_gram - g).norm(), kTolSameContraction * std::max(1.0, g.norm()))
+          << "type " << static_cast<int>(type) << " ard " << ard;
       for (int p = 0; p < k.num_params(); ++p) {
         Kernel kp = k, km = k;
         Eigen::VectorXd tp = theta, tm = theta;

@@ -76,6 +76,60 @@ TEST_P(PoolPosteriorTest, IncrementalUpdatesEqualDirectPrediction) {
   ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
 }
 
+// New targets for the same inputs (a new normalisation, the hybrid's new base model) keep the
+// factor, so the pool keeps V and recomputes only mean and variance; an append in the same
+// step follows; new hyperparameters for one group rebuild that group alone.
+TEST_P(PoolPosteriorTest, NewTargetsAndOneNewKernelReuseV) {
+  const auto [shared, threads] = GetParam();
+  const Fixture f = MakeData();
+  MultiOutputGpOptions opt;
+  opt.shared_kernel = shared;
+  Kernel k = Kernel::Matern52(kDim, true);
+  k.SetLengthscale(1.1);
+  MultiOutputGp gp(k, kOutputs, opt);
+  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  PoolPosteriorOptions popt;
+  popt.num_threads = threads;
+  PoolPosterior pool(f.pool, popt);
+  ASSERT_TRUE(pool.Update(gp).rebuilt);
+  const Eigen::VectorXd v_before = pool.VRow(0, kN0 - 1);
+
+  // Targets scaled and shifted (other normaliser, other beta), same inputs.
+  const Eigen::MatrixXd Y2 = (3.0 * f.Y.array() + 1e-3).matrix();
+  gp.SetTargets(Y2.topRows(kN0));
+  PoolUpdateReport r = pool.Update(gp);
+  ASSERT_TRUE(r.ok);
+  EXPECT_FALSE(r.rebuilt);
+  EXPECT_EQ((pool.VRow(0, kN0 - 1) - v_before).cwiseAbs().maxCoeff(), 0.0);
+  ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+
+  // An append, then new targets for all N + 1 rows, then one update.
+  ASSERT_TRUE(gp.Add(f.X.col(kN0), Y2.row(kN0).transpose()).ok);
+  gp.SetTargets(f.Y.topRows(kN0 + 1));
+  r = pool.Update(gp);
+  EXPECT_FALSE(r.rebuilt);
+  EXPECT_EQ(pool.size(), kN0 + 1);
+  ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+
+  // The same kernels again: nothing to refactorise, nothing to rebuild.
+  std::vector<Kernel> kernels;
+  for (int g = 0; g < gp.num_groups(); ++g) kernels.push_back(gp.group(g).kernel());
+  const std::uint64_t version = gp.factor_version();
+  ASSERT_TRUE(gp.SetKernels(kernels).ok);
+  EXPECT_EQ(gp.factor_version(), version);
+  EXPECT_FALSE(pool.Update(gp).rebuilt);
+
+  // A new kernel for the last group only: that group is rebuilt, the others keep V.
+  kernels.back().SetLengthscale(0.7);
+  ASSERT_TRUE(gp.SetKernels(kernels).ok);
+  const Eigen::VectorXd v0 = pool.VRow(0, kN0);
+  EXPECT_TRUE(pool.Update(gp).rebuilt);
+  if (gp.num_groups() > 1) {
+    EXPECT_EQ((pool.VRow(0, kN0) - v0).cwiseAbs().maxCoeff(), 0.0);
+  }
+  ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+}
+
 INSTANTIATE_TEST_SUITE_P(Layouts, PoolPosteriorTest,
                          ::testing::Combine(::testing::Bool(), ::testing::Values(1, 2)));
 

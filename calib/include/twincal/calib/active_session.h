@@ -27,6 +27,7 @@
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/parametric_posterior.h"
 #include "twincal/calib/pool_posterior.h"
+#include "twincal/calib/prediction_cache.h"
 #include "twincal/calib/strategy.h"
 
 namespace twincal::calib {
@@ -100,6 +101,7 @@ class ActiveSession {
   double domain_side_ = 1.0;
   long halton_size_ = 0;
   std::unique_ptr<PoolPosterior> posterior_;
+  std::unique_ptr<PredictionCache> score_cache_;  // the test set's cross-kernels, base poses
   ParametricPosterior parametric_posterior_;  // when ParametricRows() > 0
   std::vector<bool> taken_;
   std::vector<PendingPose> pending_;

@@ -96,6 +96,15 @@ struct RunResult {
   /// limits or unsafe for the source (MeasurementSource::IsSafe), checked as they are
   /// commanded; 0 by construction of the pool, counted as a guard.
   int commanded_out_of_limits = 0, commanded_unsafe = 0;
+  /// Where the loop's wall time went (s): strategy selection and pool refinement, parametric
+  /// identification and its posterior, hyperparameter refits (their factorisations included),
+  /// pool-posterior updates and rebuilds, hold-out scoring. Measuring (the source) is the rest.
+  struct PhaseSeconds {
+    double select = 0, parametric = 0, refit = 0, pool_update = 0, score = 0;
+  } phase_seconds;
+  /// Scheduled hyperparameter refits: run, and skipped by the refit gate because the marginal
+  /// likelihood had not moved enough (ResidualModelOptions::refit_gate).
+  int refits_run = 0, refits_skipped = 0;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).
@@ -129,8 +138,14 @@ class Calibrator {
   /// (ResidualModel::PredictMany; for the parametric model the GP is not consulted).
   std::vector<CorrectedPose> PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
                                          PredictWhat what = PredictWhat::kMeanAndVariance) const;
-  /// Metrics of the current model on the test set: one mean-only batched prediction.
-  Metrics Score(const TestSet& test_set, TestErrors* errors = nullptr) const;
+  /// PredictMany(cache.queries(), kMeanOnly) with what can be kept from one call to the next
+  /// kept in `cache` (prediction_cache.h): the same values.
+  std::vector<CorrectedPose> PredictMany(PredictionCache& cache) const;
+  /// Metrics of the current model on the test set: one mean-only batched prediction. With a
+  /// cache (made from the test set's q, in order), through PredictMany(cache): the same
+  /// metrics; throws std::invalid_argument when the cache's size differs from the test set's.
+  Metrics Score(const TestSet& test_set, TestErrors* errors = nullptr,
+                PredictionCache* cache = nullptr) const;
 
   const kinematics::RobotModel& nominal() const { return nominal_; }
   /// The parametric part's rigid geometry with the measurement frame and marker folded in
@@ -149,6 +164,7 @@ class Calibrator {
   kinematics::RobotModel nominal_;
   kinematics::RobotModel parametric_;
   ParametricEstimate estimate_;
+  std::uint64_t estimate_version_ = NextModelVersion();  // changes with estimate_
   CalibratorOptions options_;
   std::optional<ResidualModel> residual_;
 };

@@ -64,6 +64,12 @@ struct GpPrediction {
 /// adds one blocked triangular solve, O(N^2 M).
 enum class PredictWhat { kMeanAndVariance, kMeanOnly };
 
+/// sum_i a_i b_i over n values, added in an order fixed by n alone (four interleaved partial
+/// sums, combined at the end), whatever the addresses of a and b: a posterior mean is then
+/// the same number whichever buffer its kernel values sit in (Eigen's dot starts its packets
+/// at the first aligned element, so its rounding depends on the address).
+double FixedOrderDot(const double* a, const double* b, Eigen::Index n);
+
 /// One kernel, P outputs sharing it (P = 1 for a plain GP), one factorisation.
 class GaussianProcess {
  public:
@@ -80,8 +86,13 @@ class GaussianProcess {
   /// Appends one observation: x of size d (rad), y of size P. O(N^2).
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                    const Eigen::Ref<const Eigen::VectorXd>& y);
-  /// New hyperparameters (same type, dimension and ARD flag): refactorises the data.
+  /// New hyperparameters (same type, dimension and ARD flag): refactorises the data. The
+  /// same hyperparameters as now change nothing (no refactorisation).
   FactorReport SetKernel(const Kernel& kernel);
+  /// New targets Y (N x P) for the same N inputs, keeping the factor: beta = L^-1 Y, O(N^2 P)
+  /// instead of O(N^3). Throws std::invalid_argument on a size mismatch and std::logic_error
+  /// when the last factorisation failed.
+  void SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y);
   /// Allocates room for `capacity` observations (the factor alone is capacity^2 doubles), so
   /// that Adds up to it never reallocate; Add otherwise doubles the room when it is full.
   void Reserve(Eigen::Index capacity);
@@ -106,6 +117,9 @@ class GaussianProcess {
   /// Incremented by every full factorisation (Fit, SetKernel, jitter refactorisation), so that
   /// caches built on L (PoolPosterior) know when to rebuild rather than extend.
   std::uint64_t factor_version() const { return factor_version_; }
+  /// Incremented whenever beta changes other than by Add's new row (factorisations,
+  /// SetTargets), so that caches of the posterior mean know to recompute it.
+  std::uint64_t data_version() const { return data_version_; }
 
   /// Training inputs d x N, targets N x P, lower factor N x N, beta = L^-1 Y (N x P).
   Eigen::Ref<const Eigen::MatrixXd> inputs() const { return X_.leftCols(n_); }
@@ -148,6 +162,7 @@ class GaussianProcess {
   double jitter_ = 0.0;
   bool ok_ = true;
   std::uint64_t factor_version_ = 0;
+  std::uint64_t data_version_ = 0;
   mutable AlphaCache alpha_cache_;
 };
 

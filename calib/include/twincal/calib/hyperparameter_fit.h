@@ -83,11 +83,19 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
                                            std::uint64_t stream = 0);
 
 /// Fits every group of gp on its normalised data (groups in parallel on num_threads
-/// std::threads), then installs the kernels (one refactorisation per group). warm start: each
-/// group starts from its current kernel. Returns one result per group; report receives the
-/// refactorisation outcome when non-null.
+/// std::threads), each starting from its current kernel, and leaves gp unchanged. Returns one
+/// result per group. With `which` (size num_groups()), only the groups marked are fitted; the
+/// others' results hold their current kernel (ok, no evaluations).
+std::vector<HyperparameterFitResult> FitGroupHyperparameters(
+    const MultiOutputGp& gp, const HyperparameterFitOptions& options,
+    const std::vector<bool>& which = {});
+
+/// FitGroupHyperparameters, then installs the kernels (one refactorisation per group whose
+/// kernel changed). Returns one result per group; report receives the refactorisation
+/// outcome when non-null.
 std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
                                                         const HyperparameterFitOptions& options,
-                                                        FactorReport* report = nullptr);
+                                                        FactorReport* report = nullptr,
+                                                        const std::vector<bool>& which = {});
 
 }  // namespace twincal::calib

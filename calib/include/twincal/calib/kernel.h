@@ -88,8 +88,13 @@ class Kernel {
   /// g_p = sum_ij W_ij dGram_ij/dtheta_p for every p, in O(N^2 d) without forming the
   /// derivative matrices, for W symmetric N x N (what the marginal-likelihood gradient needs).
   /// Only W's lower triangle is read (the derivatives are symmetric, so half the pairs do).
+  /// gram, when given, is this kernel's Gram(X) (N x N, only its strict lower triangle is
+  /// read): the kernel values are taken from it instead of evaluated again, which for the
+  /// squared exponential leaves no exp to compute (dk/dlog l_k = k D_k). The result equals the
+  /// one without gram to rounding.
   Eigen::VectorXd ContractGramGradients(const Eigen::Ref<const Eigen::MatrixXd>& X,
-                                        const Eigen::Ref<const Eigen::MatrixXd>& W) const;
+                                        const Eigen::Ref<const Eigen::MatrixXd>& W,
+                                        const Eigen::MatrixXd* gram = nullptr) const;
 
  private:
   void CheckInputs(const Eigen::Ref<const Eigen::MatrixXd>& A, const char* what) const;

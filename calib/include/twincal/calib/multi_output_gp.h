@@ -71,7 +71,11 @@ class MultiOutputGp {
   MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
                                 PredictWhat what = PredictWhat::kMeanAndVariance) const;
 
-  /// New hyperparameters, one kernel per group (size num_groups()); refactorises.
+  /// New targets Y (N x P, output units) for the same N inputs: a fresh normaliser as Fit
+  /// sets, every group's factor kept (GaussianProcess::SetTargets), O(N^2 P).
+  void SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y);
+  /// New hyperparameters, one kernel per group (size num_groups()); refactorises the groups
+  /// whose hyperparameters changed.
   FactorReport SetKernels(const std::vector<Kernel>& kernels);
 
   int num_outputs() const { return num_outputs_; }

@@ -9,8 +9,13 @@
 //   v_n = (k(x_n, X*) - l^T V) / l_nn          (one pass over V: O(N M), memory bound)
 //
 // and every candidate's posterior follows in O(M):  mean += v_n b_n,  variance -= v_n^2.
-// V is rebuilt (O(N^2 M), blocked triangular solves) only when the factor changed as a whole:
-// new hyperparameters, a new Fit (new normalisation), or a jitter refactorisation.
+// V depends on the factor L only, not on the targets. A group that kept its factor while its
+// targets changed (GaussianProcess::data_version: a new normalisation, the hybrid's new base
+// model, a refit that moved only other groups) keeps V and has its mean and variance
+// recomputed from it in one O(N M) pass (mean = V^T beta, variance = sf^2 - column sums of
+// squares). Only groups with a new factor (GaussianProcess::factor_version: new
+// hyperparameters, a jitter refactorisation) are rebuilt, O(N^2 M) by blocked triangular
+// solves.
 //
 // The pool can grow: AddCandidates appends K candidates, filling their V columns
 // L^-1 K(X, Q_new) (O(N^2 K)) and their mean and variance; later O(N M) updates cover them.
@@ -64,7 +69,9 @@ class PoolPosterior {
   /// Recomputes V, mean and variance from the GP's current factor.
   PoolUpdateReport Rebuild(const MultiOutputGp& gp);
   /// Brings the pool up to date with gp: an O(N M) row append when gp gained exactly one
-  /// observation since the last call with an unchanged factor, a rebuild otherwise.
+  /// observation since the last call with an unchanged factor; after a refactorisation with
+  /// at most one new observation, the groups whose V still holds are refreshed from it
+  /// (O(N M)) and the others rebuilt; a full rebuild otherwise (report.rebuilt: any group was).
   PoolUpdateReport Update(const MultiOutputGp& gp);
   /// Appends candidates (d x K, rad; K may be 0). When the pool is current with gp (same
   /// factor and size), only the K new columns of V, mean and variance are computed
@@ -95,13 +102,25 @@ class PoolPosterior {
     LargeBuffer<double> v64;
     LargeBuffer<float> v32;
     Eigen::Index capacity = 0;
+    std::uint64_t factor_version = 0;  // of the GP group V was built from
+    std::uint64_t data_version = 0;    // and of the beta the mean was made of
   };
 
   void Reserve(Eigen::Index rows);
   /// Makes the row stride >= cols, keeping the first n_ rows' num_candidates() columns.
   void ReserveColumns(Eigen::Index cols);
-  /// Columns [begin, end) of V, mean and variance from gp's factor (n_ rows, allocated).
-  void FillColumns(const MultiOutputGp& gp, Eigen::Index begin, Eigen::Index end);
+  /// Columns [begin, end) of V, mean and variance from gp's factor (n_ rows, allocated; the
+  /// leading n_ x n_ block of the factor when gp holds more), for the groups in `which`
+  /// (empty: all).
+  void FillColumns(const MultiOutputGp& gp, Eigen::Index begin, Eigen::Index end,
+                   const std::vector<bool>& which = {});
+  /// Group g's mean and variance over every candidate from its kept V rows (n_) and gp's
+  /// beta and normaliser.
+  void RefreshFromV(const MultiOutputGp& gp, int g);
+  /// The O(N M) append of gp's observation n_ (gp.size() == n_ + 1).
+  void AppendRow(const MultiOutputGp& gp);
+  /// Keeps the versions of gp's factors and targets that the pool now reflects.
+  void RecordVersions(const MultiOutputGp& gp);
   bool CurrentWith(const MultiOutputGp& gp) const;
   void CheckGp(const MultiOutputGp& gp) const;
 
@@ -112,7 +131,6 @@ class PoolPosterior {
   Eigen::MatrixXd variance_;
   Eigen::Index n_ = 0;
   Eigen::Index stride_ = 0;  ///< row stride of V (its column capacity)
-  std::uint64_t factor_version_ = 0;
   bool built_ = false;
 };
 

@@ -20,6 +20,7 @@
 #include "twincal/calib/hyperparameter_fit.h"
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/multi_output_gp.h"
+#include "twincal/calib/prediction_cache.h"
 #include "twincal/kinematics/robot_model.h"
 
 namespace twincal::calib {
@@ -61,10 +62,31 @@ struct ResidualModelOptions {
   /// all N rows once: each NLML evaluation is O(fit_max_rows^3) instead of O(N^3). The online
   /// loop never reaches it (refit_until = 200); offline logs of thousands of rows do.
   int fit_max_rows = 1000;
+  /// Refit gate (nats, >= 0; 0: every scheduled refit runs in full). After the first refit, a
+  /// scheduled one starts with a warm-start-only fit of each group on the current data; a
+  /// group whose negative log marginal likelihood falls by less than gate nats keeps its
+  /// kernel (a likelihood ratio below e^gate between the current and the refitted
+  /// hyperparameters is not evidence worth a refit; 1 nat: a Bayes factor of 2.7). The
+  /// others get the full fit (fit.num_starts starts, after a fresh normalisation). When no
+  /// group moved nothing changes at all (the pool posterior keeps its incremental state);
+  /// groups that keep their kernel keep their factor and pool rows either way.
+  double refit_gate_nats = 0.0;
   /// Initial kernel hyperparameters, in normalised output units.
   double initial_lengthscale = 1.0;  ///< rad
   double initial_signal_std = 1.0;
   double initial_noise_std = 1e-2;
+};
+
+/// What ResidualModel::RefitHyperparameters did.
+struct RefitReport {
+  /// The gate kept every kernel: no fit installed, the GP untouched.
+  bool skipped = false;
+  /// Per output group, with the gate on (after the first refit): how far the warm start
+  /// lowered the NLML on the current data (nats, >= 0). Empty without the gate.
+  std::vector<double> warm_gain_nats;
+  /// The full fit, one result per output group; empty when skipped or with fewer than 2
+  /// measurements.
+  std::vector<HyperparameterFitResult> fits;
 };
 
 /// Corrected forward kinematics with uncertainty.
@@ -96,9 +118,9 @@ class ResidualModel {
   /// them but never predicts with the GP) and no GP exists until the next fit.
   FactorReport SetMeasurements(std::vector<Measurement> measurements, bool fit_gp = true);
   /// Refits the hyperparameters by marginal likelihood (warm-started) on all data so far, or
-  /// on options().fit_max_rows of them, and leaves the GP in the state of Finalize. Returns one
-  /// result per output group.
-  std::vector<HyperparameterFitResult> RefitHyperparameters();
+  /// on options().fit_max_rows of them, and leaves the GP in the state of Finalize, unless the
+  /// refit gate (ResidualModelOptions::refit_gate_nats) finds the likelihood has not moved.
+  RefitReport RefitHyperparameters();
   /// Replaces the base model (hybrid refresh) and refits the GP targets to it. With a
   /// predictor, the base pose is the predictor's (base_model stays the rigid geometry that
   /// strategies and exports read); without, base_model's FK.
@@ -121,6 +143,11 @@ class ResidualModel {
   /// each pose is left empty and no variance is computed.
   std::vector<CorrectedPose> PredictMany(const Eigen::Ref<const Eigen::MatrixXd>& Q,
                                          PredictWhat what = PredictWhat::kMeanAndVariance) const;
+  /// PredictMany(cache.queries(), kMeanOnly), the same values, with the cross-kernel and the
+  /// base poses kept in `cache` from one call to the next (prediction_cache.h).
+  std::vector<CorrectedPose> PredictMany(PredictionCache& cache) const;
+  /// Changes whenever the base model does (SetBaseModel): keys cached base poses.
+  std::uint64_t base_version() const { return base_version_; }
 
   int size() const { return static_cast<int>(measurements_.size()); }
   int num_outputs() const { return NumOutputs(options_.outputs); }
@@ -132,12 +159,22 @@ class ResidualModel {
 
  private:
   FactorReport FitAll();
+  // New targets (a fresh normalisation) for the same rows, keeping every factor; FitAll when
+  // the GP does not hold every measurement yet or a factor is not valid.
+  FactorReport RetargetAll();
+  // Corrected poses from the base poses and the GP's mean (T x P) and variance (T x P, or
+  // empty: no stddev), both in output units.
+  std::vector<CorrectedPose> Corrected(const std::vector<Eigen::Isometry3d>& X_base,
+                                       const Eigen::MatrixXd& mean,
+                                       const Eigen::MatrixXd& variance) const;
 
   kinematics::RobotModel base_model_;
   BasePredictor predictor_;
   ResidualModelOptions options_;
   std::vector<Measurement> measurements_;
   std::vector<Kernel> kernels_;  // per output group, kept across refits (warm start)
+  bool refitted_ = false;        // a full refit has run: the gate applies from now on
+  std::uint64_t base_version_ = NextModelVersion();
   std::unique_ptr<MultiOutputGp> gp_;
 };
 
