@@ -2,7 +2,9 @@
 twincal_add_library(kinematics
   SOURCES
     src/error.cc
+    src/check.cc
     src/pose.cc
+    src/so3.cc
     src/robot_model.cc
     src/urdf_io.cc
     src/dh_yaml.cc

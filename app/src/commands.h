@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The twincal subcommands. Each Register* adds its subcommand to the app and returns the
-// function that runs it; exit codes: 0 done, 1 failure at run time, 2 bad input.
+// function that runs it; exit codes: 0 done, 1 failure at run time, 2 bad input, 70 an
+// internal error (kinematics::InternalError from TWINCAL_CHECK, check.h: a bug).
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -4,13 +4,14 @@
 #include <map>
 
 #include "commands.h"
+#include "twincal/kinematics/check.h"
 #include "twincal/kinematics/error.h"
 
 int main(int argc, char** argv) {
   using namespace twincal::app;
   CLI::App app{
       "twincal: robot-arm kinematic calibration (Bullet digital twin + Gaussian processes).\n"
-      "Exit codes: 0 done, 1 failure at run time, 2 bad input."};
+      "Exit codes: 0 done, 1 failure at run time, 2 bad input, 70 internal error (a bug)."};
   app.require_subcommand(1);
   std::map<CLI::App*, CommandRunner> runners;
   auto add = [&](CommandRunner (*reg)(CLI::App*)) {
@@ -38,6 +39,9 @@ int main(int argc, char** argv) {
   }
   try {
     for (auto* sub : app.get_subcommands()) return runners.at(sub)();
+  } catch (const twincal::kinematics::InternalError& e) {
+    std::cerr << "twincal: " << e.what() << "\n";
+    return twincal::kinematics::kExitInternalError;
   } catch (const twincal::kinematics::ModelError& e) {
     std::cerr << "twincal: error: " << e.what() << "\n";
     return kExitBadInput;
