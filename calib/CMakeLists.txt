@@ -12,7 +12,15 @@ twincal_add_library(calib
     src/parameter_bounds.cc
     src/bounded_least_squares.cc
     src/identifiability.cc
-    src/parametric_calibration.cc
+    src/calibration_checks.cc
+    src/calibration_summary.cc
+    src/measurement_residual.cc
+    src/linear_calibration.cc
+    src/gravity_torques.cc
+    src/measurement_cost.cc
+    src/nonlinear_priors.cc
+    src/nonlinear_calibration.cc
+    src/calibrated_urdf.cc
     src/residual_model.cc
     src/candidate_pool.cc
     src/candidate_refinement.cc
@@ -20,6 +28,7 @@ twincal_add_library(calib
     src/strategy.cc
     src/active_session.cc
     src/calibrator.cc
+    src/calibrator_options.cc
     src/parametric_posterior.cc
     src/parametric_refresh.cc
     src/physical_model.cc

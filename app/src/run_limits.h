@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The caps on a run's sizes, one definition for every entry point: the scenario parser
-// (scenario.cc), the command-line overrides of run and sweep, and the journal header read
+// (the scenario reader), the command-line overrides of run and sweep, and the journal header read
 // on --resume. Documented in docs/scenarios.md.
 #pragma once
 

@@ -40,8 +40,8 @@ void ApplyOverrides(const RunOverrides& o, Scenario* s) {
     if (s->calibrator.pool.refine.enabled && !calib::StrategyHasAcquisition(o.strategy))
       throw std::invalid_argument("--strategy " + o.strategy +
                                   ": the scenario refines the pool (calibrator.pool.refine), "
-                                  "which needs a strategy with an acquisition (gp-ucb, ei, "
-                                  "batch-ucb or ivr)");
+                                  "which needs a strategy with an acquisition (" +
+                                  calib::StrategiesWith(&calib::Strategy::has_acquisition) + ")");
   }
   if (o.pool_size > 0) s->calibrator.pool.size = o.pool_size;
   if (o.test_size > 0) s->test_set.random_size = o.test_size;

@@ -56,6 +56,8 @@ Calibrator::Calibrator(kinematics::RobotModel nominal, CalibratorOptions options
                                 std::to_string(options_.batch_size));
   }
   CheckRefinementOptions(options_.pool.refine);
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("Calibrator: " + why);
   ParametricStepOptions& ps = options_.parametric;
   if (!ps.prior_bounds_file.empty() && ps.priors.bounds.size() == 0) {
     ps.priors.bounds = LoadDhBounds(ps.prior_bounds_file, nominal_);

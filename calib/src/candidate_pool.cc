@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 namespace twincal::calib {
 namespace {
@@ -55,13 +56,42 @@ Eigen::MatrixXd PoolBox(const kinematics::RobotModel& model, double range_fracti
   return box;
 }
 
+bool PoolRefinementOptions::IsValid(std::string* why) const {
+  std::string error;
+  if (!enabled) return true;
+  if (centers < 1 || per_center < 1) {
+    error = "pool refinement: centers and per_center must be >= 1, got " + std::to_string(centers) +
+            " and " + std::to_string(per_center);
+  } else if (!(radius > 0.0 && radius <= 1.0)) {
+    error =
+        "pool refinement: radius must be in (0, 1] (a fraction of each joint's pool range), got " +
+        std::to_string(radius);
+  }
+  if (error.empty()) return true;
+  if (why) *why = error;
+  return false;
+}
+
+bool CandidatePoolOptions::IsValid(std::string* why) const {
+  std::string error;
+  if (size < 1) {
+    error = "CandidatePoolOptions: size must be >= 1, got " + std::to_string(size);
+  } else if (!(range_fraction > 0.0 && range_fraction <= 1.0)) {
+    error = "CandidatePoolOptions: range_fraction must be in (0, 1], got " +
+            std::to_string(range_fraction);
+  } else if (!refine.IsValid(&error)) {
+    error = "CandidatePoolOptions: " + error;
+  }
+  if (error.empty()) return true;
+  if (why) *why = error;
+  return false;
+}
+
 CandidatePool MakeCandidatePool(const kinematics::RobotModel& model,
                                 const CandidatePoolOptions& options,
                                 const std::function<bool(const Eigen::VectorXd&)>& is_safe) {
-  if (options.size < 1 || !(options.range_fraction > 0.0 && options.range_fraction <= 1.0)) {
-    throw std::invalid_argument(
-        "MakeCandidatePool: size must be >= 1 and range_fraction in (0, 1]");
-  }
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("MakeCandidatePool: " + why);
   const int n = model.num_joints();
   const Eigen::MatrixXd box = PoolBox(model, options.range_fraction);
   const int max_draws = options.size * std::max(1, options.max_draws_factor);

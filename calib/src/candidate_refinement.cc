@@ -18,17 +18,8 @@ constexpr std::uint64_t kRefineStream = 0x7265666e65ULL;  // "refne": apart from
 }  // namespace
 
 void CheckRefinementOptions(const PoolRefinementOptions& o) {
-  if (!o.enabled) return;
-  if (o.centers < 1 || o.per_center < 1) {
-    throw std::invalid_argument("pool refinement: centers and per_center must be >= 1, got " +
-                                std::to_string(o.centers) + " and " + std::to_string(o.per_center));
-  }
-  if (!(o.radius > 0.0 && o.radius <= 1.0)) {
-    throw std::invalid_argument(
-        "pool refinement: radius must be in (0, 1] (a fraction of each joint's pool range), "
-        "got " +
-        std::to_string(o.radius));
-  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument(why);
 }
 
 std::vector<int> BestUntaken(const Eigen::VectorXd& score, const std::vector<bool>& taken, int k) {

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "twincal/kinematics/check.h"
+
 namespace twincal::calib {
 namespace {
 
@@ -61,13 +63,10 @@ void IntegratedVariance::AppendColumns(const MultiOutputGp& gp, const PoolPoster
 }
 
 IvrSyncReport IntegratedVariance::Sync(const MultiOutputGp& gp, const PoolPosterior& pool) {
-  if (pool.size() != gp.size() || gp.size() < 1 || pool.candidates().rows() != reference_.rows()) {
-    throw std::logic_error("IntegratedVariance::Sync: the pool posterior (N = " +
-                           std::to_string(pool.size()) + ", d = " +
-                           std::to_string(pool.candidates().rows()) +
-                           ") is not current with the GP (N = " + std::to_string(gp.size()) +
-                           ") or the reference dimension " + std::to_string(reference_.rows()));
-  }
+  // The pool posterior must be current with the GP and of the reference's dimension.
+  TWINCAL_CHECK(
+      pool.size() == gp.size() && gp.size() >= 1 && pool.candidates().rows() == reference_.rows(),
+      pool.size(), gp.size(), pool.candidates().rows(), reference_.rows());
   const PoolUpdateReport ref = reference_posterior_.Update(gp);
   if (!ref.ok) throw std::logic_error("IntegratedVariance::Sync: " + ref.message);
   const int n = gp.size();
@@ -138,11 +137,9 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
                                                  const PoolPosterior& pool,
                                                  const std::vector<bool>& taken, int k) const {
   const Eigen::Index M = pool.num_candidates();
-  if (static_cast<Eigen::Index>(taken.size()) != M || m_ != M || n_ != gp.size()) {
-    throw std::logic_error("IntegratedVariance::SelectBatch: taken has " +
-                           std::to_string(taken.size()) + " entries for " + std::to_string(M) +
-                           " candidates, or Sync was not called");
-  }
+  // One taken flag per candidate, after a Sync with this GP.
+  TWINCAL_CHECK(static_cast<Eigen::Index>(taken.size()) == M && m_ == M && n_ == gp.size(),
+                taken.size(), M, m_, n_, gp.size());
   std::vector<bool> out_mask = taken;
   auto best_of = [&](const Eigen::VectorXd& score) {
     int best = -1;

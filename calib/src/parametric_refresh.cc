@@ -4,7 +4,10 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <optional>
+#include <sstream>
+#include <stdexcept>
 
 namespace twincal::calib {
 namespace {
@@ -55,6 +58,29 @@ std::optional<Eigen::Isometry3d> RegisterPoints(const std::vector<Eigen::Vector3
 }
 
 }  // namespace
+
+bool ParametricStepOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  const auto& p = priors;
+  const double sigmas[] = {
+      p.length_m, p.angle_rad,  p.encoder_offset_rad, p.tracker_position_m, p.tracker_rotation_rad,
+      p.marker_m, p.compliance, p.payload_mass_kg,    p.payload_moment_kgm, p.backlash_rad};
+  if (max_load_passes < 0)
+    os << "max_load_passes must be >= 0, got " << max_load_passes;
+  else if (!(huber_delta >= 0) || !std::isfinite(huber_delta))
+    os << "huber_delta must be >= 0 (0: squared loss), got " << huber_delta;
+  else if (!(payload_guess_mass >= 0) || !std::isfinite(payload_guess_mass) ||
+           !payload_guess_p_tool_com.allFinite())
+    os << "the payload guess must have a finite mass >= 0 and a finite centre, got mass "
+       << payload_guess_mass;
+  else if (!gravity_base.allFinite())
+    os << "gravity_base must be finite";
+  else if (!std::all_of(std::begin(sigmas), std::end(sigmas), [](double s) { return s > 0; }))
+    os << "prior standard deviations must be > 0";
+  if (os.str().empty()) return true;
+  if (why) *why = "ParametricStepOptions: " + os.str();
+  return false;
+}
 
 Eigen::VectorXd PhysicsPriorMean(const kinematics::RobotModel& nominal,
                                  const ParametricStepOptions& options) {
@@ -189,6 +215,8 @@ ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
                                       const ParametricEstimate& previous,
                                       const std::vector<Measurement>& measurements,
                                       const ParametricStepOptions& options, bool* ok) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("IdentifyParametric: " + why);
   bool ok_warm = false;
   ParametricEstimate r = IdentifyFrom(nominal, previous, measurements, options, &ok_warm);
   // A warm start that ends far above the sensor's noise may sit in the basin an early, poorly

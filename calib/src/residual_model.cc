@@ -68,6 +68,8 @@ Eigen::Isometry3d ApplyResidual(ResidualOutputs outputs, const Eigen::Isometry3d
 
 ResidualModel::ResidualModel(kinematics::RobotModel base_model, ResidualModelOptions options)
     : base_model_(std::move(base_model)), options_(std::move(options)) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("ResidualModel: " + why);
   Kernel prototype(options_.kernel, base_model_.num_joints(), options_.ard);
   prototype.SetLengthscale(options_.initial_lengthscale);
   prototype.SetSignalStd(options_.initial_signal_std);

@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/strategy.h"
 
+#include "twincal/kinematics/check.h"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace twincal::calib {
@@ -62,12 +65,9 @@ bool HasData(const SelectionContext& ctx) {
 Eigen::MatrixXd TotalVariance(const SelectionContext& ctx) {
   const Eigen::MatrixXd& gp = ctx.posterior->variance();
   if (ctx.extra_variance == nullptr) return gp;
-  if (ctx.extra_variance->rows() != gp.rows() || ctx.extra_variance->cols() != gp.cols()) {
-    throw std::logic_error("SelectionContext: extra_variance is " +
-                           std::to_string(ctx.extra_variance->rows()) + " x " +
-                           std::to_string(ctx.extra_variance->cols()) + ", the pool's " +
-                           std::to_string(gp.rows()) + " x " + std::to_string(gp.cols()));
-  }
+  // The caller builds both from the same pool: a mismatch is a bug (SelectionContext).
+  TWINCAL_CHECK(ctx.extra_variance->rows() == gp.rows() && ctx.extra_variance->cols() == gp.cols(),
+                ctx.extra_variance->rows(), ctx.extra_variance->cols(), gp.rows(), gp.cols());
   return gp + *ctx.extra_variance;
 }
 
@@ -139,6 +139,7 @@ class BatchUcb : public AcquisitionStrategy {
  public:
   using AcquisitionStrategy::AcquisitionStrategy;
   std::string name() const override { return "batch-ucb"; }
+  bool supports_batches() const override { return true; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomPicks(ctx, k);
     const MultiOutputGp& gp = *ctx.model->gp();
@@ -211,6 +212,7 @@ class Ivr : public AcquisitionStrategy {
  public:
   using AcquisitionStrategy::AcquisitionStrategy;
   std::string name() const override { return "ivr"; }
+  bool supports_batches() const override { return true; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomPicks(ctx, k);
     Synced(ctx);
@@ -238,6 +240,7 @@ class RandomSelection : public Strategy {
  public:
   explicit RandomSelection(const StrategyOptions& o) : rng_(o.seed) {}
   std::string name() const override { return "random"; }
+  bool supports_batches() const override { return true; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     return RandomUntaken(*ctx.taken, k, &rng_);
   }
@@ -383,14 +386,85 @@ Eigen::MatrixXd IvrReferenceSet(const StrategyOptions& options, const Eigen::Mat
   return R;
 }
 
+namespace {
+
+bool Fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+}  // namespace
+
+bool BetaSchedule::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(delta > 0 && delta < 1))
+    os << "delta must be in (0, 1), got " << delta;
+  else if (!(a > 0) || !(b > 0))
+    os << "a and b must be > 0, got " << a << " and " << b;
+  else if (!(r >= 0) || !std::isfinite(r))
+    os << "r must be >= 0 (0: from the pool), got " << r;
+  else if (!(scale >= 0) || !std::isfinite(scale))
+    os << "scale must be >= 0, got " << scale;
+  return os.str().empty() || Fail(why, "BetaSchedule: " + os.str());
+}
+
+bool IvrOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (reference_size < 1 || reference_size > 65536)
+    os << "reference_size must be in [1, 65536], got " << reference_size;
+  else if (!reference.allFinite())
+    os << "reference configurations must be finite";
+  else if (box.size() > 0 && (box.cols() != 2 || !box.allFinite() ||
+                              !(box.col(0).array() <= box.col(1).array()).all()))
+    os << "box must be d x 2 finite [min, max] with min <= max, got " << box.rows() << " x "
+       << box.cols();
+  return os.str().empty() || Fail(why, "IvrOptions: " + os.str());
+}
+
+bool StrategyOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  std::string sub;
+  if (!(ei_xi >= 0) || !std::isfinite(ei_xi))
+    os << "ei_xi must be >= 0, got " << ei_xi;
+  else if (d_optimal_initial < 0)
+    os << "d_optimal_initial must be >= 0, got " << d_optimal_initial;
+  else if (!beta.IsValid(&sub) || !ivr.IsValid(&sub))
+    os << sub;
+  return os.str().empty() || Fail(why, "StrategyOptions: " + os.str());
+}
+
 std::optional<Eigen::VectorXd> Strategy::Acquisition(const SelectionContext& /*ctx*/) const {
   return std::nullopt;
 }
 
-bool StrategyHasAcquisition(const std::string& name) {
+namespace {
+
+bool Ask(const std::string& name, StrategyCapability capability) {
   StrategyOptions options;
   options.name = name;
-  return MakeStrategy(options)->has_acquisition();  // the strategy's own answer
+  return (*MakeStrategy(options).*capability)();  // the strategy's own answer
+}
+
+}  // namespace
+
+bool StrategyHasAcquisition(const std::string& name) {
+  return Ask(name, &Strategy::has_acquisition);
+}
+
+bool StrategySupportsBatches(const std::string& name) {
+  return Ask(name, &Strategy::supports_batches);
+}
+
+std::string StrategiesWith(StrategyCapability capability) {
+  std::vector<std::string> names;
+  for (const std::string& name : StrategyNames()) {
+    if (Ask(name, capability)) names.push_back(name);
+  }
+  std::string list;
+  for (size_t i = 0; i < names.size(); ++i) {
+    list += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  }
+  return list;
 }
 
 const std::vector<std::string>& StrategyNames() {
@@ -400,6 +474,8 @@ const std::vector<std::string>& StrategyNames() {
 }
 
 std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
   if (options.name == "gp-ucb") return std::make_unique<GpUcb>(options);
   if (options.name == "batch-ucb") return std::make_unique<BatchUcb>(options);
   if (options.name == "ei") return std::make_unique<ExpectedImprovement>(options);

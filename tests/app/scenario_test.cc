@@ -314,8 +314,8 @@ TEST(ScenarioTest, BadIvrReferenceSetNamesTheField) {
                           "joint)"));
   EXPECT_THAT(p, Contains(HasSubstr("s.yaml:7: strategy.ivr.refrence_size: unknown key")));
   EXPECT_THAT(Problems(Base() + "strategy: {name: ei, batch_size: 2}\n"),
-              Contains("s.yaml:7: strategy.batch_size: batch_size > 1 needs strategy batch-ucb, "
-                       "ivr or random, got ei"));
+              Contains("s.yaml:7: strategy.batch_size: batch_size > 1 needs strategy random, "
+                       "batch-ucb or ivr, got ei"));
 }
 
 TEST(ScenarioTest, GeometricBoundsAndValuesExclusive) {

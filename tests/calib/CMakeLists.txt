@@ -38,3 +38,11 @@ target_include_directories(calib_active_session_test PRIVATE ${PROJECT_SOURCE_DI
 twincal_add_test(calib_parametric_posterior_test SOURCES parametric_posterior_test.cc
                  LIBS twincal::calib LABELS calib)
 target_include_directories(calib_parametric_posterior_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_measurement_residual_test SOURCES measurement_residual_test.cc
+                 LIBS twincal::calib LABELS calib)
+target_include_directories(calib_measurement_residual_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_options_test SOURCES options_test.cc LIBS twincal::calib LABELS calib)
+target_include_directories(calib_options_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_parameter_bounds_test SOURCES parameter_bounds_test.cc LIBS twincal::calib
+                 LABELS calib)
+target_include_directories(calib_parameter_bounds_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

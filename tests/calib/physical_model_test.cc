@@ -4,13 +4,14 @@
 // against central differences (the physical block and every cost block of the nonlinear
 // calibrator: geometry, tracker frame, marker, physics), the last-move side of an unloaded
 // joint, and the posterior covariance against its closed form.
+#include "twincal/calib/physical_model.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "parametric_test_util.h"
 #include "twincal/calib/parametric_refresh.h"
-#include "twincal/calib/physical_model.h"
 
 namespace twincal::calib {
 namespace {
@@ -139,8 +140,8 @@ void ExpectBlocksMatchNumeric(bool position_only, bool with_bending) {
   // A measured pose a few mm and mrad away from the prediction (non-zero residual).
   m.X_meas_tool = wam.ToolPose(m.q);
   m.X_meas_tool.translation() += Eigen::Vector3d(0.002, -0.001, 0.003);
-  m.X_meas_tool.linear() = kinematics::RotationExp(Eigen::Vector3d(0.003, 0.001, -0.002)) *
-                           m.X_meas_tool.linear();
+  m.X_meas_tool.linear() =
+      kinematics::RotationExp(Eigen::Vector3d(0.003, 0.001, -0.002)) * m.X_meas_tool.linear();
   const Eigen::VectorXd geometry = GetGeometricParameters(wam, ParameterSet::kDh);
   Eigen::Matrix<double, 6, 1> frame;
   frame << 0.3, -0.2, 0.1, 0.05, -0.1, 0.2;
@@ -157,18 +158,16 @@ void ExpectBlocksMatchNumeric(bool position_only, bool with_bending) {
                                        with_bending);
   };
   const MeasurementResidual a = eval(geometry, frame, marker, physics);
-  const Eigen::MatrixXd Jg = NumericBlock(geometry, [&](const Eigen::VectorXd& x) {
-    return eval(x, frame, marker, physics).r;
-  });
+  const Eigen::MatrixXd Jg = NumericBlock(
+      geometry, [&](const Eigen::VectorXd& x) { return eval(x, frame, marker, physics).r; });
   const Eigen::MatrixXd Jf = NumericBlock(Eigen::VectorXd(frame), [&](const Eigen::VectorXd& x) {
     return eval(geometry, x, marker, physics).r;
   });
   const Eigen::MatrixXd Jm = NumericBlock(Eigen::VectorXd(marker), [&](const Eigen::VectorXd& x) {
     return eval(geometry, frame, x, physics).r;
   });
-  const Eigen::MatrixXd Jp = NumericBlock(physics, [&](const Eigen::VectorXd& x) {
-    return eval(geometry, frame, marker, x).r;
-  });
+  const Eigen::MatrixXd Jp = NumericBlock(
+      physics, [&](const Eigen::VectorXd& x) { return eval(geometry, frame, marker, x).r; });
   // Whitened residuals: entries up to ~1e5 per m; compare relative to the block's scale.
   auto rel = [](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
     return (A - B).norm() / std::max(1.0, B.norm());
@@ -212,7 +211,7 @@ TEST(MapCalibration, RunsFromOneMeasurementWithinThePrior) {
   const int P = static_cast<int>(p.size());
   EXPECT_EQ(r.summary.num_estimated, P);
   for (int i = 0; i < P; ++i) {
-    const double prior_var = std::pow(i % 4 == 3 ? o.priors.encoder_offset_rad
+    const double prior_var = std::pow(i % 4 == 3   ? o.priors.encoder_offset_rad
                                       : i % 4 == 2 ? o.priors.angle_rad
                                                    : o.priors.length_m,
                                       2);
@@ -241,16 +240,15 @@ TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P + n, P + n);
   Eigen::Matrix<double, 6, 1> frame = Eigen::Matrix<double, 6, 1>::Zero();
   for (size_t k = 0; k < ms.size(); ++k) {
-    const MeasurementResidual e =
-        EvaluateMeasurementResidual(wam, ParameterSet::kDh, ms[k], k ? &qs[k - 1] : nullptr,
-                                    r.parameters, frame, Eigen::Vector3d::Zero(), r.physics,
-                                    o.gravity_base, false);
+    const MeasurementResidual e = EvaluateMeasurementResidual(
+        wam, ParameterSet::kDh, ms[k], k ? &qs[k - 1] : nullptr, r.parameters, frame,
+        Eigen::Vector3d::Zero(), r.physics, o.gravity_base, false);
     Eigen::MatrixXd J(e.r.size(), P + n);
     J << e.J_geometry, e.J_physics.leftCols(n);
     H += J.transpose() * J;
   }
   for (int i = 0; i < P; ++i) {
-    const double s = i % 4 == 3 ? o.priors.encoder_offset_rad
+    const double s = i % 4 == 3   ? o.priors.encoder_offset_rad
                      : i % 4 == 2 ? o.priors.angle_rad
                                   : o.priors.length_m;
     H(i, i) += 1 / (s * s);
@@ -262,9 +260,73 @@ TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
     const int ia = a < P ? a : phys0 + (a - P);
     for (int b = 0; b < P + n; ++b) {
       const int ib = b < P ? b : phys0 + (b - P);
-      EXPECT_NEAR(r.covariance(ia, ib), C(a, b),
-                  1e-6 * std::sqrt(C(a, a) * C(b, b)))
+      EXPECT_NEAR(r.covariance(ia, ib), C(a, b), 1e-6 * std::sqrt(C(a, a) * C(b, b)))
           << r.all_names[ia] << ", " << r.all_names[ib];
+    }
+  }
+}
+
+// NonlinearCalibrationResult::PredictionJacobians (the selection's parametric variance reads
+// it) against central differences of PredictMeasurement over every entry of all_values, at an
+// estimate with a tracker frame, a marker and rigid physical terms (joint compliance, payload,
+// backlash: the geometry columns leave the bending's dependence on the geometry out).
+TEST(ParametricGradient, PredictionJacobiansMatchCentralDifferences) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const int n = wam.num_joints();
+  const PhysicalLayout lay{n};
+  std::mt19937_64 rng(9);
+  ParametricStepOptions step;
+  NonlinearCalibrationResult e = NominalEstimate(wam, step);
+  Eigen::VectorXd physics = SomePhysics(wam, rng);
+  for (int i = 0; i < n; ++i) physics[lay.bending(i, 0)] = physics[lay.bending(i, 1)] = 0;
+  const int P = static_cast<int>(e.parameters.size());
+  Eigen::VectorXd values(P + 6 + 3 + lay.size());
+  std::uniform_real_distribution<double> u(-1e-3, 1e-3);
+  Eigen::VectorXd geometry = e.parameters;
+  for (int i = 0; i < P; ++i) geometry[i] += u(rng);
+  values << geometry, 0.4, -0.3, 0.2, 0.1, -0.2, 0.3, 0.01, 0.02, 0.04, physics;
+  auto set = [&](const Eigen::VectorXd& v) {
+    e.parameters = v.head(P);
+    SetGeometricParameters(e.parameters, e.parameter_set, &e.model);
+    e.X_meas_base.translation() = v.segment<3>(P);
+    e.X_meas_base.linear() = kinematics::RotationExp(v.segment<3>(P + 3));
+    e.p_tool_marker = v.segment<3>(P + 6);
+    e.physics = v.tail(lay.size());
+    e.all_values = v;
+  };
+  set(values);
+  Eigen::MatrixXd Q3(n, 3);
+  for (int j = 0; j < 3; ++j) Q3.col(j) = RandomConfigurations(wam, 1, rng)[0];
+  for (const bool position_only : {false, true}) {
+    const Eigen::MatrixXd J = e.PredictionJacobians(Q3, position_only);
+    const Eigen::Index M = Q3.cols();
+    ASSERT_EQ(J.rows(), (position_only ? 3 : 6) * M);
+    ASSERT_EQ(J.cols(), values.size());
+    Eigen::MatrixXd numeric(J.rows(), J.cols());
+    for (int c = 0; c < values.size(); ++c) {
+      Eigen::VectorXd vp = values, vm = values;
+      vp[c] += kDiffStep;
+      vm[c] -= kDiffStep;
+      for (Eigen::Index j = 0; j < M; ++j) {
+        set(vp);
+        const Eigen::Isometry3d Xp = e.PredictMeasurement(Q3.col(j));
+        set(vm);
+        const Eigen::Isometry3d Xm = e.PredictMeasurement(Q3.col(j));
+        set(values);
+        const Eigen::Isometry3d X0 = e.PredictMeasurement(Q3.col(j));
+        numeric.block(3 * j, c, 3, 1) = (Xp.translation() - Xm.translation()) / (2 * kDiffStep);
+        if (!position_only) {
+          numeric.block(3 * M + 3 * j, c, 3, 1) =
+              (kinematics::RotationLog(Xp.linear() * X0.linear().transpose()) -
+               kinematics::RotationLog(Xm.linear() * X0.linear().transpose())) /
+              (2 * kDiffStep);
+        }
+      }
+    }
+    for (int c = 0; c < values.size(); ++c) {
+      EXPECT_LE((J.col(c) - numeric.col(c)).norm(),
+                kJacobianRelTol * std::max(1.0, numeric.col(c).norm()))
+          << (position_only ? "position rows, " : "pose rows, ") << "column " << c;
     }
   }
 }

@@ -77,6 +77,11 @@ struct CalibratorOptions {
   /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
   /// Results are reproducible for a given seed and thread count.
   int pool_threads = 2;
+
+  /// budget and batch_size >= 1, periods >= 0 (metrics_every >= 1), stop_position_rms >= 0,
+  /// max_gp_rows >= 0, pool_threads >= 1, and the residual, parametric and pool options
+  /// valid; else false with *why. Checked by the Calibrator's constructor.
+  bool IsValid(std::string* why) const;
 };
 
 struct RunResult {

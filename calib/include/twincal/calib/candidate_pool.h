@@ -31,6 +31,9 @@ struct PoolRefinementOptions {
   int centers = 4;       ///< candidates refined per round, >= 1
   int per_center = 8;    ///< perturbations drawn around each centre, >= 1
   double radius = 0.05;  ///< perturbation standard deviation per joint / pool-box width, (0, 1]
+
+  /// True when disabled or every value is in its range; else false with *why.
+  bool IsValid(std::string* why) const;
 };
 
 struct CandidatePoolOptions {
@@ -42,6 +45,9 @@ struct CandidatePoolOptions {
   int max_draws_factor = 10;  ///< at most size * factor points are drawn and checked
   /// Used by Calibrator::Run (MakeCandidatePool draws the initial pool only).
   PoolRefinementOptions refine;
+
+  /// size >= 1, range_fraction in (0, 1], refine valid; else false with *why.
+  bool IsValid(std::string* why) const;
 };
 
 struct CandidatePool {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Recorded measurements as CSV, so that the same calibrator runs offline on a real arm's log.
 //
-// Format (docs/measurement_csv.md): a header line naming the columns, then one measurement
+// Format (also in docs/calibration.md, "Files"): a header line naming the columns, then one measurement
 // per line, comma-separated, '#' lines ignored:
 //   q1,...,qn,x,y,z,qw,qx,qy,qz[,sigma_position,sigma_rotation]   full pose
 //   q1,...,qn,x,y,z[,sigma_position]                               position only

@@ -46,6 +46,10 @@ struct ParametricStepOptions {
   /// Calibrator into priors.bounds.
   std::string prior_bounds_file;
   Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
+
+  /// max_load_passes >= 0, huber_delta >= 0, a payload guess of finite mass >= 0 and finite
+  /// centre, finite gravity, prior sigmas > 0; else false with *why.
+  bool IsValid(std::string* why) const;
 };
 
 /// The parametric step's estimate: geometry, measurement frame, marker, physical terms and

@@ -65,6 +65,10 @@ struct ResidualModelOptions {
   double initial_lengthscale = 1.0;  ///< rad
   double initial_signal_std = 1.0;
   double initial_noise_std = 1e-2;
+
+  /// fit valid, fit_max_rows >= 0, finite positive initial hyperparameters, a jitter policy
+  /// with 0 < jitter_initial <= jitter_max and jitter_factor > 1; else false with *why.
+  bool IsValid(std::string* why) const;
 };
 
 /// Corrected forward kinematics with uncertainty.

@@ -41,6 +41,8 @@ struct BetaSchedule {
   double scale = 1.0;  ///< multiplies beta_t
   /// beta_t for iteration t >= 1 and input dimension d, with domain side r_domain when r = 0.
   double operator()(int t, int d, double r_domain) const;
+  /// delta in (0, 1), a > 0, b > 0, r >= 0, scale >= 0; else false with *why.
+  bool IsValid(std::string* why) const;
 };
 
 enum class UcbMeanTerm { kAbsolute, kLiteral, kNone };
@@ -67,6 +69,9 @@ class Strategy {
   /// True if the strategy ranks candidates by a pointwise acquisition (gp-ucb, batch-ucb:
   /// the GP-UCB score; ei: expected improvement), which pool refinement needs.
   virtual bool has_acquisition() const { return false; }
+  /// True if Select(ctx, k) with k > 1 picks a batch the strategy designed as one (batch-ucb,
+  /// ivr: conditioned picks; random: k distinct draws). The others pick one pose per round.
+  virtual bool supports_batches() const { return false; }
   /// The acquisition of every candidate of ctx.pool (size M, larger is better, unitless),
   /// or nullopt when the strategy has none or the model has no data yet. Does not change
   /// the strategy's state (its random stream).
@@ -86,6 +91,9 @@ struct IvrOptions {
   Eigen::MatrixXd box;
   /// Extra covariance added to the GP's (the parametric part's, later); empty: none.
   ExtraCovarianceFn extra_covariance;
+  /// reference_size in [1, 65536], a finite reference, a box of two columns with min <= max;
+  /// else false with *why (the sizes against the pool are checked by IvrReferenceSet).
+  bool IsValid(std::string* why) const;
 };
 
 struct StrategyOptions {
@@ -97,6 +105,9 @@ struct StrategyOptions {
   int d_optimal_initial = 10;  ///< random poses before the D-optimal exchange starts
   bool d_optimal_dh = true;    ///< D-optimal over DH parameters when the model has a table
   IvrOptions ivr;
+  /// ei_xi >= 0, d_optimal_initial >= 0, beta and ivr valid; else false with *why. The name
+  /// is MakeStrategy's to check (StrategyNames).
+  bool IsValid(std::string* why) const;
 };
 
 /// The strategies' names, for validation messages.
@@ -106,6 +117,17 @@ const std::vector<std::string>& StrategyNames();
 /// that pool refinement (PoolRefinementOptions) works with. Throws std::invalid_argument
 /// for an unknown name.
 bool StrategyHasAcquisition(const std::string& name);
+
+/// True for the strategies that choose batches (Strategy::supports_batches): those that
+/// CalibratorOptions::batch_size > 1 works with. Throws std::invalid_argument for an unknown
+/// name.
+bool StrategySupportsBatches(const std::string& name);
+
+/// A capability a strategy reports about itself (&Strategy::has_acquisition, ...).
+using StrategyCapability = bool (Strategy::*)() const;
+/// The strategies that have `capability`, in StrategyNames order, for messages:
+/// "gp-ucb, ei, batch-ucb or ivr".
+std::string StrategiesWith(StrategyCapability capability);
 
 /// Makes a strategy; throws std::invalid_argument for an unknown name.
 std::unique_ptr<Strategy> MakeStrategy(const StrategyOptions& options);

@@ -13,8 +13,9 @@
 // about (revolute) or a translation along (prismatic) the unit axis given in the joint frame,
 // and offset_i a constant added to the command (rad or m; an encoder offset).
 //
-// A model loaded from a DH table (dh.h) keeps its table: its joint origins are derived from it
-// (standard DH, the paper's first equation), so that both parameterisations stay consistent.
+// A model loaded from a DH table (LoadDhYamlFile, robot_io.h) keeps its table: its joint
+// origins are derived from it (standard DH, the paper's first equation), so that both
+// parameterisations stay consistent.
 #pragma once
 
 #include <Eigen/Geometry>

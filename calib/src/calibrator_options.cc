@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: MIT
+// Validation of the calibrator's options and of the residual model's (the option structs of
+// calibrator.h and residual_model.h).
+#include <cmath>
+#include <sstream>
+
+#include "twincal/calib/calibrator.h"
+#include "twincal/calib/residual_model.h"
+
+namespace twincal::calib {
+namespace {
+
+bool Fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+bool PositiveFinite(double v) { return v > 0 && std::isfinite(v); }
+
+}  // namespace
+
+bool ResidualModelOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  std::string sub;
+  const GpOptions& j = gp.gp;
+  if (!fit.IsValid(&sub))
+    os << "fit: " << sub;
+  else if (fit_max_rows < 0)
+    os << "fit_max_rows must be >= 0 (0: all rows), got " << fit_max_rows;
+  else if (!PositiveFinite(initial_lengthscale) || !PositiveFinite(initial_signal_std) ||
+           !PositiveFinite(initial_noise_std))
+    os << "initial hyperparameters must be finite and > 0, got lengthscale " << initial_lengthscale
+       << ", signal_std " << initial_signal_std << ", noise_std " << initial_noise_std;
+  else if (!(j.jitter_initial > 0 && j.jitter_initial <= j.jitter_max) || !(j.jitter_factor > 1) ||
+           !(j.min_pivot_ratio >= 0))
+    os << "gp jitter policy must have 0 < jitter_initial <= jitter_max, jitter_factor > 1 and "
+          "min_pivot_ratio >= 0";
+  return os.str().empty() || Fail(why, "ResidualModelOptions: " + os.str());
+}
+
+bool CalibratorOptions::IsValid(std::string* why) const {
+  std::ostringstream os;
+  std::string sub;
+  if (budget < 1 || batch_size < 1)
+    os << "budget and batch_size must be >= 1, got " << budget << " and " << batch_size;
+  else if (refit_every < 0 || refit_until < 0 || parametric_every < 0)
+    os << "refit_every, refit_until and parametric_every must be >= 0, got " << refit_every << ", "
+       << refit_until << " and " << parametric_every;
+  else if (metrics_every < 1)
+    os << "metrics_every must be >= 1, got " << metrics_every;
+  else if (!(stop_position_rms >= 0))
+    os << "stop_position_rms must be >= 0 (0: off), got " << stop_position_rms;
+  else if (max_gp_rows < 0)
+    os << "max_gp_rows must be >= 0 (0: no cap), got " << max_gp_rows;
+  else if (pool_threads < 1)
+    os << "pool_threads must be >= 1, got " << pool_threads;
+  else if (!residual.IsValid(&sub) || !parametric.IsValid(&sub) || !pool.IsValid(&sub))
+    os << sub;
+  return os.str().empty() || Fail(why, "CalibratorOptions: " + os.str());
+}
+
+}  // namespace twincal::calib

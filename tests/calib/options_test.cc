@@ -1,0 +1,171 @@
+// SPDX-License-Identifier: MIT
+// The options structs validate themselves (IsValid with a message naming the field and the
+// value) and are checked where they enter (constructors, factories); the strategies report
+// their own capabilities.
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "test_support.h"
+#include "twincal/calib/calibrator.h"
+#include "twincal/calib/candidate_pool.h"
+#include "twincal/calib/parametric_refresh.h"
+#include "twincal/calib/residual_model.h"
+#include "twincal/calib/strategy.h"
+#include "twincal/kinematics/robot_io.h"
+
+namespace twincal::calib {
+namespace {
+
+// IsValid's message ("" when valid).
+template <typename Options>
+std::string Why(const Options& o) {
+  std::string why;
+  return o.IsValid(&why) ? "" : why;
+}
+
+// The std::invalid_argument message of f ("" if it does not throw one).
+template <typename F>
+std::string ThrownMessage(F f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+kinematics::RobotModel TwoLink() {
+  return kinematics::LoadDhYamlFile(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
+}
+
+TEST(OptionsTest, DefaultsAreValid) {
+  EXPECT_EQ(Why(CalibratorOptions{}), "");
+  EXPECT_EQ(Why(CandidatePoolOptions{}), "");
+  EXPECT_EQ(Why(PoolRefinementOptions{}), "");
+  EXPECT_EQ(Why(StrategyOptions{}), "");
+  EXPECT_EQ(Why(BetaSchedule{}), "");
+  EXPECT_EQ(Why(IvrOptions{}), "");
+  EXPECT_EQ(Why(ResidualModelOptions{}), "");
+  EXPECT_EQ(Why(ParametricStepOptions{}), "");
+}
+
+TEST(OptionsTest, CalibratorOptionsNameTheFieldAndValue) {
+  CalibratorOptions o;
+  o.metrics_every = 0;
+  EXPECT_EQ(Why(o), "CalibratorOptions: metrics_every must be >= 1, got 0");
+  o = {};
+  o.pool_threads = 0;
+  EXPECT_EQ(Why(o), "CalibratorOptions: pool_threads must be >= 1, got 0");
+  o = {};
+  o.refit_every = -1;
+  EXPECT_EQ(Why(o),
+            "CalibratorOptions: refit_every, refit_until and parametric_every must be >= 0, got "
+            "-1, 200 and 10");
+  o = {};
+  o.pool.size = 0;
+  EXPECT_EQ(Why(o), "CalibratorOptions: CandidatePoolOptions: size must be >= 1, got 0");
+  o = {};
+  o.residual.initial_noise_std = 0;
+  EXPECT_NE(Why(o).find("CalibratorOptions: ResidualModelOptions: initial hyperparameters must "
+                        "be finite and > 0"),
+            std::string::npos)
+      << Why(o);
+  o = {};
+  o.parametric.huber_delta = -1;
+  EXPECT_EQ(Why(o),
+            "CalibratorOptions: ParametricStepOptions: huber_delta must be >= 0 (0: squared "
+            "loss), got -1");
+}
+
+TEST(OptionsTest, PoolOptions) {
+  CandidatePoolOptions o;
+  o.range_fraction = 1.5;
+  EXPECT_EQ(Why(o), "CandidatePoolOptions: range_fraction must be in (0, 1], got 1.500000");
+  o = {};
+  o.refine.enabled = true;
+  o.refine.radius = 0;
+  EXPECT_NE(Why(o).find("CandidatePoolOptions: pool refinement: radius must be in (0, 1]"),
+            std::string::npos)
+      << Why(o);
+  o.refine.enabled = false;  // a disabled refinement is not checked
+  EXPECT_EQ(Why(o), "");
+}
+
+TEST(OptionsTest, StrategyOptions) {
+  StrategyOptions o;
+  o.beta.delta = 1.0;
+  EXPECT_EQ(Why(o), "StrategyOptions: BetaSchedule: delta must be in (0, 1), got 1");
+  o = {};
+  o.ivr.reference_size = 0;
+  EXPECT_EQ(Why(o), "StrategyOptions: IvrOptions: reference_size must be in [1, 65536], got 0");
+  o = {};
+  o.ivr.box = Eigen::MatrixXd(2, 2);
+  o.ivr.box << 0, 1, 1, 0;  // joint 2: min > max
+  EXPECT_EQ(Why(o),
+            "StrategyOptions: IvrOptions: box must be d x 2 finite [min, max] with min <= max, "
+            "got 2 x 2");
+  o = {};
+  o.ei_xi = -0.5;
+  EXPECT_EQ(Why(o), "StrategyOptions: ei_xi must be >= 0, got -0.5");
+}
+
+TEST(OptionsTest, ResidualAndParametricOptions) {
+  ResidualModelOptions r;
+  r.fit_max_rows = -2;
+  EXPECT_EQ(Why(r), "ResidualModelOptions: fit_max_rows must be >= 0 (0: all rows), got -2");
+  r = {};
+  r.fit.num_starts = 0;
+  EXPECT_EQ(Why(r), "ResidualModelOptions: fit: num_starts must be >= 1, got 0");
+  ParametricStepOptions p;
+  p.max_load_passes = -1;
+  EXPECT_EQ(Why(p), "ParametricStepOptions: max_load_passes must be >= 0, got -1");
+  p = {};
+  p.priors.marker_m = 0;
+  EXPECT_EQ(Why(p), "ParametricStepOptions: prior standard deviations must be > 0");
+}
+
+TEST(OptionsTest, CheckedWhereTheyEnter) {
+  const kinematics::RobotModel arm = TwoLink();
+  CalibratorOptions c;
+  c.metrics_every = 0;
+  EXPECT_EQ(ThrownMessage([&] { Calibrator cal(arm, c); }),
+            "Calibrator: CalibratorOptions: metrics_every must be >= 1, got 0");
+  CandidatePoolOptions pool;
+  pool.size = 0;
+  EXPECT_EQ(ThrownMessage([&] { MakeCandidatePool(arm, pool, {}); }),
+            "MakeCandidatePool: CandidatePoolOptions: size must be >= 1, got 0");
+  StrategyOptions s;
+  s.beta.a = 0;
+  EXPECT_EQ(ThrownMessage([&] { MakeStrategy(s); }),
+            "StrategyOptions: BetaSchedule: a and b must be > 0, got 0 and 1");
+  ResidualModelOptions r;
+  r.initial_lengthscale = -1;
+  EXPECT_NE(ThrownMessage([&] {
+              ResidualModel model(arm, r);
+            }).find("ResidualModel: ResidualModelOptions: initial hyperparameters"),
+            std::string::npos);
+  ParametricStepOptions p;
+  p.payload_guess_mass = -1;
+  EXPECT_NE(ThrownMessage([&] {
+              IdentifyParametric(arm, NominalEstimate(arm, {}), {}, p);
+            }).find("IdentifyParametric: ParametricStepOptions: the payload guess"),
+            std::string::npos);
+}
+
+TEST(StrategyCapabilities, AreAskedOfTheStrategies) {
+  for (const std::string& name : StrategyNames()) {
+    StrategyOptions o;
+    o.name = name;
+    const auto strategy = MakeStrategy(o);
+    EXPECT_EQ(StrategyHasAcquisition(name), strategy->has_acquisition()) << name;
+    EXPECT_EQ(StrategySupportsBatches(name), strategy->supports_batches()) << name;
+  }
+  EXPECT_EQ(StrategiesWith(&Strategy::has_acquisition), "gp-ucb, ei, batch-ucb or ivr");
+  EXPECT_EQ(StrategiesWith(&Strategy::supports_batches), "random, batch-ucb or ivr");
+  EXPECT_THROW(StrategySupportsBatches("gp-ucbb"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace twincal::calib
