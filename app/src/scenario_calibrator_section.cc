@@ -73,12 +73,10 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
   if (const YAML::Node ph = ca["physics"]) BindPhysics(ph, c, &p.physics);
   if (const YAML::Node pr = ca["priors"]) BindPriors(pr, ctx, &p);
   if (const YAML::Node pg = ca["payload_guess"]) {
-    const std::string pp = kCp + ".payload_guess";
-    if (c.CheckMap(pg, pp, {"mass", "com"})) {
-      c.BindNumber(pg, pp, "mass", &p.payload_guess_mass, "a non-negative mass in kg",
-                   kNonNegative);
-      c.BindVector3(pg, pp, "com", &p.payload_guess_p_tool_com, "a position in m (tool frame)");
-    }
+    c.BindFields(
+        pg, kCp + ".payload_guess",
+        {NumberField("mass", &p.payload_guess_mass, "a non-negative mass in kg", kNonNegative),
+         Vector3Field("com", &p.payload_guess_p_tool_com, "a position in m (tool frame)")});
   }
 }
 
@@ -115,28 +113,41 @@ void BindResidualAndSchedule(const YAML::Node& ca, Checker& c, calib::Calibrator
                "a non-negative position error in m", kNonNegative);
 }
 
-void BindPool(const YAML::Node& pool, Checker& c, calib::CandidatePoolOptions* o) {
-  const std::string pp = kCp + ".pool";
-  if (!c.CheckMap(pool, pp, {"size", "range_fraction", "refine"})) return;
-  const auto fraction = [](double x) { return x > 0 && x <= 1; };
-  c.BindInteger(pool, pp, "size", &o->size, "a positive number of candidates", 1, kMaxPoolSize);
-  c.BindNumber(pool, pp, "range_fraction", &o->range_fraction, "a fraction in (0, 1]", fraction);
+const std::function<bool(double)> kFraction = [](double x) { return x > 0 && x <= 1; };
+
+// calibrator.pool.refine: true/false, or a mapping (enabled unless it says otherwise).
+void BindRefine(Checker& c, const YAML::Node& pool, const std::string& pp,
+                calib::PoolRefinementOptions* r) {
   const YAML::Node rf = pool["refine"];
   if (!rf) return;
   const std::string rp = pp + ".refine";
-  auto& r = o->refine;
   if (rf.IsScalar()) {
-    if (auto v = c.Bool(rf, rp)) r.enabled = *v;
-  } else if (c.CheckMap(rf, rp, {"enabled", "centers", "per_center", "radius"})) {
-    r.enabled = true;
-    c.BindBool(rf, rp, "enabled", &r.enabled);
-    c.BindInteger(rf, rp, "centers", &r.centers,
-                  "a positive number of candidates refined per round", 1, 100000);
-    c.BindInteger(rf, rp, "per_center", &r.per_center,
-                  "a positive number of perturbations per centre", 1, 100000);
-    c.BindNumber(rf, rp, "radius", &r.radius, "a fraction of each joint's pool range in (0, 1]",
-                 fraction);
+    if (auto v = c.Bool(rf, rp)) r->enabled = *v;
+    return;
   }
+  const bool enabled_before = r->enabled;
+  r->enabled = true;
+  if (!c.BindFields(rf, rp,
+                    {BoolField("enabled", &r->enabled),
+                     IntegerField("centers", &r->centers,
+                                  "a positive number of candidates refined per round", 1, 100000),
+                     IntegerField("per_center", &r->per_center,
+                                  "a positive number of perturbations per centre", 1, 100000),
+                     NumberField("radius", &r->radius,
+                                 "a fraction of each joint's pool range in (0, 1]", kFraction)}))
+    r->enabled = enabled_before;  // not a mapping: nothing bound
+}
+
+void BindPool(const YAML::Node& pool, Checker& c, calib::CandidatePoolOptions* o) {
+  c.BindFields(
+      pool, kCp + ".pool",
+      {IntegerField("size", &o->size, "a positive number of candidates", 1, kMaxPoolSize),
+       NumberField("range_fraction", &o->range_fraction, "a fraction in (0, 1]", kFraction),
+       IntegerField("max_draws_factor", &o->max_draws_factor,
+                    "a positive factor (draws per candidate wanted)", 1, 200),
+       {"refine", [o](Checker& checker, const YAML::Node& map, const std::string& path) {
+          BindRefine(checker, map, path, &o->refine);
+        }}});
 }
 
 }  // namespace

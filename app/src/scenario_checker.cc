@@ -67,19 +67,26 @@ std::string Checker::Nearest(const std::string& word, const std::vector<std::str
   return best_d <= limit ? best : "";
 }
 
+namespace {
+
+// The scalar n as a T, or nullopt when it is not a scalar or does not convert.
+template <typename T>
+std::optional<T> ScalarAs(const YAML::Node& n) {
+  if (!n.IsScalar()) return std::nullopt;
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
 std::optional<double> Checker::Number(const YAML::Node& n, const std::string& path,
                                       const std::string& expected,
                                       const std::function<bool(double)>& ok) {
-  double v = 0;
-  bool parsed = n.IsScalar();
-  if (parsed) {
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed || !std::isfinite(v) || (ok && !ok(v))) {
+  const std::optional<double> v = ScalarAs<double>(n);
+  if (!v || !std::isfinite(*v) || (ok && !ok(*v))) {
     Error(n, path, "expected " + expected + ", got " + Describe(n));
     return std::nullopt;
   }
@@ -88,16 +95,8 @@ std::optional<double> Checker::Number(const YAML::Node& n, const std::string& pa
 
 std::optional<long long> Checker::Integer(const YAML::Node& n, const std::string& path,
                                           const std::string& expected, long long lo, long long hi) {
-  long long v = 0;
-  bool parsed = n.IsScalar();
-  if (parsed) {
-    try {
-      v = n.as<long long>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed || v < lo || v > hi) {
+  const std::optional<long long> v = ScalarAs<long long>(n);
+  if (!v || *v < lo || *v > hi) {
     Error(n, path, "expected " + expected + ", got " + Describe(n));
     return std::nullopt;
   }
@@ -105,19 +104,8 @@ std::optional<long long> Checker::Integer(const YAML::Node& n, const std::string
 }
 
 std::optional<bool> Checker::Bool(const YAML::Node& n, const std::string& path) {
-  bool v = false;
-  bool parsed = n.IsScalar();
-  if (parsed) {
-    try {
-      v = n.as<bool>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed) {
-    Error(n, path, "expected true or false, got " + Describe(n));
-    return std::nullopt;
-  }
+  const std::optional<bool> v = ScalarAs<bool>(n);
+  if (!v) Error(n, path, "expected true or false, got " + Describe(n));
   return v;
 }
 

@@ -117,6 +117,22 @@ class Checker {
     }
   }
 
+  /// One key of a section and how it is bound: the section's table lists each key once.
+  struct Field {
+    const char* key;
+    std::function<void(Checker& c, const YAML::Node& map, const std::string& path)> bind;
+  };
+  /// CheckMap against the fields' keys (unknown keys and near misses), then every field bound
+  /// in table order. False (and nothing bound) when `map` is not a mapping.
+  bool BindFields(const YAML::Node& map, const std::string& path,
+                  const std::vector<Field>& fields) {
+    std::vector<std::string> keys;
+    for (const Field& f : fields) keys.push_back(f.key);
+    if (!CheckMap(map, path, keys)) return false;
+    for (const Field& f : fields) f.bind(*this, map, path);
+    return true;
+  }
+
   bool empty() const { return problems_.empty(); }
   /// The problems in file order (stable: same-line problems keep their order).
   std::vector<std::string> Sorted() const;
@@ -125,5 +141,41 @@ class Checker {
   std::string source_;
   std::vector<std::pair<int, std::string>> problems_;
 };
+
+// Table entries for Checker::BindFields: the key once, the target and what is expected.
+inline Checker::Field NumberField(const char* key, double* out, std::string expected,
+                                  std::function<bool(double)> ok = {}) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindNumber(map, path, key, out, expected, ok);
+          }};
+}
+template <typename T>
+Checker::Field IntegerField(const char* key, T* out, std::string expected, long long lo,
+                            long long hi = std::numeric_limits<long long>::max()) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindInteger(map, path, key, out, expected, lo, hi);
+          }};
+}
+inline Checker::Field BoolField(const char* key, bool* out) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindBool(map, path, key, out);
+          }};
+}
+inline Checker::Field Vector3Field(const char* key, Eigen::Vector3d* out, std::string expected) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindVector3(map, path, key, out, expected);
+          }};
+}
+inline Checker::Field PoseField(const char* key, Eigen::Isometry3d* out) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindPose(map, path, key, out);
+          }};
+}
+template <typename T>
+Checker::Field EnumField(const char* key, std::vector<std::pair<std::string, T>> table, T* out) {
+  return {key, [=](Checker& c, const YAML::Node& map, const std::string& path) {
+            c.BindEnum(map, path, key, table, out);
+          }};
+}
 
 }  // namespace twincal::app::scenario_internal

@@ -78,15 +78,14 @@ void BindIvr(const YAML::Node& iv, SectionContext& ctx, calib::IvrOptions* o) {
 }
 
 void BindBeta(const YAML::Node& be, Checker& c, calib::BetaSchedule* o) {
-  const std::string bp = "strategy.beta";
-  if (!c.CheckMap(be, bp, {"delta", "a", "b", "r", "scale"})) return;
-  c.BindNumber(be, bp, "delta", &o->delta, "a probability in (0, 1)",
-               [](double x) { return x > 0 && x < 1; });
-  c.BindNumber(be, bp, "a", &o->a, "a positive constant", kPositive);
-  c.BindNumber(be, bp, "b", &o->b, "a positive constant", kPositive);
-  c.BindNumber(be, bp, "r", &o->r, "a non-negative domain side in rad (0: from the pool)",
-               kNonNegative);
-  c.BindNumber(be, bp, "scale", &o->scale, "a non-negative factor", kNonNegative);
+  c.BindFields(be, "strategy.beta",
+               {NumberField("delta", &o->delta, "a probability in (0, 1)",
+                            [](double x) { return x > 0 && x < 1; }),
+                NumberField("a", &o->a, "a positive constant", kPositive),
+                NumberField("b", &o->b, "a positive constant", kPositive),
+                NumberField("r", &o->r, "a non-negative domain side in rad (0: from the pool)",
+                            kNonNegative),
+                NumberField("scale", &o->scale, "a non-negative factor", kNonNegative)});
 }
 
 }  // namespace
@@ -148,13 +147,13 @@ void BindTestLine(const YAML::Node& ln, SectionContext& ctx, TestLineSpec* l) {
 }  // namespace
 
 void BindTestSet(const YAML::Node& ts, SectionContext& ctx, TestSetSpec* out) {
-  Checker& c = ctx.c;
-  const std::string tp = "test_set";
-  if (!c.CheckMap(ts, tp, {"size", "seed", "line"})) return;
-  c.BindInteger(ts, tp, "size", &out->random_size, "a non-negative number of poses", 0,
-                kMaxTestSize);
-  c.BindInteger(ts, tp, "seed", &out->seed, "a positive integer (0: derived)", 0);
-  if (const YAML::Node ln = ts["line"]) BindTestLine(ln, ctx, &out->line);
+  ctx.c.BindFields(
+      ts, "test_set",
+      {IntegerField("size", &out->random_size, "a non-negative number of poses", 0, kMaxTestSize),
+       IntegerField("seed", &out->seed, "a positive integer (0: derived)", 0),
+       {"line", [&](Checker&, const YAML::Node& map, const std::string&) {
+          if (const YAML::Node ln = map["line"]) BindTestLine(ln, ctx, &out->line);
+        }}});
 }
 
 }  // namespace twincal::app::scenario_internal

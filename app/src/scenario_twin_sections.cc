@@ -99,27 +99,23 @@ void BindDistortions(const YAML::Node& d, SectionContext& ctx, DistortionSpec* o
   if (const YAML::Node b = d["bending"]) BindBending(b, ctx, &out->bending);
   if (const YAML::Node b = d["backlash"]) BindBacklash(b, ctx, &out->backlash);
   if (const YAML::Node pl = d["payload"]) {
-    const std::string pp = "distortions.payload";
-    if (c.CheckMap(pl, pp, {"mass", "com"})) {
-      c.BindNumber(pl, pp, "mass", &out->payload.mass, "a non-negative mass in kg", kNonNegative);
-      c.BindVector3(pl, pp, "com", &out->payload.p_tool_com, "a position in m");
-    }
+    c.BindFields(
+        pl, "distortions.payload",
+        {NumberField("mass", &out->payload.mass, "a non-negative mass in kg", kNonNegative),
+         Vector3Field("com", &out->payload.p_tool_com, "a position in m")});
   }
 }
 
 void BindSensor(const YAML::Node& se, SectionContext& ctx, SensorSpec* out) {
-  Checker& c = ctx.c;
-  const std::string sp = "sensor";
-  if (!c.CheckMap(se, sp,
-                  {"type", "position_noise", "rotation_noise", "X_meas_base", "X_tool_marker"}))
-    return;
-  c.BindEnum<bool>(se, sp, "type", {{"pose", false}, {"position", true}}, &out->position_only);
-  c.BindNumber(se, sp, "position_noise", &out->position_noise,
-               "a non-negative standard deviation in m", kNonNegative);
-  c.BindNumber(se, sp, "rotation_noise", &out->rotation_noise,
-               "a non-negative standard deviation in rad", kNonNegative);
-  c.BindPose(se, sp, "X_meas_base", &out->X_meas_base);
-  c.BindPose(se, sp, "X_tool_marker", &out->X_tool_marker);
+  ctx.c.BindFields(
+      se, "sensor",
+      {EnumField<bool>("type", {{"pose", false}, {"position", true}}, &out->position_only),
+       NumberField("position_noise", &out->position_noise, "a non-negative standard deviation in m",
+                   kNonNegative),
+       NumberField("rotation_noise", &out->rotation_noise,
+                   "a non-negative standard deviation in rad", kNonNegative),
+       PoseField("X_meas_base", &out->X_meas_base),
+       PoseField("X_tool_marker", &out->X_tool_marker)});
 }
 
 namespace {

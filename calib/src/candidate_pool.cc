@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/candidate_pool.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -79,6 +81,10 @@ bool CandidatePoolOptions::IsValid(std::string* why) const {
   } else if (!(range_fraction > 0.0 && range_fraction <= 1.0)) {
     error = "CandidatePoolOptions: range_fraction must be in (0, 1], got " +
             std::to_string(range_fraction);
+  } else if (static_cast<long long>(size) * std::max(1, max_draws_factor) >
+             std::numeric_limits<int>::max()) {
+    error = "CandidatePoolOptions: size * max_draws_factor must fit an int, got " +
+            std::to_string(size) + " * " + std::to_string(max_draws_factor);
   } else if (!refine.IsValid(&error)) {
     error = "CandidatePoolOptions: " + error;
   }

@@ -364,3 +364,29 @@ TEST(ScenarioTest, EditDistance) {
 
 }  // namespace
 }  // namespace twincal::app
+
+namespace twincal::app {
+namespace {
+
+// A field added by one line in its section's table (scenario_calibrator_section.cc) and one
+// row in docs/scenarios.md.
+TEST(ScenarioTest, PoolMaxDrawsFactorIsBoundAndChecked) {
+  EXPECT_EQ(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.pool.max_draws_factor, 10);
+  EXPECT_EQ(LoadScenarioString(Base() + "calibrator: {pool: {max_draws_factor: 3}}\n", "s.yaml",
+                               kUrdfDir)
+                .calibrator.pool.max_draws_factor,
+            3);
+  const auto p = Problems(Base() + "calibrator: {pool: {max_draws_factor: 0}}\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0],
+            "s.yaml:7: calibrator.pool.max_draws_factor: expected a positive factor (draws per "
+            "candidate wanted), got \"0\"");
+  const auto near = Problems(Base() + "calibrator: {pool: {max_draw_factor: 3}}\n");
+  ASSERT_EQ(near.size(), 1u);
+  EXPECT_EQ(near[0],
+            "s.yaml:7: calibrator.pool.max_draw_factor: unknown key 'max_draw_factor' (did you "
+            "mean 'max_draws_factor'?)");
+}
+
+}  // namespace
+}  // namespace twincal::app
