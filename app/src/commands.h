@@ -6,7 +6,9 @@
 #include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 namespace twincal::app {
@@ -34,6 +36,19 @@ inline CLI::Validator IntegerIn(long long lo, long long hi) {
         return {};
       },
       "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
+
+/// Creates the output directory `dir` given by `flag` (and its parents); a bad input
+/// (std::invalid_argument naming the flag, exit 2) when it exists as a file or cannot be made.
+inline void CreateOutputDirectory(const std::string& flag, const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw std::invalid_argument(flag + ": " + dir + " exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw std::invalid_argument(flag + ": cannot create the directory " + dir + ": " +
+                                ec.message());
 }
 
 CommandRunner RegisterFk(CLI::App* app);

@@ -6,9 +6,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "commands.h"
 #include "results.h"
+#include "run_memory.h"
 #include "twincal/calib/measurement_csv.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/error.h"
 
 namespace twincal::app {
 namespace {
@@ -33,6 +36,29 @@ HoldOutSet CheckSet(const std::string& path, int num_joints) {
   }
   h.line_begin = static_cast<int>(h.set.q.size());
   return h;
+}
+
+// A --check set is read like a measurement CSV and must have at least one row, each inside
+// the robot's joint limits (as every pose asked or told is); the error names the line.
+void CheckCheckSet(const std::string& path, const kinematics::RobotModel& robot) {
+  const std::vector<calib::Measurement> ms = calib::LoadMeasurementsCsv(path, robot.num_joints());
+  if (ms.empty())
+    throw kinematics::ModelError(path, 0, "", "no measurement rows (--check needs a pose)");
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  int number = 0;
+  size_t k = 0;
+  bool header = true;
+  while (std::getline(in, line) && k < ms.size()) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+    if (header) {
+      header = false;
+      continue;
+    }
+    if (const std::string why = robot.CheckLimits(ms[k++].q); !why.empty())
+      throw kinematics::ModelError(path, number, "q", "outside the joint limits (" + why + ")");
+  }
 }
 
 }  // namespace
@@ -72,6 +98,8 @@ void LiveSession::Build(const std::string& dir, Scenario s, bool create,
   const std::string journal_path = (fs::path(dir_) / Journal::kFileName).string();
   nominal_ = std::make_unique<kinematics::RobotModel>(
       kinematics::LoadRobot(scenario_.robot_file, scenario_.load));
+  // As twincal run: a session that cannot fit in memory is refused before anything is written.
+  CheckRunFitsInMemory(scenario_, nominal_->num_joints());
   const fs::path check_path = fs::path(dir_) / kCheckFile;
   if (create) {
     if (fs::exists(journal_path))
@@ -84,8 +112,8 @@ void LiveSession::Build(const std::string& dir, Scenario s, bool create,
           "simulator's truth); --check is for source: external");
     // Validated before anything is written; copied before the journal exists, so that a
     // session (a journal) always has its check set.
-    if (!check_csv.empty()) calib::LoadMeasurementsCsv(check_csv, nominal_->num_joints());
-    fs::create_directories(dir_);
+    if (!check_csv.empty()) CheckCheckSet(check_csv, *nominal_);
+    CreateOutputDirectory("--out", dir_);
     if (!check_csv.empty()) {
       std::ofstream(check_path) << ReadFile(check_csv);
     } else {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "json_error.h"
 #include "twincal/kinematics/error.h"
 
 namespace twincal::app {
@@ -64,8 +65,8 @@ Eigen::VectorXd ParseLine(const std::string& line, const kinematics::RobotModel&
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw kinematics::ModelError(source, number, "", std::string("not JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {  // parse_error, out_of_range (1e400)
+    throw kinematics::ModelError(source, number, "", "not JSON: " + JsonErrorText(e));
   }
   if (!j.is_object() || !j.contains("q") || !j["q"].is_array())
     throw kinematics::ModelError(source, number, "q", "expected an object with a list \"q\"");

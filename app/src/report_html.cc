@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "journal.h"
+#include "json_error.h"
 #include "results.h"
 #include "scenario.h"
 #include "twincal/kinematics/robot_io.h"
@@ -34,7 +35,7 @@ json ReadJson(const fs::path& p) {
   try {
     return json::parse(ReadFile(p));
   } catch (const json::exception& e) {
-    throw std::invalid_argument(p.string() + ": not valid JSON: " + e.what());
+    throw std::invalid_argument(p.string() + ": not valid JSON: " + JsonErrorText(e));
   }
 }
 

@@ -108,13 +108,7 @@ int RunScenario(const RunRequest& req) {
                                : (fs::path("runs") / (s.name + "-" + s.strategy.name + "-seed" +
                                                       std::to_string(s.seed) + "-" + Timestamp()))
                                      .string();
-    std::error_code ec;
-    if (fs::exists(run_dir, ec) && !fs::is_directory(run_dir, ec))
-      throw std::invalid_argument("--out: " + run_dir + " exists and is not a directory");
-    fs::create_directories(run_dir, ec);
-    if (ec)
-      throw std::invalid_argument("--out: cannot create the run directory " + run_dir + ": " +
-                                  ec.message());
+    CreateOutputDirectory("--out", run_dir);
   }
   const std::string journal_path = (fs::path(run_dir) / Journal::kFileName).string();
 

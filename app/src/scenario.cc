@@ -46,6 +46,10 @@ std::string Describe(const YAML::Node& n) {
   return "\"" + n.Scalar() + "\"";
 }
 
+// Largest |value| of any scenario number (docs/scenarios.md): far beyond any arm, noise,
+// mass or stiffness, far below where squares overflow.
+constexpr double kMaxMagnitude = 1e9;
+
 // Collects problems with file:line: path prefixes and reads typed values.
 class Checker {
  public:
@@ -118,6 +122,10 @@ class Checker {
     }
     if (!parsed || !std::isfinite(v) || (ok && !ok(v))) {
       Error(n, path, "expected " + expected + ", got " + Describe(n));
+      return std::nullopt;
+    }
+    if (std::abs(v) > kMaxMagnitude) {  // e.g. a DH error of 1e300 m squares to infinity
+      Error(n, path, "expected " + expected + " of magnitude at most 1e9, got " + Describe(n));
       return std::nullopt;
     }
     return v;

@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "live_session.h"
 #include "report_html.h"
+#include "run_limits.h"
 #include "tell_input.h"
 #include "twincal/kinematics/error.h"
 
@@ -68,7 +69,13 @@ int Tell(const std::string& dir, const std::string& file, bool unplanned, bool q
   const std::vector<ToldMeasurement> told =
       ParseTellInput(text, live->scenario(), live->nominal().num_joints(), source, unplanned);
   // Every line is checked against the session before the first is journaled: a bad line
-  // refuses the whole input and changes nothing.
+  // refuses the whole input and changes nothing. An unplanned pose must lie inside the joint
+  // limits, as every pose the session asks for does (a resumed journal is held to them).
+  for (const ToldMeasurement& t : told)
+    if (const std::string why = live->nominal().CheckLimits(t.m.q); !why.empty())
+      throw kinematics::ModelError(source, t.line, "q",
+                                   "outside the joint limits (" + why +
+                                       "); nothing of this input was recorded");
   std::vector<calib::Measurement> ms;
   std::vector<bool> flags;
   std::vector<int> lines;
@@ -127,9 +134,9 @@ CommandRunner RegisterSession(CLI::App* app) {
                     "Measured check poses (measurement CSV) to score the learning curve on "
                     "(source: external)");
   start->add_option("--budget", o->overrides.budget, "Override the budget")
-      ->check(CLI::PositiveNumber);
+      ->check(IntegerIn(1, kMaxBudget));
   start->add_option("--seed", o->overrides.seed, "Override the master seed")
-      ->check(CLI::PositiveNumber);
+      ->check(IntegerIn(1, kMaxSeed));
   start->add_option("--strategy", o->overrides.strategy, "Override the strategy");
   CLI::App* status = cmd->add_subcommand("status", "Print the session's state as JSON");
   status->add_option("dir", o->dir, "Session directory")->required();
@@ -182,7 +189,7 @@ CommandRunner RegisterAsk(CLI::App* app) {
       "pending (asking again before telling prints the same poses)");
   cmd->add_option("dir", o->dir, "Session directory")->required();
   cmd->add_option("--count", o->count, "Poses in a new round (default: the scenario's batch size)")
-      ->check(CLI::PositiveNumber);
+      ->check(IntegerIn(1, kMaxBudget));
   return [o]() {
     std::unique_ptr<LiveSession> live = LiveSession::Open(o->dir);
     for (const calib::PendingPose& p : live->Ask(o->count)) std::cout << PoseLine(p).dump() << "\n";

@@ -198,6 +198,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
     plan.out = !opt->out.empty() ? opt->out : "runs/sweep-" + s.name;
     if (fs::exists(fs::path(plan.out) / "sweep.json"))
       throw std::invalid_argument(plan.out + ": a sweep is already there; choose another --out");
+    CreateOutputDirectory("--out", plan.out);
     const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
     const std::vector<TaskOutcome> outcomes = RunLocally(plan, jobs, opt->quiet);
     const nlohmann::json sweep = WriteSweepSummary(plan, outcomes);

@@ -5,6 +5,7 @@
 // `twincal sweep` gives its runs. The attempt's end goes to RUN_DIR/task_status.json.
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -53,7 +54,7 @@ CommandRunner RegisterSweepTask(CLI::App* app) {
       ->check(CLI::ExistingDirectory);
   cmd->add_option("index", opt->index, "Task index, 0-based (SLURM_ARRAY_TASK_ID)")
       ->required()
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntegerIn(0, std::numeric_limits<int>::max()));
   return [opt]() {
     const SweepPlan plan = SweepPlan::Load(opt->dir);
     const std::vector<SweepTask> tasks = plan.Tasks();

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "twincal/calib/measurement_csv.h"
+#include "json_error.h"
 #include "twincal/kinematics/error.h"
 
 namespace twincal::app {
@@ -15,6 +16,9 @@ using kinematics::ModelError;
 
 constexpr double kQuaternionNormTolerance = 1e-3;  // as the CSV reader
 constexpr double kRotationOrthonormalTolerance = 1e-6;
+// Largest |value| of a number (joint values in rad or m, positions in m, sigmas): the
+// measurement CSV reader's cap (docs/calibration.md), far below where squares overflow.
+constexpr double kMaxMagnitude = 1e6;
 
 bool Significant(const std::string& line) {
   const auto first = line.find_first_not_of(" \t\r");
@@ -29,8 +33,10 @@ std::vector<double> Numbers(const nlohmann::json& j, const std::string& key, siz
                      "expected a list of " + std::to_string(size) + " numbers, got " + v.dump());
   std::vector<double> out;
   for (const auto& x : v) {
-    if (!x.is_number() || !std::isfinite(x.get<double>()))
-      throw ModelError(source, line, key, "expected finite numbers, got " + x.dump());
+    if (!x.is_number() || !std::isfinite(x.get<double>()) ||
+        std::abs(x.get<double>()) > kMaxMagnitude)
+      throw ModelError(source, line, key,
+                       "expected finite numbers of magnitude at most 1e6, got " + x.dump());
     out.push_back(x.get<double>());
   }
   return out;
@@ -40,8 +46,9 @@ double Sigma(const nlohmann::json& j, const std::string& key, double fallback,
              const std::string& source, int line) {
   if (!j.contains(key)) return fallback;
   const nlohmann::json& v = j.at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
-    throw ModelError(source, line, key, "expected a finite number >= 0, got " + v.dump());
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 ||
+      v.get<double>() > kMaxMagnitude)
+    throw ModelError(source, line, key, "expected a number in [0, 1e6], got " + v.dump());
   return v.get<double>() > 0 ? v.get<double>() : fallback;
 }
 
@@ -50,8 +57,9 @@ ToldMeasurement ParseJsonLine(const std::string& text, const Scenario& s, int n,
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ModelError(source, line, "", std::string("not a JSON object: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number past double (1e400)
+    throw ModelError(source, line, "", "not a JSON object: " + JsonErrorText(e));
   }
   if (!j.is_object()) throw ModelError(source, line, "", "expected a JSON object per line");
   static const char* kKeys[] = {"q",        "position",       "quaternion_wxyz", "rotation",

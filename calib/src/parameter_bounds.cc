@@ -148,9 +148,12 @@ class BoundsParser {
     const std::string s = n.IsScalar() ? n.Scalar() : "?";
     char* end = nullptr;
     const double v = std::strtod(s.c_str(), &end);
-    if (!n.IsScalar() || end == s.c_str() || *end != '\0' || std::isnan(v) || v < 0) {
+    // At most 1e9 as every scenario number (docs/scenarios.md): 1e300 squares to infinity.
+    if (!n.IsScalar() || end == s.c_str() || *end != '\0' || !std::isfinite(v) || v < 0 ||
+        v > 1e9) {
       throw Error(n, path,
-                  std::string("expected a non-negative bound in ") + unit + ", got \"" + s + "\"");
+                  std::string("expected a non-negative bound in ") + unit + " of at most 1e9, got \"" +
+                      s + "\"");
     }
     return v;
   }

@@ -145,10 +145,12 @@ class DhParser {
       const std::string& s = n.Scalar();
       char* end = nullptr;
       const double v = std::strtod(s.c_str(), &end);
-      if (end != s.c_str() && *end == '\0' && std::isfinite(v)) return v;
+      // At most 1e9 in magnitude (docs/robots.md): a length of 1e300 m squares to infinity.
+      if (end != s.c_str() && *end == '\0' && std::isfinite(v) && std::abs(v) <= 1e9) return v;
     }
     throw Error(n, path,
-                "expected " + expected + ", got \"" + (n.IsScalar() ? n.Scalar() : "?") + "\"");
+                "expected " + expected + " (finite, magnitude at most 1e9), got \"" +
+                    (n.IsScalar() ? n.Scalar() : "?") + "\"");
   }
 
   double Number(const YAML::Node& map, const char* key, const std::string& prefix, bool required,

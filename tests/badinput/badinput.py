@@ -10,7 +10,8 @@ names the file and the line or field. Usage:
     badinput.py TWINCAL_EXE SOURCE_DIR WORK_DIR [--list] [--only SUBSTRING]
 
 Runs as many cases at once as there are cores. Prints one line per failing case and a
-summary; exit code 0 when every case passed. The second round of cases is more_cases.py.
+summary; exit code 0 when every case passed. The second and third rounds of cases are
+more_cases.py and third_cases.py.
 """
 import concurrent.futures
 import json
@@ -24,6 +25,7 @@ import sys
 import time
 
 import more_cases
+import third_cases
 
 TIMEOUT_S = 60  # a case past this is a hang
 
@@ -44,16 +46,18 @@ class Suite:
             f.write(content)
         return p
 
-    def add(self, name, argv, expect, stdin=None):
-        self.cases.append((name, argv, expect, stdin))
+    def add(self, name, argv, expect, stdin=None, env=None):
+        """env: variables set for this case only (e.g. TWINCAL_MEMORY_LIMIT)."""
+        self.cases.append((name, argv, expect, stdin, env))
 
     def check(self, case):
         """Runs one case; returns (name, argv, problems, output, seconds)."""
-        name, argv, expect, stdin = case
+        name, argv, expect, stdin, env = case
         t0 = time.time()
         try:
             p = subprocess.run([self.exe] + argv, input=stdin, capture_output=True,
-                               timeout=TIMEOUT_S, text=True, errors="replace")
+                               timeout=TIMEOUT_S, text=True, errors="replace",
+                               env=dict(os.environ, **env) if env else None)
             rc, out = p.returncode, p.stdout + p.stderr
         except subprocess.TimeoutExpired:
             rc, out = "timeout", ""
@@ -614,6 +618,8 @@ def main():
     more_cases.model_shape_cases(s, "\n".join([CSV_HEADER] + CSV_ROWS) + "\n")
     more_cases.journal_row_cases(s, scenario_text(s))
     more_cases.long_name_cases(s, scenario_text(s))
+    third_cases.add_all(s, good_scenario, scenario_text(s), more_cases.good_model_text(
+        s, "\n".join([CSV_HEADER] + CSV_ROWS) + "\n"))
     return s.run(only=only, listing="--list" in sys.argv, jobs=os.cpu_count() or 1)
 
 

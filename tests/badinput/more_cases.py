@@ -337,6 +337,20 @@ def model_shape_cases(s, csv_text):
 
 # ---------------------------------------------------------------- journals with bad rows
 
+def copy_with_sql(s, folder, leaf, statements):
+    """A copy of run or session `folder` in a fresh case folder (as .../LEAF) whose
+    journal.sqlite has had the SQL `statements` applied; returns the copy's path."""
+    s.counter += 1
+    d = os.path.join(s.work, "c%04d" % s.counter, leaf)
+    shutil.copytree(folder, d)
+    db = sqlite3.connect(os.path.join(d, "journal.sqlite"))
+    for st in statements:
+        db.execute(st)
+    db.commit()
+    db.close()
+    return d
+
+
 def journal_row_cases(s, scenario_text):
     scen = s.file("planar2r.yaml", scenario_text)
     run_dir = os.path.join(os.path.dirname(scen), "run")
@@ -348,14 +362,7 @@ def journal_row_cases(s, scenario_text):
         sys.exit(1)
 
     def case(name, statements, expect, with_scenario=False):
-        s.counter += 1
-        d = os.path.join(s.work, "c%04d" % s.counter, "run")
-        shutil.copytree(run_dir, d)
-        db = sqlite3.connect(os.path.join(d, "journal.sqlite"))
-        for st in statements:
-            db.execute(st)
-        db.commit()
-        db.close()
+        d = copy_with_sql(s, run_dir, "run", statements)
         argv = ["run", "--resume", d, "--no-plots", "-q"]
         s.add("journal %s" % name, argv + ([scen] if with_scenario else []),
               [r"journal\.sqlite"] + expect)

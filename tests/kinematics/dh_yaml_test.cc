@@ -61,7 +61,15 @@ TEST(DhYamlTest, MissingField) {
 
 TEST(DhYamlTest, NonNumericValue) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "alpha: 1.5707963267948966", "alpha: abc")),
-              HasSubstr("two.yaml:9: joints[1].alpha: expected an angle in rad, got \"abc\""));
+              HasSubstr("two.yaml:9: joints[1].alpha: expected an angle in rad (finite, "
+                        "magnitude at most 1e9), got \"abc\""));
+}
+
+TEST(DhYamlTest, HugeFiniteValueRefused) {
+  // 1e300 m is finite but squares to infinity in every distance: refused with its line.
+  EXPECT_THAT(ErrorOf(Replace(kValid, "    a: 0.5\n", "    a: 1e300\n")),
+              HasSubstr("two.yaml:8: joints[1].a: expected a length in m (finite, magnitude at "
+                        "most 1e9), got \"1e300\""));
 }
 
 TEST(DhYamlTest, UnknownKey) {

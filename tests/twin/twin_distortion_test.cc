@@ -269,6 +269,10 @@ TEST(ErrorTest, BadOptionValuesNameFileLineAndField) {
       message("simulation:\n  dt: abc\n"),
       ::testing::AllOf(::testing::HasSubstr("twin.yaml:2"), ::testing::HasSubstr("simulation.dt"),
                        ::testing::HasSubstr("expected a number")));
+  EXPECT_THAT(message("payload: {mass: 1e300}\n"),  // finite, but measurements of 1e299 m
+              ::testing::AllOf(::testing::HasSubstr("twin.yaml:1"),
+                               ::testing::HasSubstr("payload.mass"),
+                               ::testing::HasSubstr("magnitude at most 1e15")));
   EXPECT_THAT(message("sensor:\n  kind: camera\n"), ::testing::HasSubstr("pose or position"));
   EXPECT_THAT(
       message("payload: {mass: 1}\nbogus: 3\n"),

@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -16,6 +17,8 @@ namespace twincal::twin {
 namespace {
 
 using kinematics::ModelError;
+
+constexpr double kMaxMagnitude = 1e15;  // of any number in a twin options file
 
 struct Reader {
   std::string source;
@@ -43,11 +46,18 @@ struct Reader {
 
   double Double(const YAML::Node& node, const std::string& field) const {
     if (!node.IsScalar()) Throw(node, field, "expected a number");
+    double v = 0;
     try {
-      return node.as<double>();
+      v = node.as<double>();
     } catch (const YAML::Exception&) {
       Throw(node, field, "expected a number, got '" + node.Scalar() + "'");
     }
+    // NaN and infinity are left to IsValid's messages; a finite 1e300 (a sensor sigma, a
+    // mass) would turn measurements into 1e299 or overflow, so every number is capped (a
+    // Young's modulus in Pa stays far below). docs/twin_options.md.
+    if (std::isfinite(v) && std::abs(v) > kMaxMagnitude)
+      Throw(node, field, "expected a number of magnitude at most 1e15, got '" + node.Scalar() + "'");
+    return v;
   }
 
   int Int(const YAML::Node& node, const std::string& field) const {
