@@ -11,12 +11,16 @@ runs="${1:-20000}"
 build="${2:-build-fuzz}"
 generator=()
 if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
+# -O1 (as the sanitizers' documentation advises) and line tables only: shorter compiles of the
+# Eigen- and Ceres-heavy sources than -O2 -g; stack traces keep file:line.
+opt_flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG")
 launcher=()
 if command -v ccache >/dev/null 2>&1; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 if ! grep -q '^TWINCAL_BUILD_FUZZERS:BOOL=ON' "$build/CMakeCache.txt" 2>/dev/null; then
   cmake -S . -B "$build" "${generator[@]}" "${launcher[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "${opt_flags[@]}" \
     -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DTWINCAL_BUILD_FUZZERS=ON \
     -DTWINCAL_WITH_SANITIZERS=ON -DTWINCAL_BUILD_TESTS=OFF -DTWINCAL_BUILD_BENCHMARKS=OFF >/dev/null
 fi

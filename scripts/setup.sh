@@ -7,7 +7,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config ninja-build git
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev llvm  # sanitize.sh: ASan, UBSan, libFuzzer, llvm-symbolizer
   libeigen3-dev
   libbullet-dev libbullet-extras-dev
   liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev
