@@ -70,9 +70,11 @@ int Tell(const std::string& dir, const std::string& file, bool unplanned, bool q
       ParseTellInput(text, live->scenario(), live->nominal().num_joints(), source, unplanned);
   // Every line is checked against the session before the first is journaled: a bad line
   // refuses the whole input and changes nothing. An unplanned pose must lie inside the joint
-  // limits, as every pose the session asks for does (a resumed journal is held to them).
+  // limits, as every pose the session asks for does; a planned one is matched to its asked
+  // pose (within 1e-9 per joint) instead.
   for (const ToldMeasurement& t : told)
-    if (const std::string why = live->nominal().CheckLimits(t.m.q); !why.empty())
+    if (const std::string why = t.unplanned ? live->nominal().CheckLimits(t.m.q) : "";
+        !why.empty())
       throw kinematics::ModelError(source, t.line, "q",
                                    "outside the joint limits (" + why +
                                        "); nothing of this input was recorded");
