@@ -82,12 +82,20 @@ std::optional<T> ScalarAs(const YAML::Node& n) {
 
 }  // namespace
 
+// Largest |value| of any scenario number (docs/scenarios.md): far beyond any arm, noise,
+// mass or stiffness, far below where squares overflow.
+constexpr double kMaxMagnitude = 1e9;
+
 std::optional<double> Checker::Number(const YAML::Node& n, const std::string& path,
                                       const std::string& expected,
                                       const std::function<bool(double)>& ok) {
   const std::optional<double> v = ScalarAs<double>(n);
   if (!v || !std::isfinite(*v) || (ok && !ok(*v))) {
     Error(n, path, "expected " + expected + ", got " + Describe(n));
+    return std::nullopt;
+  }
+  if (std::abs(*v) > kMaxMagnitude) {  // e.g. a DH error of 1e300 m squares to infinity
+    Error(n, path, "expected " + expected + " of magnitude at most 1e9, got " + Describe(n));
     return std::nullopt;
   }
   return v;
