@@ -39,17 +39,23 @@ void ExpectMatchesDirect(const PoolPosterior& pool, const MultiOutputGp& gp, dou
   EXPECT_LE((pool.variance() - direct.variance).cwiseAbs().maxCoeff(), tol_var);
 }
 
-class PoolPosteriorTest : public ::testing::TestWithParam<std::tuple<bool, int>> {};
-
-TEST_P(PoolPosteriorTest, IncrementalUpdatesEqualDirectPrediction) {
-  const auto [shared, threads] = GetParam();
-  const Fixture f = MakeData();
+// A Matern 5/2 ARD GP on the fixture's first kN0 points, per-output or shared kernel.
+MultiOutputGp FittedGp(const Fixture& f, bool shared) {
   MultiOutputGpOptions opt;
   opt.shared_kernel = shared;
   Kernel k = Kernel::Matern52(kDim, true);
   k.SetLengthscale(1.1);
   MultiOutputGp gp(k, kOutputs, opt);
-  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  EXPECT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  return gp;
+}
+
+class PoolPosteriorTest : public ::testing::TestWithParam<std::tuple<bool, int>> {};
+
+TEST_P(PoolPosteriorTest, IncrementalUpdatesEqualDirectPrediction) {
+  const auto [shared, threads] = GetParam();
+  const Fixture f = MakeData();
+  MultiOutputGp gp = FittedGp(f, shared);
   PoolPosteriorOptions popt;
   popt.num_threads = threads;
   PoolPosterior pool(f.pool, popt);
@@ -82,12 +88,7 @@ TEST_P(PoolPosteriorTest, IncrementalUpdatesEqualDirectPrediction) {
 TEST_P(PoolPosteriorTest, NewTargetsAndOneNewKernelReuseV) {
   const auto [shared, threads] = GetParam();
   const Fixture f = MakeData();
-  MultiOutputGpOptions opt;
-  opt.shared_kernel = shared;
-  Kernel k = Kernel::Matern52(kDim, true);
-  k.SetLengthscale(1.1);
-  MultiOutputGp gp(k, kOutputs, opt);
-  ASSERT_TRUE(gp.Fit(f.X.leftCols(kN0), f.Y.topRows(kN0)).ok);
+  MultiOutputGp gp = FittedGp(f, shared);
   PoolPosteriorOptions popt;
   popt.num_threads = threads;
   PoolPosterior pool(f.pool, popt);
