@@ -47,6 +47,7 @@ Eigen::MatrixXd PredictionCache::Mean(const MultiOutputGp& gp) {
   const Eigen::Index t = Q_.cols();
   const Eigen::Index n = gp.size();
   Eigen::MatrixXd mean(t, gp.num_outputs());
+  if (t == 0) return mean;  // no queries (an empty test set): no blocks to keep
   groups_.resize(gp.num_groups());
   for (int gi = 0; gi < gp.num_groups(); ++gi) {
     const GaussianProcess& group = gp.group(gi);

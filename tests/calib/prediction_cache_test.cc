@@ -66,6 +66,17 @@ TEST(PredictionCacheTest, MeanEqualsBatchedPredictionPerOutputKernels) { GrowAnd
 
 TEST(PredictionCacheTest, MeanEqualsBatchedPredictionSharedKernel) { GrowAndCompare(true); }
 
+TEST(PredictionCacheTest, NoQueriesGiveAnEmptyMean) {
+  std::mt19937_64 rng(kSeed);
+  MultiOutputGp gp(Kernel::SquaredExponential(kJoints), kOutputs);
+  const Eigen::MatrixXd X = testing::UniformInputs(kJoints, 4, rng);
+  ASSERT_TRUE(gp.Fit(X, testing::SmoothTargets(X, kOutputs, kNoise, rng)).ok);
+  PredictionCache cache(Eigen::MatrixXd(kJoints, 0));
+  const Eigen::MatrixXd mean = cache.Mean(gp);
+  EXPECT_EQ(mean.rows(), 0);
+  EXPECT_EQ(mean.cols(), kOutputs);
+}
+
 TEST(PredictionCacheTest, WrongInputDimensionThrows) {
   std::mt19937_64 rng(kSeed);
   MultiOutputGp gp(Kernel::SquaredExponential(kJoints), kOutputs);
