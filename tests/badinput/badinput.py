@@ -440,15 +440,7 @@ def model_cases(s):
 # ---------------------------------------------------------------- journals
 
 def journal_cases(s):
-    scen = s.file("planar2r.yaml", scenario_text(s).replace("simulator: bullet",
-                                                             "simulator: bullet"))
-    run_dir = os.path.join(os.path.dirname(scen), "run")
-    r = subprocess.run([s.exe, "run", scen, "--out", run_dir, "--budget", "3", "--test-size",
-                        "5", "--pool-size", "200", "--no-plots", "-q"], capture_output=True,
-                       text=True)
-    if r.returncode != 0:
-        print("badinput: cannot make the journal: " + r.stdout + r.stderr)
-        sys.exit(1)
+    scen, run_dir = more_cases.small_journal_run(s, scenario_text(s))
 
     def case(name, mutate, expect):
         s.counter += 1

@@ -351,7 +351,8 @@ def copy_with_sql(s, folder, leaf, statements):
     return d
 
 
-def journal_row_cases(s, scenario_text):
+def small_journal_run(s, scenario_text):
+    """A 3-measurement run of the scenario text, to copy and corrupt: (scenario, run folder)."""
     scen = s.file("planar2r.yaml", scenario_text)
     run_dir = os.path.join(os.path.dirname(scen), "run")
     r = subprocess.run([s.exe, "run", scen, "--out", run_dir, "--budget", "3", "--test-size",
@@ -360,6 +361,11 @@ def journal_row_cases(s, scenario_text):
     if r.returncode != 0:
         print("badinput: cannot make the journal: " + r.stdout + r.stderr)
         sys.exit(1)
+    return scen, run_dir
+
+
+def journal_row_cases(s, scenario_text):
+    scen, run_dir = small_journal_run(s, scenario_text)
 
     def case(name, statements, expect, with_scenario=False):
         d = copy_with_sql(s, run_dir, "run", statements)
