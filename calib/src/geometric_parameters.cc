@@ -57,9 +57,11 @@ std::vector<bool> EncoderOffsetEntries(const RobotModel& model, ParameterSet set
 }
 
 Eigen::MatrixXd GeometricParameterJacobian(const RobotModel& model, ParameterSet set,
-                                           const Eigen::Ref<const Eigen::VectorXd>& q) {
-  return ResolveParameterSet(model, set) == ParameterSet::kDh ? model.DhParameterJacobian(q)
-                                                              : model.OriginParameterJacobian(q);
+                                           const Eigen::Ref<const Eigen::VectorXd>& q,
+                                           const std::vector<Eigen::Isometry3d>& X_deflection) {
+  return ResolveParameterSet(model, set) == ParameterSet::kDh
+             ? model.DhParameterJacobian(q, X_deflection)
+             : model.OriginParameterJacobian(q, X_deflection);
 }
 
 }  // namespace twincal::calib

@@ -44,12 +44,8 @@ void SharedModel::Update(const double* p) {
 }
 
 MeasurementCost::MeasurementCost(SharedModel* shared, const BeamGeometry* beams,
-                                 const Measurement& m, PoseLoads loads, bool numeric_geometry)
-    : shared_(shared),
-      beams_(beams),
-      m_(m),
-      loads_(std::move(loads)),
-      numeric_geometry_(numeric_geometry) {
+                                 const Measurement& m, PoseLoads loads)
+    : shared_(shared), beams_(beams), m_(m), loads_(std::move(loads)) {
   set_num_residuals(NumResiduals(m));
   *mutable_parameter_block_sizes() = {static_cast<int>(shared->params.size()), kFrameSize,
                                       kMarkerSize,
@@ -72,16 +68,17 @@ bool MeasurementCost::Evaluate(const double* const* x, double* residuals,
   const bool want_phi = jacobians && jacobians[3];
   Eigen::MatrixXd J_phi;
   Eigen::VectorXd q_eff;
-  const Eigen::Isometry3d X_base_tool =
-      PhysicalToolPose(model, *beams_, loads_, m_.q, phi, want_phi ? &J_phi : nullptr, &q_eff);
+  std::vector<Eigen::Isometry3d> X_deflection;
+  const Eigen::Isometry3d X_base_tool = PhysicalToolPose(
+      model, *beams_, loads_, m_.q, phi, want_phi ? &J_phi : nullptr, &q_eff, &X_deflection);
   const PoseResidual e =
       EvaluatePoseResidual(m_, X_base_tool, X_meas_base, p_tool_marker, identification_);
   Eigen::Map<Eigen::VectorXd>(residuals, k) = e.r;
   if (!jacobians) return true;
   if (jacobians[0]) {
+    // Loads and q_eff are held: the deflections are constants of the geometry.
     Eigen::Map<RowMajorMatrix>(jacobians[0], k, P) =
-        e.T * (numeric_geometry_ ? NumericGeometryJacobian(x[0], phi)
-                                 : GeometricParameterJacobian(model, shared_->set, q_eff));
+        e.T * GeometricParameterJacobian(model, shared_->set, q_eff, X_deflection);
   }
   if (jacobians[1]) {
     Eigen::Map<RowMajorMatrix> J(jacobians[1], k, kFrameSize);
@@ -120,35 +117,13 @@ RowMajorMatrix MeasurementCost::EvaluateStacked(const double* const* x, Eigen::V
   return J;
 }
 
-// d PoseError(X(p + dp), X(p)) / dp of the deflected chain by central differences, 6 x P.
-Eigen::MatrixXd MeasurementCost::NumericGeometryJacobian(
-    const double* p0, const Eigen::Ref<const Eigen::VectorXd>& phi) const {
-  const int P = static_cast<int>(shared_->params.size());
-  constexpr double kStep = 1e-7;  // m or rad: truncation ~1e-14, rounding ~1e-9 relative
-  Eigen::VectorXd p = Eigen::Map<const Eigen::VectorXd>(p0, P);
-  Eigen::MatrixXd J(6, P);
-  for (int i = 0; i < P; ++i) {
-    const double v = p[i];
-    p[i] = v + kStep;
-    shared_->Update(p.data());
-    const Eigen::Isometry3d Xp = PhysicalToolPose(shared_->model, *beams_, loads_, m_.q, phi);
-    p[i] = v - kStep;
-    shared_->Update(p.data());
-    const Eigen::Isometry3d Xm = PhysicalToolPose(shared_->model, *beams_, loads_, m_.q, phi);
-    p[i] = v;
-    J.col(i) = kinematics::PoseError(Xp, Xm) / (2 * kStep);
-  }
-  shared_->Update(p0);
-  return J;
-}
-
 }  // namespace internal
 
 MeasurementResidual EvaluateMeasurementResidual(
     const kinematics::RobotModel& nominal, ParameterSet set, const Measurement& m,
     const Eigen::VectorXd* q_previous, const Eigen::VectorXd& geometry,
     const Eigen::Matrix<double, 6, 1>& frame, const Eigen::Vector3d& marker,
-    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base, bool numeric_geometry) {
+    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base) {
   using namespace internal;
   const ParameterSet resolved = ResolveParameterSet(nominal, set);
   const int P = NumGeometricParameters(nominal, resolved);
@@ -159,8 +134,7 @@ MeasurementResidual EvaluateMeasurementResidual(
   const BeamGeometry beams = BeamGeometry::Of(nominal);
   SharedModel shared = SharedModel::Unset(nominal, resolved);
   MeasurementCost cost(&shared, &beams, m,
-                       ComputeLoads(nominal, beams, m.q, gravity_base, q_previous),
-                       numeric_geometry);
+                       ComputeLoads(nominal, beams, m.q, gravity_base, q_previous));
   const double* x[] = {geometry.data(), frame.data(), marker.data(), physics.data()};
   MeasurementResidual out;
   const RowMajorMatrix J = cost.EvaluateStacked(x, &out.r);

@@ -37,14 +37,13 @@ struct SharedModel {
   void Update(const double* p);
 };
 
-/// One measurement's residual with analytic Jacobians for the four blocks. With link bending
-/// in play the geometry block is differentiated numerically (central differences of the
-/// deflected chain): the rigid chain's analytic parameter Jacobian misses the hinge rotations
-/// between joints; every other block is exact.
+/// One measurement's residual with analytic Jacobians for the four blocks. The geometry block
+/// is the deflected chain's parameter Jacobian (RobotModel::DhParameterJacobian with the link
+/// deflections, held fixed with the loads); every block is exact for the model.
 class MeasurementCost final : public ceres::CostFunction {
  public:
   MeasurementCost(SharedModel* shared, const BeamGeometry* beams, const Measurement& m,
-                  PoseLoads loads, bool numeric_geometry);
+                  PoseLoads loads);
 
   /// Evaluate the identification Jacobian (EvaluatePoseResidual) instead of the exact one.
   void set_identification(bool on) { identification_ = on; }
@@ -56,14 +55,10 @@ class MeasurementCost final : public ceres::CostFunction {
   RowMajorMatrix EvaluateStacked(const double* const* x, Eigen::VectorXd* r) const;
 
  private:
-  Eigen::MatrixXd NumericGeometryJacobian(const double* p0,
-                                          const Eigen::Ref<const Eigen::VectorXd>& phi) const;
-
   SharedModel* shared_;
   const BeamGeometry* beams_;
   Measurement m_;
   PoseLoads loads_;
-  bool numeric_geometry_ = false;
   bool identification_ = false;
 };
 

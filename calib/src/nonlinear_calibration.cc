@@ -78,8 +78,7 @@ Eigen::MatrixXd NonlinearCalibrationResult::PredictionJacobians(const Eigen::Mat
     m.position_only = position_only;
     m.sigma_position = m.sigma_rotation = 1.0;
     MeasurementCost cost(&shared, &beams, m,
-                         ComputeLoads(load_model, beams, m.q, gravity_base, nullptr, &nominal),
-                         /*numeric_geometry=*/false);
+                         ComputeLoads(load_model, beams, m.q, gravity_base, nullptr, &nominal));
     cost.set_identification(true);
     Eigen::VectorXd r;
     const RowMajorMatrix row = cost.EvaluateStacked(x, &r);
@@ -237,16 +236,10 @@ void NonlinearProblem::AddMeasurements() {
   for (const Measurement& m : measurements_) qs_.push_back(m.q);
   std::vector<PoseLoads> loads =
       ComputeSequenceLoads(result.load_model, qs_, options_.gravity_base, &nominal_);
-  const PhysicalLayout lay{n_};
-  bool numeric_geometry = terms_.link_bending;
-  for (int i = 0; i < n_; ++i) {
-    numeric_geometry = numeric_geometry || physics_[lay.bending(i, 0)] != 0.0 ||
-                       physics_[lay.bending(i, 1)] != 0.0;
-  }
   for (size_t k = 0; k < measurements_.size(); ++k) {
     const Measurement& m = measurements_[k];
     auto* cost =
-        new MeasurementCost(shared_.get(), &result.beams, m, std::move(loads[k]), numeric_geometry);
+        new MeasurementCost(shared_.get(), &result.beams, m, std::move(loads[k]));
     costs_.push_back(cost);
     num_residuals_ += NumResiduals(m);
     ceres::LossFunction* loss =

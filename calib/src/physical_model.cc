@@ -176,7 +176,8 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
                                    const PoseLoads& loads,
                                    const Eigen::Ref<const Eigen::VectorXd>& q,
                                    const Eigen::Ref<const Eigen::VectorXd>& phi,
-                                   Eigen::MatrixXd* J_phi, Eigen::VectorXd* q_eff_out) {
+                                   Eigen::MatrixXd* J_phi, Eigen::VectorXd* q_eff_out,
+                                   std::vector<Eigen::Isometry3d>* X_deflection) {
   const int n = geometry.num_joints();
   const PhysicalLayout lay{n};
   if (q.size() != n || phi.size() != lay.size()) {
@@ -208,6 +209,7 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
   std::vector<Eigen::Vector3d> joint_axis(n), joint_point(n), hinge_point(n);
   std::vector<Eigen::Vector3d> hinge_axis(2 * n, Eigen::Vector3d::Zero());
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  if (X_deflection) X_deflection->assign(n, Eigen::Isometry3d::Identity());
   for (int j = 0; j < n; ++j) {
     const kinematics::Joint& joint = geometry.joints()[j];
     X = X * joint.Origin();
@@ -230,6 +232,13 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
     hinge_axis[2 * j + 1] = X.linear() * beams.e2[j];
     X.rotate(Eigen::AngleAxisd(theta2, beams.e2[j]));
     X.translate(-beams.hinge[j]);
+    if (X_deflection) {
+      Eigen::Isometry3d& D = (*X_deflection)[j];
+      D.translate(beams.hinge[j]);
+      D.rotate(Eigen::AngleAxisd(theta1, beams.e1[j]));
+      D.rotate(Eigen::AngleAxisd(theta2, beams.e2[j]));
+      D.translate(-beams.hinge[j]);
+    }
   }
   X = X * geometry.X_last_tool();
   if (!J_phi) return X;

@@ -275,11 +275,45 @@ void RobotModel::SetOriginParameters(const Eigen::Ref<const Eigen::VectorXd>& p)
   UpdateCache();
 }
 
+Eigen::Vector3d RobotModel::ChainFrames(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                        const std::vector<Eigen::Isometry3d>& X_deflection,
+                                        std::vector<Eigen::Isometry3d>* X_joint,
+                                        std::vector<Eigen::Isometry3d>* X_parent) const {
+  const int n = num_joints();
+  if (X_deflection.empty()) {
+    FramePoses(q, X_joint);
+    const Eigen::Vector3d p_base_tool = X_joint->back().translation();
+    X_joint->pop_back();
+    *X_parent = *X_joint;
+    return p_base_tool;
+  }
+  CheckSize("RobotModel::ChainFrames q", q.size(), n);
+  CheckSize("RobotModel::ChainFrames X_deflection", static_cast<Eigen::Index>(X_deflection.size()),
+            n);
+  X_joint->resize(n + 1);
+  X_parent->resize(n + 1);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  (*X_joint)[0] = (*X_parent)[0] = X;
+  for (int i = 0; i < n; ++i) {
+    X = X * X_parent_joint_[i];
+    ApplyMotion(joints_[i].type, joints_[i].axis, q[i] + joints_[i].offset, &X);
+    (*X_joint)[i + 1] = X;
+    X = X * X_deflection[i];
+    (*X_parent)[i + 1] = X;
+  }
+  return (X * X_last_tool_).translation();
+}
+
 Eigen::MatrixXd RobotModel::OriginParameterJacobian(
     const Eigen::Ref<const Eigen::VectorXd>& q) const {
-  std::vector<Eigen::Isometry3d> frames;
-  FramePoses(q, &frames);
-  const Eigen::Vector3d p_base_tool = frames.back().translation();
+  return OriginParameterJacobian(q, {});
+}
+
+Eigen::MatrixXd RobotModel::OriginParameterJacobian(
+    const Eigen::Ref<const Eigen::VectorXd>& q,
+    const std::vector<Eigen::Isometry3d>& X_deflection) const {
+  std::vector<Eigen::Isometry3d> joint_frames, parent_frames;
+  const Eigen::Vector3d p_base_tool = ChainFrames(q, X_deflection, &joint_frames, &parent_frames);
   Eigen::MatrixXd J(6, num_origin_parameters());
   // Columns for an origin (xyz, rpy) whose parent frame is X_base_parent.
   auto origin_columns = [&](const Eigen::Isometry3d& X_base_parent, const Eigen::Vector3d& xyz,
@@ -296,13 +330,13 @@ Eigen::MatrixXd RobotModel::OriginParameterJacobian(
   for (int i = 0; i < num_joints(); ++i) {
     const Joint& j = joints_[i];
     const int col = kParamsPerJoint * i;
-    origin_columns(frames[i], j.origin_xyz, j.origin_rpy, col);
-    const Eigen::Vector3d w = frames[i + 1].linear() * j.axis;
+    origin_columns(parent_frames[i], j.origin_xyz, j.origin_rpy, col);
+    const Eigen::Vector3d w = joint_frames[i + 1].linear() * j.axis;
     J.col(col + 6) = IsPrismatic(j.type)
                          ? TranslationColumn(w)
-                         : RotationColumn(w, frames[i + 1].translation(), p_base_tool);
+                         : RotationColumn(w, joint_frames[i + 1].translation(), p_base_tool);
   }
-  origin_columns(frames[num_joints()], tool_xyz_, tool_rpy_, kParamsPerJoint * num_joints());
+  origin_columns(parent_frames[num_joints()], tool_xyz_, tool_rpy_, kParamsPerJoint * num_joints());
   return J;
 }
 
@@ -339,30 +373,38 @@ void RobotModel::SetDhParameters(const Eigen::Ref<const Eigen::VectorXd>& p) {
 }
 
 Eigen::MatrixXd RobotModel::DhParameterJacobian(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  return DhParameterJacobian(q, {});
+}
+
+Eigen::MatrixXd RobotModel::DhParameterJacobian(
+    const Eigen::Ref<const Eigen::VectorXd>& q,
+    const std::vector<Eigen::Isometry3d>& X_deflection) const {
   if (!dh_) throw std::logic_error("RobotModel '" + name_ + "' has no DH table");
-  std::vector<Eigen::Isometry3d> frames;
-  FramePoses(q, &frames);
-  const Eigen::Vector3d p_base_tool = frames.back().translation();
+  std::vector<Eigen::Isometry3d> joint_frames, parent_frames;
+  const Eigen::Vector3d p_base_tool = ChainFrames(q, X_deflection, &joint_frames, &parent_frames);
   Eigen::MatrixXd J(6, kDhParamsPerJoint * num_joints());
   for (int i = 0; i < num_joints(); ++i) {
     const DhRow& r = dh_->rows[i];
-    // Body i's frame: DH frame i-1 after the joint motion (Rz(q + theta) or Tz(q)).
-    const Eigen::Matrix3d& R_B = frames[i + 1].linear();
-    const Eigen::Vector3d o_B = frames[i + 1].translation();
+    // Body i's frame: DH frame i-1 after the joint motion (Rz(q + theta) or Tz(q)); the rest
+    // of row i is taken after link i's deflection.
+    const Eigen::Matrix3d& R_B = joint_frames[i + 1].linear();
+    const Eigen::Vector3d o_B = joint_frames[i + 1].translation();
+    const Eigen::Matrix3d& R_D = parent_frames[i + 1].linear();
+    const Eigen::Vector3d o_D = parent_frames[i + 1].translation();
     const int col = kDhParamsPerJoint * i;
     if (IsPrismatic(r.type)) {
       const Eigen::Matrix3d R_Z =
-          R_B * Eigen::AngleAxisd(r.theta_offset, Eigen::Vector3d::UnitZ()).matrix();
-      const Eigen::Vector3d pivot_alpha = o_B + R_Z * Eigen::Vector3d(r.a, 0.0, r.d);
-      J.col(col + 0) = TranslationColumn(R_B.col(2));
+          R_D * Eigen::AngleAxisd(r.theta_offset, Eigen::Vector3d::UnitZ()).matrix();
+      const Eigen::Vector3d pivot_alpha = o_D + R_Z * Eigen::Vector3d(r.a, 0.0, r.d);
+      J.col(col + 0) = TranslationColumn(R_D.col(2));
       J.col(col + 1) = TranslationColumn(R_Z.col(0));
       J.col(col + 2) = RotationColumn(R_Z.col(0), pivot_alpha, p_base_tool);
-      J.col(col + 3) = RotationColumn(R_B.col(2), o_B, p_base_tool);
+      J.col(col + 3) = RotationColumn(R_D.col(2), o_D, p_base_tool);
     } else {
-      const Eigen::Vector3d pivot_alpha = o_B + R_B * Eigen::Vector3d(r.a, 0.0, r.d);
-      J.col(col + 0) = TranslationColumn(R_B.col(2));
-      J.col(col + 1) = TranslationColumn(R_B.col(0));
-      J.col(col + 2) = RotationColumn(R_B.col(0), pivot_alpha, p_base_tool);
+      const Eigen::Vector3d pivot_alpha = o_D + R_D * Eigen::Vector3d(r.a, 0.0, r.d);
+      J.col(col + 0) = TranslationColumn(R_D.col(2));
+      J.col(col + 1) = TranslationColumn(R_D.col(0));
+      J.col(col + 2) = RotationColumn(R_D.col(0), pivot_alpha, p_base_tool);
       J.col(col + 3) = RotationColumn(R_B.col(2), o_B, p_base_tool);
     }
   }

@@ -154,8 +154,7 @@ void ExpectBlocksMatchNumeric(bool position_only, bool with_bending) {
   const Eigen::VectorXd* prev = &qs[0];
   auto eval = [&](const Eigen::VectorXd& g, const Eigen::Matrix<double, 6, 1>& f,
                   const Eigen::Vector3d& mk, const Eigen::VectorXd& ph) {
-    return EvaluateMeasurementResidual(wam, ParameterSet::kDh, m, prev, g, f, mk, ph, kGravity,
-                                       with_bending);
+    return EvaluateMeasurementResidual(wam, ParameterSet::kDh, m, prev, g, f, mk, ph, kGravity);
   };
   const MeasurementResidual a = eval(geometry, frame, marker, physics);
   const Eigen::MatrixXd Jg = NumericBlock(
@@ -242,7 +241,7 @@ TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
   for (size_t k = 0; k < ms.size(); ++k) {
     const MeasurementResidual e = EvaluateMeasurementResidual(
         wam, ParameterSet::kDh, ms[k], k ? &qs[k - 1] : nullptr, r.parameters, frame,
-        Eigen::Vector3d::Zero(), r.physics, o.gravity_base, false);
+        Eigen::Vector3d::Zero(), r.physics, o.gravity_base);
     Eigen::MatrixXd J(e.r.size(), P + n);
     J << e.J_geometry, e.J_physics.leftCols(n);
     H += J.transpose() * J;
@@ -268,8 +267,8 @@ TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
 
 // NonlinearCalibrationResult::PredictionJacobians (the selection's parametric variance reads
 // it) against central differences of PredictMeasurement over every entry of all_values, at an
-// estimate with a tracker frame, a marker and rigid physical terms (joint compliance, payload,
-// backlash: the geometry columns leave the bending's dependence on the geometry out).
+// estimate with a tracker frame, a marker and every physical term, link bending included (the
+// geometry columns are those of the deflected chain).
 TEST(ParametricGradient, PredictionJacobiansMatchCentralDifferences) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   const int n = wam.num_joints();
@@ -277,8 +276,7 @@ TEST(ParametricGradient, PredictionJacobiansMatchCentralDifferences) {
   std::mt19937_64 rng(9);
   ParametricStepOptions step;
   NonlinearCalibrationResult e = NominalEstimate(wam, step);
-  Eigen::VectorXd physics = SomePhysics(wam, rng);
-  for (int i = 0; i < n; ++i) physics[lay.bending(i, 0)] = physics[lay.bending(i, 1)] = 0;
+  const Eigen::VectorXd physics = SomePhysics(wam, rng);
   const int P = static_cast<int>(e.parameters.size());
   Eigen::VectorXd values(P + 6 + 3 + lay.size());
   std::uniform_real_distribution<double> u(-1e-3, 1e-3);

@@ -107,6 +107,80 @@ TEST(JacobianTest, DhParameterJacobianMatchesFiniteDifferences) {
   }
 }
 
+// A chain with a constant transform after each joint's motion (a bent link): X_base_tool by
+// direct composition, independent of RobotModel's frame code.
+Eigen::Isometry3d DeflectedToolPose(const RobotModel& model, const Eigen::VectorXd& q,
+                                    const std::vector<Eigen::Isometry3d>& X_deflection) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < model.num_joints(); ++i) {
+    const Joint& j = model.joints()[i];
+    X = X * j.Origin();
+    if (j.type == JointType::kPrismatic) {
+      X.translate((q[i] + j.offset) * j.axis);
+    } else {
+      X.rotate(Eigen::AngleAxisd(q[i] + j.offset, j.axis));
+    }
+    X = X * X_deflection[i];
+  }
+  return X * model.X_last_tool();
+}
+
+// Deflections of a few mrad about random axes through points up to 0.3 m off the joint frame.
+std::vector<Eigen::Isometry3d> RandomDeflections(int n, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Isometry3d> X(n);
+  for (auto& D : X) {
+    const Eigen::Vector3d h(0.3 * u(*rng), 0.3 * u(*rng), 0.3 * u(*rng));
+    const Eigen::Vector3d w(0.005 * u(*rng), 0.005 * u(*rng), 0.005 * u(*rng));
+    D = Eigen::Translation3d(h) * Eigen::AngleAxisd(w.norm(), w.normalized()) *
+        Eigen::Translation3d(-h);
+  }
+  return X;
+}
+
+TEST(JacobianTest, DeflectedChainParameterJacobiansMatchFiniteDifferences) {
+  std::mt19937_64 rng(kSeed + 3);
+  for (const RobotModel& model : Models()) {
+    for (int t = 0; t < kNumConfigurations / 5; ++t) {
+      const Eigen::VectorXd q = Random(model, &rng);
+      const std::vector<Eigen::Isometry3d> D = RandomDeflections(model.num_joints(), &rng);
+      const Eigen::MatrixXd origin_numeric =
+          NumericJacobian(model.OriginParameters(), [&](const Eigen::VectorXd& p) {
+            RobotModel m = model;
+            m.SetOriginParameters(p);
+            return DeflectedToolPose(m, q, D);
+          });
+      ASSERT_TRUE(testing::MatrixNear(model.OriginParameterJacobian(q, D), origin_numeric,
+                                      kJacobianTolerance))
+          << model.name();
+      // The rigid chain's Jacobian is not the deflected one's (the test can fail).
+      EXPECT_FALSE(testing::MatrixNear(model.OriginParameterJacobian(q), origin_numeric,
+                                       kJacobianTolerance))
+          << model.name();
+      if (!model.dh()) continue;
+      const Eigen::MatrixXd dh_numeric =
+          NumericJacobian(model.DhParameters(), [&](const Eigen::VectorXd& p) {
+            RobotModel m = model;
+            m.SetDhParameters(p);
+            return DeflectedToolPose(m, q, D);
+          });
+      ASSERT_TRUE(
+          testing::MatrixNear(model.DhParameterJacobian(q, D), dh_numeric, kJacobianTolerance))
+          << model.name();
+    }
+  }
+}
+
+TEST(JacobianTest, IdentityDeflectionsGiveTheRigidJacobiansBitForBit) {
+  std::mt19937_64 rng(kSeed + 4);
+  for (const RobotModel& model : Models()) {
+    const Eigen::VectorXd q = Random(model, &rng);
+    const std::vector<Eigen::Isometry3d> I(model.num_joints(), Eigen::Isometry3d::Identity());
+    EXPECT_EQ(model.OriginParameterJacobian(q, I), model.OriginParameterJacobian(q));
+    if (model.dh()) EXPECT_EQ(model.DhParameterJacobian(q, I), model.DhParameterJacobian(q));
+  }
+}
+
 TEST(JacobianTest, DhParameterNamesFollowTheTable) {
   const RobotModel model = LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
   const std::vector<std::string> expected = {"j1.d", "j1.a", "j1.alpha", "j1.theta",

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 
@@ -40,7 +41,11 @@ std::vector<bool> EncoderOffsetEntries(const kinematics::RobotModel& model, Para
 
 /// d PoseError(X_base_tool(p + dp), X_base_tool(p)) / d dp at joint values q:
 /// 6 x NumGeometricParameters, rows [tool position (m); rotation vector (rad)], base frame.
-Eigen::MatrixXd GeometricParameterJacobian(const kinematics::RobotModel& model, ParameterSet set,
-                                           const Eigen::Ref<const Eigen::VectorXd>& q);
+/// X_deflection (size n, or empty for the rigid chain): constant link deflections applied
+/// after each joint's motion (RobotModel::DhParameterJacobian).
+Eigen::MatrixXd GeometricParameterJacobian(
+    const kinematics::RobotModel& model, ParameterSet set,
+    const Eigen::Ref<const Eigen::VectorXd>& q,
+    const std::vector<Eigen::Isometry3d>& X_deflection = {});
 
 }  // namespace twincal::calib

@@ -16,9 +16,7 @@ namespace twincal::calib {
 /// blocks geometry (r x P), X_meas_base (r x 6: translation m, rotation vector rad),
 /// p_tool_marker (r x 3, m) and physics (r x (4 n + 4), PhysicalLayout), evaluated exactly as
 /// CalibrateNonlinear's cost does (for gradient checks). q_previous: the command before
-/// (nullptr: approached from below). numeric_geometry: the geometry block by central
-/// differences (what CalibrateNonlinear uses when link bending is in play). Loads and beams
-/// come from `nominal`. Block sizes that do not fit are a bug (TWINCAL_CHECK, check.h).
+/// (nullptr: approached from below). Loads and beams come from `nominal`. Block sizes that do not fit are a bug (TWINCAL_CHECK, check.h).
 struct MeasurementResidual {
   Eigen::VectorXd r;
   Eigen::MatrixXd J_geometry, J_frame, J_marker, J_physics;
@@ -27,6 +25,6 @@ MeasurementResidual EvaluateMeasurementResidual(
     const kinematics::RobotModel& nominal, ParameterSet set, const Measurement& m,
     const Eigen::VectorXd* q_previous, const Eigen::VectorXd& geometry,
     const Eigen::Matrix<double, 6, 1>& frame, const Eigen::Vector3d& marker,
-    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base, bool numeric_geometry);
+    const Eigen::VectorXd& physics, const Eigen::Vector3d& gravity_base);
 
 }  // namespace twincal::calib

@@ -123,12 +123,16 @@ std::vector<PoseLoads> ComputeSequenceLoads(const kinematics::RobotModel& load_m
 /// X_base_tool of `geometry` (calibrated geometry, offsets included) at commanded q with the
 /// physical parameters phi (size 4 n + 4). With J_phi set, fills d X_base_tool / d phi
 /// (6 x (4 n + 4), rows and frame as in the file comment). *q_eff (n), if given, receives the
-/// effective joint values q + c_joint tau + beta s.
+/// effective joint values q + c_joint tau + beta s. *X_deflection (n), if given, receives the
+/// link deflections D_i (identity for a link that does not bend): with q_eff and the loads
+/// held, the chain's geometric-parameter Jacobian is RobotModel::DhParameterJacobian or
+/// OriginParameterJacobian at (q_eff, X_deflection).
 Eigen::Isometry3d PhysicalToolPose(const kinematics::RobotModel& geometry,
                                    const BeamGeometry& beams, const PoseLoads& loads,
                                    const Eigen::Ref<const Eigen::VectorXd>& q,
                                    const Eigen::Ref<const Eigen::VectorXd>& phi,
                                    Eigen::MatrixXd* J_phi = nullptr,
-                                   Eigen::VectorXd* q_eff = nullptr);
+                                   Eigen::VectorXd* q_eff = nullptr,
+                                   std::vector<Eigen::Isometry3d>* X_deflection = nullptr);
 
 }  // namespace twincal::calib

@@ -175,6 +175,13 @@ class RobotModel {
 
   /// d PoseError(X_base_tool(params + dp), X_base_tool(params)) / d dp, 6 x (7 n + 6).
   Eigen::MatrixXd OriginParameterJacobian(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// The same for a deflected chain: X_deflection (size n) holds, per joint i, a transform
+  /// applied right after joint i's motion and before joint i + 1's origin (or the tool
+  /// transform), constant in the parameters (a link bent by a load that is held fixed):
+  ///   X_base_tool = prod_i [X_origin_i(p) M_i(q_i + offset_i(p)) X_deflection_i] X_last_tool(p).
+  /// An empty X_deflection is the rigid chain (the overload above, bit for bit).
+  Eigen::MatrixXd OriginParameterJacobian(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                          const std::vector<Eigen::Isometry3d>& X_deflection) const;
 
   // DH parameters (only for a model with a DH table), size 4 n: for each joint
   // [d a alpha theta_offset] (m, m, rad, rad).
@@ -184,10 +191,22 @@ class RobotModel {
   void SetDhParameters(const Eigen::Ref<const Eigen::VectorXd>& params);
   /// d PoseError / d DH parameters, 6 x 4 n. Throws std::logic_error without a DH table.
   Eigen::MatrixXd DhParameterJacobian(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// The same for a deflected chain (X_deflection as in OriginParameterJacobian): row i's
+  /// theta_offset turns joint i (before link i's deflection), its d, a, alpha make joint
+  /// i + 1's origin (after it).
+  Eigen::MatrixXd DhParameterJacobian(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                      const std::vector<Eigen::Isometry3d>& X_deflection) const;
 
  private:
   void UpdateCache();
   void ApplyDh();
+  // Frames of the (possibly deflected) chain: (*X_joint)[i + 1] after joint i's motion,
+  // (*X_parent)[i] the frame joint i's origin is taken in ((*X_parent)[n]: the tool
+  // transform's), both size n + 1 with index 0 the base; returns the tool's position.
+  Eigen::Vector3d ChainFrames(const Eigen::Ref<const Eigen::VectorXd>& q,
+                              const std::vector<Eigen::Isometry3d>& X_deflection,
+                              std::vector<Eigen::Isometry3d>* X_joint,
+                              std::vector<Eigen::Isometry3d>* X_parent) const;
 
   std::string name_;
   std::vector<Body> bodies_;
