@@ -16,6 +16,7 @@
 #include "results.h"
 #include "run_limits.h"
 #include "run_memory.h"
+#include "run_time.h"
 #include "run_options.h"
 #include "scenario.h"
 #include "sim_source.h"
@@ -70,6 +71,8 @@ void CheckRecordedFitsRun(const std::string& journal_path,
 
 int RunScenario(const RunRequest& req) {
   const auto t0 = Clock::now();
+  const double time_limit =
+      req.time_limit == "none" ? 0.0 : ParseDuration(req.time_limit, "--time-limit");
   std::string run_dir;
   const bool resume = !req.resume.empty();
   RunOverrides overrides = req.overrides;
@@ -99,9 +102,11 @@ int RunScenario(const RunRequest& req) {
 
   const JournalIdentity identity = IdentityOf(s);
 
-  // The robot and the run's memory are checked before the run folder or journal exist.
+  // The robot and the run's memory and time are checked before the run folder or journal
+  // exist.
   const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
   CheckRunFitsInMemory(s, nominal.num_joints());
+  CheckRunFitsInTime(s, nominal, time_limit, "--time-limit " + req.time_limit);
 
   if (!resume) {
     run_dir = !req.out.empty() ? req.out
@@ -126,6 +131,8 @@ int RunScenario(const RunRequest& req) {
   if (resume)
     progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.size()) +
                   " journaled measurements");
+  progress.Note("estimated run time: about " +
+                FormatDuration(EstimateRunTime(s, nominal).total()) + " (run_time.h)");
 
   std::unique_ptr<SimulatedSource> source = MakeSource(s, nominal);
   const HoldOutSet holdout = BuildHoldOutSet(s, nominal, *source);
@@ -214,6 +221,10 @@ CommandRunner RegisterRun(CLI::App* app) {
                   "Override test_set.size (random hold-out configurations)")
       ->check(IntegerIn(1, kMaxTestSize));
   cmd->add_flag("--no-plots", req->no_plots, "Do not draw the PNG plots nor write report.html");
+  cmd->add_option("--time-limit", req->time_limit,
+                  "Refuse the run, before it starts, if its time estimate exceeds this "
+                  "(MM, HH:MM:SS, D-HH:MM...; none: no check)")
+      ->capture_default_str();
   cmd->get_option("--resume")->excludes("--out");
   return [req]() { return RunScenario(*req); };
 }

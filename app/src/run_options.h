@@ -24,6 +24,9 @@ struct RunRequest {
   std::string resume;
   bool quiet = false;
   bool no_plots = false;
+  /// Refuse a run whose time estimate (run_time.h) exceeds this duration (ParseDuration's
+  /// forms); "none": no check.
+  std::string time_limit = "1-00:00:00";
   RunOverrides overrides;
 };
 

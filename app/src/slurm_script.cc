@@ -30,35 +30,6 @@ std::string JobName(std::string name) {
 
 }  // namespace
 
-void CheckSlurmTime(const std::string& time) {
-  static const std::regex kForm(
-      R"(^(?:(\d+)-(\d+)(?::(\d+)(?::(\d+))?)?|(\d+)(?::(\d+)(?::(\d+))?)?)$)");
-  std::smatch m;
-  const std::string forms =
-      " (expected minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS, e.g. 30 or 2:00:00)";
-  if (time.size() > 32 || !std::regex_match(time, m, kForm))
-    throw std::invalid_argument("--time: '" + time + "' is not a Slurm time limit" + forms);
-  auto num = [&](int i) { return m[i].matched ? std::stoll(m[i].str()) : 0LL; };
-  long long total = 0;  // seconds
-  if (m[1].matched) {
-    const long long d = num(1), h = num(2), mi = num(3), s = num(4);
-    if (h >= 24 || mi >= 60 || s >= 60)
-      throw std::invalid_argument("--time: '" + time + "': hours must be below 24 and minutes " +
-                                  "and seconds below 60 after a day count" + forms);
-    total = ((d * 24 + h) * 60 + mi) * 60 + s;
-  } else if (m[7].matched) {  // HH:MM:SS
-    if (num(6) >= 60 || num(7) >= 60)
-      throw std::invalid_argument("--time: '" + time + "': minutes and seconds must be below 60" +
-                                  forms);
-    total = (num(5) * 60 + num(6)) * 60 + num(7);
-  } else {  // MM or MM:SS
-    if (m[6].matched && num(6) >= 60)
-      throw std::invalid_argument("--time: '" + time + "': seconds must be below 60" + forms);
-    total = num(5) * 60 + num(6);
-  }
-  if (total <= 0) throw std::invalid_argument("--time: '" + time + "' is zero" + forms);
-}
-
 void CheckSlurmMem(const std::string& mem) {
   static const std::regex kForm(R"(^([0-9]{1,12})([KMGT]?)$)");
   std::smatch m;

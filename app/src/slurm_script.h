@@ -15,11 +15,7 @@ struct SlurmOptions {
   int max_running = 0;            ///< the array's %N throttle; 0: none
 };
 
-/// Checks a Slurm time limit: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS with minutes
-/// and seconds below 60 and hours below 24 after a day count; not zero. Throws
-/// std::invalid_argument "--time: ..." explaining the accepted forms.
-void CheckSlurmTime(const std::string& time);
-
+/// (A Slurm time limit is read by ParseDuration, run_time.h.)
 /// Checks a Slurm memory size: a positive integer with an optional unit K, M, G or T
 /// (megabytes without one). Throws std::invalid_argument "--mem: ...".
 void CheckSlurmMem(const std::string& mem);

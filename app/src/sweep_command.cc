@@ -22,10 +22,12 @@
 #include "report_html.h"
 #include "results.h"
 #include "run_limits.h"
+#include "run_time.h"
 #include "scenario.h"
 #include "slurm_script.h"
 #include "sweep_plan.h"
 #include "sweep_summary.h"
+#include "twincal/kinematics/robot_io.h"
 
 namespace twincal::app {
 namespace {
@@ -179,8 +181,13 @@ CommandRunner RegisterSweep(CLI::App* app) {
     plan.budget = opt->budget;
     if (!opt->slurm.empty()) {
       CheckSlurmDir(opt->slurm);
-      CheckSlurmTime(opt->slurm_options.time);
+      const double task_seconds = ParseDuration(opt->slurm_options.time, "--time");
       CheckSlurmMem(opt->slurm_options.mem);
+      // A task that would outlast its --time is refused now, not killed at the limit.
+      Scenario task = s;
+      if (plan.budget > 0) task.calibrator.budget = plan.budget;
+      CheckRunFitsInTime(task, kinematics::LoadRobot(task.robot_file, task.load), task_seconds,
+                         "the tasks' --time " + opt->slurm_options.time);
       opt->slurm_options.max_running = opt->jobs;
       plan.out = opt->slurm;
       fs::create_directories(plan.out);

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 twincal_add_test(app_scenario_test SOURCES scenario_test.cc LIBS twincal_app_core LABELS app)
 twincal_add_test(app_journal_test SOURCES journal_test.cc LIBS twincal_app_core LABELS app)
+twincal_add_test(app_run_time_test SOURCES run_time_test.cc LIBS twincal_app_core LABELS app)
 # End-to-end runs of the twincal executable: every shipped scenario with a reduced budget,
 # resume after kill -9, a corrupt or foreign journal refused.
 twincal_add_test(app_run_test SOURCES run_test.cc LIBS twincal_app_core LABELS app TIMEOUT 1200)

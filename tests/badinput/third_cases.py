@@ -363,6 +363,28 @@ def memory_cases(s, scenario, scenario_text):
           [esc(p), "would need about"], env={"TWINCAL_MEMORY_LIMIT": "100000"})
 
 
+
+def time_cases(s, scenario):
+    """Item 5 of issue 16, time: a run or a Slurm task whose estimate (run_time.h) exceeds its
+    limit is refused before anything is written, with the estimate and its largest part."""
+    def never():
+        return os.path.join(os.path.dirname(s.file("mark", "")), "never")
+
+    run = ["run", scenario, "--no-plots", "-q", "--budget"]
+    s.add("run past --time-limit", run + ["5000", "--time-limit", "0:01", "--out", never()],
+          [esc(scenario), "would take about", r"--time-limit 0:01", "pool posterior"])
+    s.add("run past the default --time-limit (1 day)", run + ["200000", "--out", never()],
+          [esc(scenario), "would take about", r"--time-limit 1-00:00:00"],
+          env={"TWINCAL_MEMORY_LIMIT": "1e15"})
+    for value in ("abc", "1:75:00", "0", "-3", "1.5", "99999999999999"):
+        s.add("run --time-limit %s" % value, ["run", scenario, "--time-limit", value, "--out",
+                                             never()], [re.escape("--time-limit: '%s'" % value)])
+    slurm_dir = os.path.join(os.path.dirname(s.file("mark", "")), "never-slurm")
+    s.add("sweep --slurm task past its --time", ["sweep", scenario, "--budget", "5000",
+                                                 "--slurm", slurm_dir, "--time", "1"],
+          [esc(scenario), "would take about", r"--time 1\b"])
+
+
 def add_all(s, scenario, scenario_text, model_text):
     session_flag_cases(s, scenario)
     check_set_cases(s, scenario_text)
@@ -377,3 +399,4 @@ def add_all(s, scenario, scenario_text, model_text):
     link_cases(s)
     predict_stdin_cases(s, model_text)
     memory_cases(s, scenario, scenario_text)
+    time_cases(s, scenario)
