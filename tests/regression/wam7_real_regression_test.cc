@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: MIT
+// Accuracy regression: the WAM as a real arm (scenarios/wam7_real.yaml: Table I geometric
+// errors, encoder offsets, bending, backlash on joints 1 to 4, a 2 kg payload, a 10 um
+// position-only tracker at an unknown placement), calibrated by the hybrid model with the MAP
+// parametric step and its physical terms; and the same arm with stiff links and no backlash
+// calibrated by a model that knows it (tests/regression/scenarios/wam7_rigid_known.yaml).
+#include "regression_support.h"
+
+namespace twincal::regression {
+namespace {
+
+const std::vector<int> kSeeds = {1, 2, 3, 4, 5};
+
+// Measured 2026-12-16 (budget 50, pool 2000, 100 + 50 hold-out poses, GP-UCB): 30.9 46.5 37.9
+// 11.9 11.1 um, median 30.9 um. A model without the physical terms stops near 1 mm, the loads
+// on the nominal geometry near 0.1 to 0.4 mm (docs/calibration.md). Thresholds: about 2x the
+// median and 2x the worst seed.
+constexpr double kRealMaxMedianM = 60e-6;
+constexpr double kRealMaxWorstM = 100e-6;
+
+TEST(Wam7RealRegression, PhysicalModelReachesTensOfMicrometresAt50) {
+  const RunSpec spec{"scenarios/wam7_real.yaml", "gp-ucb", 50, 2000, 100};
+  const std::vector<double> v = FinalPositionRms("wam7_real", spec, kSeeds);
+  const double med = Median(v);
+  const double worst = *std::max_element(v.begin(), v.end());
+  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
+  EXPECT_LE(med, kRealMaxMedianM) << "median hold-out position RMS (m)";
+  EXPECT_LE(worst, kRealMaxWorstM) << "worst seed's hold-out position RMS (m)";
+}
+
+// Measured 2026-12-16 (the scenario's budget 50, pool 5000, 300 + 50 hold-out poses, GP-UCB):
+// 8.6 8.0 9.2 6.9 8.9 um (seeds 1-10: median 8.3, worst 9.2 um), at the statistical floor of
+// 34 unknowns from 150 residuals at 10 um, sqrt(3 x 34 / 150) x 10 um = 8.2 um. Thresholds:
+// the 10 um for the median and 1.5x it for the worst seed.
+constexpr double kRigidMaxMedianM = 10e-6;
+constexpr double kRigidMaxWorstM = 15e-6;
+
+TEST(Wam7RealRegression, RigidArmReachesTenMicrometresAt50) {
+  const RunSpec spec{"tests/regression/scenarios/wam7_rigid_known.yaml", "gp-ucb"};
+  const std::vector<double> v = FinalPositionRms("wam7_rigid_known", spec, kSeeds);
+  const double med = Median(v);
+  const double worst = *std::max_element(v.begin(), v.end());
+  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
+  EXPECT_LE(med, kRigidMaxMedianM) << "median hold-out position RMS (m)";
+  EXPECT_LE(worst, kRigidMaxWorstM) << "worst seed's hold-out position RMS (m)";
+}
+
+}  // namespace
+}  // namespace twincal::regression
