@@ -125,7 +125,10 @@ const std::vector<PendingPose>& ActiveSession::Ask(int k) {
   ctx.taken = &taken_;
   ctx.t = t_;
   ctx.domain_side = domain_side_;
-  if (ParametricRows() > 0) ctx.extra_variance = &parametric_posterior_.variance();
+  if (ParametricRows() > 0) {
+    ctx.extra_variance = &parametric_posterior_.variance();
+    ctx.parametric = &parametric_posterior_;
+  }
   const PoolRefinementOptions& refine = o.pool.refine;
   if (refine.enabled && ctx.posterior != nullptr) {
     // Deterministic in (pool seed, t) and the model: a replayed session refines identically.

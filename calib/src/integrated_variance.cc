@@ -118,13 +118,31 @@ std::vector<IntegratedVariance::Block> IntegratedVariance::Blocks(const MultiOut
   return blocks;
 }
 
-Eigen::VectorXd IntegratedVariance::Scores(const MultiOutputGp& gp,
-                                           const PoolPosterior& pool) const {
+Eigen::VectorXd IntegratedVariance::Scores(const MultiOutputGp& gp, const PoolPosterior& pool,
+                                           const Eigen::MatrixXd* other_variance) const {
   Eigen::VectorXd score = Eigen::VectorXd::Zero(pool.num_candidates());
+  if (other_variance != nullptr) {
+    TWINCAL_CHECK(other_variance->rows() == pool.num_candidates() &&
+                      other_variance->cols() == gp.num_outputs(),
+                  other_variance->rows(), other_variance->cols(), pool.num_candidates(),
+                  gp.num_outputs());
+  }
   if (!extra_) {  // no copies of the cross-covariances
     for (int g = 0; g < gp.num_groups(); ++g) {
-      score += OutputsOf(gp) * Reduction(cross_[g], NormalisedVariance(gp, pool, g),
-                                         gp.group(g).diagonal_offset());
+      Eigen::VectorXd variance = NormalisedVariance(gp, pool, g);
+      if (other_variance != nullptr) {
+        // The group's outputs share one reduction: their mean extra variance, normalised.
+        Eigen::VectorXd extra = Eigen::VectorXd::Zero(variance.size());
+        int count = 0;
+        for (int o = 0; o < gp.num_outputs(); ++o) {
+          if (gp.group_of(o) != g) continue;
+          const double s = gp.normalizer().scale(o);
+          extra += other_variance->col(o) / (s * s);
+          ++count;
+        }
+        variance += extra / std::max(count, 1);
+      }
+      score += OutputsOf(gp) * Reduction(cross_[g], variance, gp.group(g).diagonal_offset());
     }
   } else {
     for (const Block& b : Blocks(gp, pool))

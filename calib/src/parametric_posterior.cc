@@ -63,6 +63,53 @@ void ParametricPosterior::Observe(const Measurement& m) {
   RefreshVariance(0);
 }
 
+Eigen::VectorXd ParametricPosterior::IntegratedReduction(
+    const Eigen::MatrixXd& reference, const Eigen::VectorXd& weights,
+    const Eigen::MatrixXd& other_variance) const {
+  const Eigen::Index M = variance_.rows();
+  if (other_variance.rows() != M || other_variance.cols() != rows_ || weights.size() != rows_ ||
+      reference.cols() < 1) {
+    throw std::invalid_argument(
+        "ParametricPosterior::IntegratedReduction: expected " + std::to_string(M) + " x " +
+        std::to_string(rows_) + " variances, " + std::to_string(rows_) +
+        " weights and a reference set, got " + std::to_string(other_variance.rows()) + " x " +
+        std::to_string(other_variance.cols()) + ", " + std::to_string(weights.size()) + " and " +
+        std::to_string(reference.cols()) + " configurations");
+  }
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(M);
+  if (empty()) return out;
+  const Eigen::Index K = sigma_.rows();
+  const Eigen::Index R = reference.cols();
+  if (reference_q_.rows() != reference.rows() || reference_q_.cols() != R ||
+      reference_q_ != reference || reference_weights_ != weights ||
+      reference_values_.size() != values_at_J_.size() || reference_values_ != values_at_J_) {
+    const Eigen::MatrixXd J = estimate_.PredictionJacobians(reference, rows_ == 3);
+    reference_A_ = Eigen::MatrixXd::Zero(K, K);
+    for (int b = 0; b < rows_ / 3; ++b) {  // position rows, then rotation rows
+      for (Eigen::Index j = 0; j < R; ++j) {
+        const auto Jr = J.middleRows(3 * R * b + 3 * j, 3);
+        const Eigen::Vector3d w = weights.segment<3>(3 * b);
+        reference_A_.noalias() += Jr.transpose() * w.asDiagonal() * Jr;
+      }
+    }
+    reference_q_ = reference;
+    reference_weights_ = weights;
+    reference_values_ = values_at_J_;
+  }
+  const Eigen::MatrixXd G = sigma_ * reference_A_ * sigma_;
+  Eigen::MatrixXd Jx(rows_, K);
+  for (Eigen::Index i = 0; i < M; ++i) {
+    Jx.topRows(3) = J_position_.middleRows(3 * i, 3);
+    if (rows_ == 6) Jx.bottomRows(3) = J_rotation_.middleRows(3 * i, 3);
+    Eigen::MatrixXd S = Jx * sigma_ * Jx.transpose();
+    S.diagonal() += other_variance.row(i).transpose();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+    if (ldlt.info() != Eigen::Success) continue;
+    out[i] = ldlt.solve(Jx * G * Jx.transpose()).trace() / static_cast<double>(R);
+  }
+  return out;
+}
+
 void ParametricPosterior::RefreshVariance(Eigen::Index first) {
   // diag(J Sigma J^T) row by row: one matrix product per block of rows.
   const Eigen::Index M = variance_.rows();

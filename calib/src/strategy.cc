@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/strategy.h"
 
+#include "twincal/calib/parametric_posterior.h"
 #include "twincal/kinematics/check.h"
 
 #include <Eigen/Cholesky>
@@ -215,14 +216,33 @@ class Ivr : public AcquisitionStrategy {
   bool supports_batches() const override { return true; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomPicks(ctx, k);
+    // One pick: the whole posterior's score. A batch: fantasies condition the GP part only.
+    if (k == 1 && ctx.parametric != nullptr) return TopUntaken(Scores(ctx), *ctx.taken, 1);
     Synced(ctx);
     return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k);
   }
 
  protected:
+  // On the whole posterior (ctx.parametric): the GP's reduction, its denominator including
+  // the parametric variance, plus the parametric part's own reduction over the same reference
+  // set (I-optimality, ParametricPosterior::IntegratedReduction), both in normalised units.
   Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
     Synced(ctx);
-    return ivr_->Scores(*ctx.model->gp(), *ctx.posterior);
+    const MultiOutputGp& gp = *ctx.model->gp();
+    if (ctx.parametric == nullptr || ctx.extra_variance == nullptr)
+      return ivr_->Scores(gp, *ctx.posterior);
+    Eigen::VectorXd score = ivr_->Scores(gp, *ctx.posterior, ctx.extra_variance);
+    const Eigen::VectorXd s = gp.normalizer().scale;
+    const Eigen::Index rows = ctx.extra_variance->cols();
+    Eigen::MatrixXd gp_variance = ctx.posterior->variance();  // M x P, output units^2
+    for (Eigen::Index o = 0; o < rows; ++o) {
+      const double noise = gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset();
+      gp_variance.col(o).array() += noise * s[o] * s[o];
+    }
+    const Eigen::VectorXd weights = s.head(rows).cwiseAbs2().cwiseInverse();
+    score += ctx.parametric->IntegratedReduction(ivr_->reference(), weights,
+                                                 gp_variance.leftCols(rows));
+    return score;
   }
 
  private:

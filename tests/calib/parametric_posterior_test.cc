@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The parametric part's predictive variance for selection (parametric_posterior.h): its
 // Jacobian against central differences of the prediction, the Kalman update against the batch
-// posterior, and the reuse of J when only Sigma changes.
+// posterior, the reuse of J when only Sigma changes, and ivr's integrated reduction against
+// its definition.
 #include "twincal/calib/parametric_posterior.h"
 
 #include <gtest/gtest.h>
@@ -24,8 +25,7 @@ constexpr double kRelativeTol = 1e-9;  // a product with the same factors
 // whose entries span 10 orders of magnitude (prior-held against measured directions).
 constexpr double kUpdateTol = 1e-4;
 
-// A MAP estimate of the WAM with joint compliance, payload and backlash (no bending, whose
-// geometry columns PredictionJacobians leaves at first order), from 30 position
+// A MAP estimate of the WAM with joint compliance, payload and backlash, from 30 position
 // measurements of a perturbed arm.
 ParametricEstimate Estimate(const kinematics::RobotModel& wam) {
   std::mt19937_64 rng(5);
@@ -147,6 +147,52 @@ TEST(ParametricPosterior, ResetKeepsJacobiansWhenOnlyTheCovarianceChanges) {
   EXPECT_TRUE(post.empty());
   EXPECT_EQ(post.variance().rows(), 5);
   EXPECT_EQ(post.variance().maxCoeff(), 0.0);
+}
+
+
+// The integrated reduction of candidate x against its definition: condition Sigma on a
+// measurement at x with noise D_x (the Kalman step), then sum the drop of the weighted
+// variance over the reference set.
+TEST(ParametricPosterior, IntegratedReductionIsTheDropOfTheReferenceVariance) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const ParametricEstimate e = Estimate(wam);
+  std::mt19937_64 rng(9);
+  const Eigen::MatrixXd C = Columns(RandomConfigurations(wam, 6, rng));  // candidates
+  const Eigen::MatrixXd R = Columns(RandomConfigurations(wam, 4, rng));  // reference
+  ParametricPosterior post;
+  post.Reset(e, C, 3);
+  const Eigen::Vector3d weights(1.0 / 4e-6, 1.0 / 9e-6, 1.0 / 1e-6);  // 1 / s_o^2
+  Eigen::MatrixXd other(6, 3);
+  for (int i = 0; i < 6; ++i) other.row(i) = Eigen::RowVector3d(1e-10, 2e-10, 4e-10) * (i + 1);
+  const Eigen::VectorXd got = post.IntegratedReduction(R, weights, other);
+  const Eigen::MatrixXd Jc = e.PredictionJacobians(C, true);
+  const Eigen::MatrixXd Jr = e.PredictionJacobians(R, true);
+  const Eigen::MatrixXd& S = e.covariance;
+  auto weighted_variance = [&](const Eigen::MatrixXd& Sigma) {
+    double sum = 0;
+    for (int r = 0; r < 4; ++r) {
+      const Eigen::MatrixXd J = Jr.middleRows(3 * r, 3);
+      sum += (weights.asDiagonal() * (J * Sigma * J.transpose())).trace();
+    }
+    return sum / 4;
+  };
+  const double before = weighted_variance(S);
+  for (int i = 0; i < 6; ++i) {
+    const Eigen::MatrixXd Jx = Jc.middleRows(3 * i, 3);
+    Eigen::MatrixXd Sx = Jx * S * Jx.transpose();
+    Sx.diagonal() += other.row(i).transpose();
+    const Eigen::MatrixXd S_post = S - S * Jx.transpose() * Sx.inverse() * Jx * S;
+    const double expected = before - weighted_variance(S_post);
+    EXPECT_NEAR(got[i], expected, kUpdateTol * expected) << "candidate " << i;
+    EXPECT_GT(got[i], 0.0);
+  }
+  // More noise at a candidate, less to learn there.
+  Eigen::MatrixXd noisier = other;
+  noisier.row(2) *= 100.0;
+  EXPECT_LT(post.IntegratedReduction(R, weights, noisier)[2], got[2]);
+  // Without a covariance there is nothing to reduce.
+  post.Reset(NominalEstimate(wam, ParametricStepOptions{}), C, 3);
+  EXPECT_EQ(post.IntegratedReduction(R, weights, other).maxCoeff(), 0.0);
 }
 
 }  // namespace

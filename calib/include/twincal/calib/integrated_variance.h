@@ -66,7 +66,11 @@ class IntegratedVariance {
   IvrSyncReport Sync(const MultiOutputGp& gp, const PoolPosterior& pool);
 
   /// IVR of every candidate of `pool` (size M, normalised units, larger is better). Sync first.
-  Eigen::VectorXd Scores(const MultiOutputGp& gp, const PoolPosterior& pool) const;
+  /// other_variance (M x P, output units^2, optional): variance at each candidate from a term
+  /// outside the GP (the parametric part), added to the denominator v_o(x) + sigma_n,o^2 (the
+  /// term's own reduction is its owner's: ParametricPosterior::IntegratedReduction).
+  Eigen::VectorXd Scores(const MultiOutputGp& gp, const PoolPosterior& pool,
+                         const Eigen::MatrixXd* other_variance = nullptr) const;
 
   /// Up to k distinct candidates not in `taken` (size M), greedily by IVR with fantasised
   /// observations between picks. Sync first.

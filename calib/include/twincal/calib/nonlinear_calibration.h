@@ -151,9 +151,9 @@ struct NonlinearCalibrationResult {
   /// d PredictMeasurement / d all_values at every column of Q (n x M, each approached from
   /// below), stacked: rows [3 j, 3 j + 3) the marker position (m) of configuration j, and
   /// when !position_only rows 3 M + 3 j.. its rotation vector (rad, the identification
-  /// Jacobian of the left rotation error). (3 M or 6 M) x all_values.size(). The geometry
-  /// columns are the rigid chain's at the deflected joint angles (the bending's dependence
-  /// on the geometry is left out: second order). Empty when all_values is.
+  /// Jacobian of the left rotation error). (3 M or 6 M) x all_values.size(), exact for the
+  /// model with the loads held (the geometry columns are the bent chain's). Empty when
+  /// all_values is.
   Eigen::MatrixXd PredictionJacobians(const Eigen::MatrixXd& Q, bool position_only) const;
 };
 

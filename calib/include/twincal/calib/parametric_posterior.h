@@ -13,6 +13,14 @@
 // so that poses picked one after the other between two refreshes do not all go where the
 // previous one already went.
 //
+// Integrated reduction (ivr's parametric part; I-optimality): measuring candidate x with
+// predictive covariance S_x = J_x Sigma J_x^T + D_x (D_x: the rest of its variance, the GP's
+// and the noise, diagonal) lowers the weighted variance summed over a reference set
+// {r_1..r_R} by
+//     (1/R) sum_r tr(W J_r Sigma J_x^T S_x^-1 J_x Sigma J_r^T) = (1/R) tr(S_x^-1 J_x G J_x^T),
+//     G = Sigma A Sigma,  A = sum_r J_r^T W J_r,
+// W = diag(weights) per output (1 / s_o^2: ivr's normalised units). A is kept while J is.
+//
 // Cost: Reset evaluates J at every candidate, O(M) prediction Jacobians (the estimate's
 // model, a few chains each), unless no parameter moved by more than kJacobianReuse since J
 // was evaluated (then only Sigma is replaced: J is a first-order quantity in theta); an observation
@@ -46,6 +54,14 @@ class ParametricPosterior {
   const Eigen::MatrixXd& variance() const { return variance_; }
   bool empty() const { return sigma_.size() == 0; }
 
+  /// The integrated reduction above for every candidate (size M; zeros when empty()).
+  /// \param[in] reference n x R configurations (rad), R >= 1.
+  /// \param[in] weights size rows, >= 0 (output units^-2).
+  /// \param[in] other_variance M x rows, D_x's diagonal (output units^2, > 0).
+  Eigen::VectorXd IntegratedReduction(const Eigen::MatrixXd& reference,
+                                      const Eigen::VectorXd& weights,
+                                      const Eigen::MatrixXd& other_variance) const;
+
  private:
   void RefreshVariance(Eigen::Index first);
 
@@ -56,6 +72,9 @@ class ParametricPosterior {
   Eigen::MatrixXd J_rotation_;   // 3 M x K (rows 6), else empty
   Eigen::MatrixXd variance_;     // M x rows
   int rows_ = 3;
+  // A = sum_r J_r^T W J_r for the reference and weights it was built for, at values_at_J_.
+  mutable Eigen::MatrixXd reference_A_, reference_q_;
+  mutable Eigen::VectorXd reference_weights_, reference_values_;
 };
 
 }  // namespace twincal::calib

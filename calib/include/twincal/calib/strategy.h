@@ -33,6 +33,8 @@
 
 namespace twincal::calib {
 
+class ParametricPosterior;
+
 struct BetaSchedule {
   double delta = 0.1;  ///< confidence parameter, (0, 1)
   double a = 1.0;      ///< Srinivas et al.'s Lipschitz-tail constants
@@ -58,6 +60,9 @@ struct SelectionContext {
   /// M x P: the parametric part's predictive variance at each candidate (output units^2,
   /// parametric_posterior.h), added to the GP's by gp-ucb and ei; null: the GP's alone.
   const Eigen::MatrixXd* extra_variance = nullptr;
+  /// The parametric part's posterior (with extra_variance): ivr adds its integrated
+  /// reduction over the reference set to the GP's; null: the GP's alone.
+  const ParametricPosterior* parametric = nullptr;
 };
 
 class Strategy {
