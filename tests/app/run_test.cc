@@ -14,6 +14,8 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "test_support.h"
 
@@ -79,6 +81,36 @@ int JournalRows(const fs::path& path) {
   return rows;
 }
 
+// Every journaled measurement as raw bytes, one string per row in index order: the command
+// q, the reported pose, the position-only flag and both sigmas.
+std::vector<std::string> JournalMeasurementBytes(const fs::path& path) {
+  std::vector<std::string> rows;
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db,
+                           "SELECT q, X_meas_tool, position_only, sigma_position, sigma_rotation "
+                           "FROM measurements ORDER BY idx",
+                           -1, &st, nullptr) == SQLITE_OK) {
+      while (sqlite3_step(st) == SQLITE_ROW) {
+        std::string row;
+        for (int c = 0; c < 2; ++c)
+          row.append(static_cast<const char*>(sqlite3_column_blob(st, c)),
+                     sqlite3_column_bytes(st, c));
+        row += std::to_string(sqlite3_column_int(st, 2));
+        for (int c = 3; c < 5; ++c) {
+          const double v = sqlite3_column_double(st, c);
+          row.append(reinterpret_cast<const char*>(&v), sizeof v);
+        }
+        rows.push_back(row);
+      }
+    }
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(db);
+  return rows;
+}
+
 std::string Bytes(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(f), {});
@@ -110,24 +142,32 @@ INSTANTIATE_TEST_SUITE_P(Shipped, ShippedScenarioTest,
                                            "lander_ground", "lander_bending", "lander_backlash",
                                            "lander_payload"));
 
-// planar2r.yaml with the pool refined around its best candidates (calibrator.pool.refine),
-// written with absolute paths to `dir`.
-std::string RefinedPlanarScenario(const fs::path& dir) {
+// planar2r.yaml with each (from, to) replacement made once, written with absolute paths to
+// dir/name.yaml.
+std::string PlanarScenarioWith(const fs::path& dir, const std::string& name,
+                               const std::vector<std::pair<std::string, std::string>>& edits) {
   std::string text = Bytes(Scenario("planar2r"));
   auto replace = [&](const std::string& from, const std::string& to) {
     const size_t at = text.find(from);
     if (at == std::string::npos) throw std::runtime_error("planar2r.yaml has no " + from);
     text.replace(at, from.size(), to);
   };
-  replace("name: planar2r", "name: planar2r_refine");
-  replace("pool: {size: 2000}",
-          "pool: {size: 2000, refine: {centers: 4, per_center: 8, radius: 0.05}}");
+  replace("name: planar2r", "name: " + name);
+  for (const auto& [from, to] : edits) replace(from, to);
   const std::string urdf = std::string(TWINCAL_SOURCE_DIR) + "/urdf/";
   for (size_t at; (at = text.find("../urdf/")) != std::string::npos;) text.replace(at, 8, urdf);
   fs::create_directories(dir);
-  const fs::path path = dir / "planar2r_refine.yaml";
+  const fs::path path = dir / (name + ".yaml");
   std::ofstream(path) << text;
   return path.string();
+}
+
+// planar2r.yaml with the pool refined around its best candidates (calibrator.pool.refine).
+std::string RefinedPlanarScenario(const fs::path& dir) {
+  return PlanarScenarioWith(
+      dir, "planar2r_refine",
+      {{"pool: {size: 2000}",
+        "pool: {size: 2000, refine: {centers: 4, per_center: 8, radius: 0.05}}"}});
 }
 
 // Runs `scenario` uninterrupted and again killed (SIGKILL) after a few journaled
@@ -191,6 +231,53 @@ TEST(RunTest, ResumeAfterKillWithPoolRefinementMatchesUninterruptedRun) {
   ExpectResumeAfterKillMatches(scenario, "-refine", &full);
   ASSERT_TRUE(full["pool"]["refine"]["enabled"].get<bool>());
   EXPECT_GT(full["pool"]["refine"]["added"].get<int>(), 0);  // the refinement did happen
+}
+
+// Hold-out scoring draws nothing from the measurement stream (issue 15 item 4): the same
+// scenario with 5 and with 40 random test configurations gives the calibrator bit-identical
+// measurements. With the Bullet twin, sensor noise is one sequential stream and backlash
+// makes each pose depend on the previous command, so a truth taken from the measuring twin
+// would shift both (checked: a truth taken from the measuring twin, or a hold-out set built
+// with Measure, fails every row). The kinematic simulator draws noise by measurement index
+// and has no history, so there the test pins that the test set changes no chosen command.
+void ExpectTestSetSizeChangesNoMeasurement(const std::string& simulator) {
+  constexpr int kBudget = 10;
+  std::vector<std::pair<std::string, std::string>> edits = {
+      {"position_noise: 1.0e-5", "position_noise: 1.0e-4"},
+      {"line: {points: 50,", "line: {points: 5,"}};
+  if (simulator == "bullet") {
+    edits.push_back({"    bounds: ../urdf/planar2r.bounds.yaml\n",
+                     "    bounds: ../urdf/planar2r.bounds.yaml\n  backlash:\n"
+                     "    joints: [0.002, 0.001]\n"});
+  } else {
+    edits.push_back({"simulator: bullet", "simulator: " + simulator});
+  }
+  const std::string scenario = PlanarScenarioWith(TempDir("holdout-" + simulator + "-scenario"),
+                                                  "planar2r_holdout_" + simulator, edits);
+  std::vector<std::string> rows[2];
+  const int test_sizes[2] = {5, 40};
+  for (int k = 0; k < 2; ++k) {
+    const fs::path dir = TempDir("holdout-" + simulator + "-" + std::to_string(test_sizes[k]));
+    const Output o = Twincal("run " + scenario + " --out " + dir.string() + " --budget " +
+                             std::to_string(kBudget) + " --quiet --no-plots --pool-size 200" +
+                             " --test-size " + std::to_string(test_sizes[k]));
+    if (o.code == 1 && o.text.find("has no Bullet twin") != std::string::npos)
+      GTEST_SKIP() << "this build has no Bullet twin";
+    ASSERT_EQ(o.code, 0) << o.text;
+    rows[k] = JournalMeasurementBytes(dir / "journal.sqlite");
+  }
+  ASSERT_EQ(rows[0].size(), static_cast<size_t>(kBudget));
+  ASSERT_EQ(rows[1].size(), rows[0].size());
+  for (size_t i = 0; i < rows[0].size(); ++i)
+    EXPECT_EQ(rows[0][i], rows[1][i]) << "measurement " << i << " differs";
+}
+
+TEST(RunTest, TestSetSizeChangesNoTwinMeasurement) {
+  ExpectTestSetSizeChangesNoMeasurement("bullet");
+}
+
+TEST(RunTest, TestSetSizeChangesNoKinematicMeasurement) {
+  ExpectTestSetSizeChangesNoMeasurement("kinematic");
 }
 
 TEST(RunTest, PoolRefinementWithoutAnAcquisitionIsRefused) {
