@@ -30,6 +30,7 @@ twincal_add_library(calib
     src/active_session.cc
     src/calibrator.cc
     src/calibrator_options.cc
+    src/gp_options.cc
     src/parametric_posterior.cc
     src/parametric_refresh.cc
     src/physical_model.cc

@@ -22,7 +22,6 @@ bool PositiveFinite(double v) { return v > 0 && std::isfinite(v); }
 bool ResidualModelOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   std::string sub;
-  const GpOptions& j = gp.gp;
   if (!fit.IsValid(&sub))
     os << "fit: " << sub;
   else if (fit_max_rows < 0)
@@ -33,10 +32,11 @@ bool ResidualModelOptions::IsValid(std::string* why) const {
            !PositiveFinite(initial_noise_std))
     os << "initial hyperparameters must be finite and > 0, got lengthscale " << initial_lengthscale
        << ", signal_std " << initial_signal_std << ", noise_std " << initial_noise_std;
-  else if (!(j.jitter_initial > 0 && j.jitter_initial <= j.jitter_max) || !(j.jitter_factor > 1) ||
-           !(j.min_pivot_ratio >= 0))
-    os << "gp jitter policy must have 0 < jitter_initial <= jitter_max, jitter_factor > 1 and "
-          "min_pivot_ratio >= 0";
+  else if (!gp.IsValid(&sub))
+    os << sub;
+  else if (!(gp.gp.jitter_initial <= gp.gp.jitter_max))
+    os << "gp.gp.jitter_initial must be <= jitter_max (the residual GP needs its jitter), got "
+       << gp.gp.jitter_initial << " and " << gp.gp.jitter_max;
   return os.str().empty() || Fail(why, "ResidualModelOptions: " + os.str());
 }
 

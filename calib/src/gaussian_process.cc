@@ -23,6 +23,8 @@ std::string Size(Eigen::Index rows, Eigen::Index cols) {
 
 GaussianProcess::GaussianProcess(const Kernel& kernel, int num_outputs, GpOptions options)
     : kernel_(kernel), options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("GaussianProcess: " + why);
   if (num_outputs < 1) {
     throw std::invalid_argument("GaussianProcess: num_outputs must be >= 1, got " +
                                 std::to_string(num_outputs));

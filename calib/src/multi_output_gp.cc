@@ -37,6 +37,8 @@ Eigen::MatrixXd OutputNormalizer::Apply(const Eigen::Ref<const Eigen::MatrixXd>&
 
 MultiOutputGp::MultiOutputGp(const Kernel& prototype, int num_outputs, MultiOutputGpOptions options)
     : num_outputs_(num_outputs), options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("MultiOutputGp: " + why);
   if (num_outputs < 1) {
     throw std::invalid_argument("MultiOutputGp: num_outputs must be >= 1, got " +
                                 std::to_string(num_outputs));

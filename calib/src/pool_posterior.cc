@@ -105,15 +105,8 @@ PoolPosterior::PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates
                                 std::to_string(candidates_.rows()) + " x " +
                                 std::to_string(candidates_.cols()));
   }
-  if (options_.num_threads < 1 || options_.capacity < 0) {
-    throw std::invalid_argument("PoolPosterior: num_threads must be >= 1 and capacity >= 0, got " +
-                                std::to_string(options_.num_threads) + " and " +
-                                std::to_string(options_.capacity));
-  }
-  if (options_.column_capacity < 0) {
-    throw std::invalid_argument("PoolPosterior: column_capacity must be >= 0, got " +
-                                std::to_string(options_.column_capacity));
-  }
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("PoolPosterior: " + why);
   stride_ = std::max<Eigen::Index>(candidates_.cols(), options_.column_capacity);
 }
 

@@ -4,13 +4,17 @@
 // their own capabilities.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "test_support.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/candidate_pool.h"
+#include "twincal/calib/gaussian_process.h"
+#include "twincal/calib/multi_output_gp.h"
 #include "twincal/calib/parametric_refresh.h"
+#include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/residual_model.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/robot_io.h"
@@ -49,6 +53,9 @@ TEST(OptionsTest, DefaultsAreValid) {
   EXPECT_EQ(Why(IvrOptions{}), "");
   EXPECT_EQ(Why(ResidualModelOptions{}), "");
   EXPECT_EQ(Why(ParametricStepOptions{}), "");
+  EXPECT_EQ(Why(GpOptions{}), "");
+  EXPECT_EQ(Why(MultiOutputGpOptions{}), "");
+  EXPECT_EQ(Why(PoolPosteriorOptions{}), "");
 }
 
 TEST(OptionsTest, CalibratorOptionsNameTheFieldAndValue) {
@@ -124,6 +131,71 @@ TEST(OptionsTest, ResidualAndParametricOptions) {
   p = {};
   p.priors.marker_m = 0;
   EXPECT_EQ(Why(p), "ParametricStepOptions: prior standard deviations must be > 0");
+}
+
+TEST(OptionsTest, GpOptions) {
+  GpOptions g;
+  g.jitter_initial = 0;
+  EXPECT_EQ(Why(g), "GpOptions: jitter_initial must be finite and > 0, got 0");
+  g = {};
+  g.jitter_max = INFINITY;
+  EXPECT_EQ(Why(g),
+            "GpOptions: jitter_max must be finite and >= 0 (below jitter_initial: no jitter), got "
+            "inf");
+  g = {};
+  g.jitter_max = 1e-20;  // below jitter_initial: a GP without jitter, valid ...
+  EXPECT_EQ(Why(g), "");
+  ResidualModelOptions no_jitter;
+  no_jitter.gp.gp = g;  // ... but not for the residual model
+  EXPECT_EQ(Why(no_jitter),
+            "ResidualModelOptions: gp.gp.jitter_initial must be <= jitter_max (the residual GP "
+            "needs its jitter), got 1e-10 and 1e-20");
+  g = {};
+  g = {};
+  g.jitter_factor = 1;
+  EXPECT_EQ(Why(g), "GpOptions: jitter_factor must be finite and > 1, got 1");
+  g = {};
+  g.min_pivot_ratio = NAN;
+  EXPECT_EQ(Why(g), "GpOptions: min_pivot_ratio must be finite and >= 0, got nan");
+  MultiOutputGpOptions m;
+  m.gp.jitter_factor = 0.5;
+  EXPECT_EQ(Why(m),
+            "MultiOutputGpOptions: GpOptions: jitter_factor must be finite and > 1, got 0.5");
+  ResidualModelOptions r;
+  r.gp = m;
+  EXPECT_EQ(Why(r),
+            "ResidualModelOptions: MultiOutputGpOptions: GpOptions: jitter_factor must be finite "
+            "and > 1, got 0.5");
+  PoolPosteriorOptions p;
+  p.column_capacity = -1;
+  EXPECT_EQ(Why(p),
+            "PoolPosteriorOptions: capacity and column_capacity must be >= 0 (0: grow as "
+            "needed), got 0 and -1");
+  p = {};
+  p.num_threads = 0;
+  EXPECT_EQ(Why(p), "PoolPosteriorOptions: num_threads must be >= 1, got 0");
+  p = {};
+  p.storage = static_cast<PoolStorage>(7);
+  EXPECT_EQ(Why(p), "PoolPosteriorOptions: storage must be kFloat64 or kFloat32, got 7");
+}
+
+TEST(OptionsTest, GpOptionsAreCheckedWhereTheyEnter) {
+  const Kernel kernel = Kernel::SquaredExponential(2);
+  GpOptions g;
+  g.jitter_factor = 1;
+  EXPECT_EQ(ThrownMessage([&] { GaussianProcess gp(kernel, 1, g); }),
+            "GaussianProcess: GpOptions: jitter_factor must be finite and > 1, got 1");
+  MultiOutputGpOptions m;
+  m.gp = g;
+  EXPECT_EQ(ThrownMessage([&] { MultiOutputGp gp(kernel, 3, m); }),
+            "MultiOutputGp: MultiOutputGpOptions: GpOptions: jitter_factor must be finite and > 1, "
+            "got 1");
+  PoolPosteriorOptions p;
+  p.num_threads = -3;
+  EXPECT_EQ(ThrownMessage([&] { PoolPosterior pool(Eigen::MatrixXd::Zero(2, 4), p); }),
+            "PoolPosterior: PoolPosteriorOptions: num_threads must be >= 1, got -3");
+  p = {};
+  EXPECT_EQ(ThrownMessage([&] { PoolPosterior pool(Eigen::MatrixXd::Zero(2, 4), p); }), "");
 }
 
 TEST(OptionsTest, CheckedWhereTheyEnter) {

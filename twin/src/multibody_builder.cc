@@ -116,6 +116,10 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
     throw std::invalid_argument("SimulatedArm: spec sizes do not match a model with " +
                                 std::to_string(n) + " joints");
   }
+  for (int j = 0; j < n; ++j)
+    CheckValid(spec.backlash[j], "SimulatedArm: backlash[" + std::to_string(j) + "].");
+  CheckValid(spec.payload, "SimulatedArm: payload.");
+  CheckValid(spec.simulation, "SimulatedArm: simulation.");
   const SimulationOptions& sim = spec.simulation;
   w_->dt = sim.dt;
   w_->kp = sim.motor_position_gain;

@@ -57,6 +57,7 @@ Eigen::VectorXd ReadDhBoundsFile(const std::string& path, int n) {
 kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
                                        const GeometricPerturbation& p, std::mt19937_64* rng,
                                        Eigen::VectorXd* applied) {
+  CheckValid(p, "geometric.");
   using P = GeometricPerturbation::Parameters;
   kinematics::RobotModel actual = nominal;
   if (applied) applied->resize(0);
@@ -99,6 +100,7 @@ kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
 }
 
 Eigen::VectorXd ResolveEncoderOffsets(int n, const EncoderOffsets& e, std::mt19937_64* rng) {
+  CheckValid(e, "encoder_offsets.");
   if (e.values.size() > 0) {
     if (e.values.size() != n) {
       throw std::invalid_argument("encoder_offsets.values: expected " + std::to_string(n) +

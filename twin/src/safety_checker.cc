@@ -57,6 +57,7 @@ SafetyChecker::SafetyChecker(const kinematics::RobotModel& model,
                              const std::vector<btCollisionShape*>& body_shapes,
                              const EnvironmentOptions& environment)
     : impl_(std::make_unique<Impl>()) {
+  CheckValid(environment, "SafetyChecker: environment.");
   impl_->model = &model;
   for (btCollisionShape* s : body_shapes) {
     if (s == nullptr) {

@@ -19,7 +19,10 @@ BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
   BuildSpec spec;
   spec.bending_stiffness.assign(n + 1, 0.0);
   spec.backlash.assign(n, JointBacklash{});
-  for (auto& b : spec.backlash) b.width = 0;
+  for (int j = 0; j < n; ++j) {
+    spec.backlash[j].joint = model.joints()[j].name;
+    spec.backlash[j].width = 0;
+  }
   spec.payload = o.payload;
   spec.simulation = o.simulation;
   spec.body_shapes = shapes;
@@ -63,8 +66,7 @@ BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
 
 Twin::Twin(const kinematics::RobotModel& nominal, const TwinOptions& options, std::uint64_t seed)
     : nominal_(nominal), options_(options), noise_rng_(kinematics::MixSeed(seed ^ 0x5e5e5e5eULL)) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument(error);
+  CheckValid(options, "");
   std::mt19937_64 draw_rng(kinematics::MixSeed(seed));
   actual_ = PerturbGeometry(nominal_, options.geometric, &draw_rng, &geometric_delta_);
   encoder_offsets_ =

@@ -33,6 +33,11 @@ struct GpOptions {
   double jitter_max = 1e-4;        ///< last jitter tried, relative
   double jitter_factor = 10.0;     ///< growth between attempts
   double min_pivot_ratio = 1e-12;  ///< a pivot L_ii^2 below this (relative) counts as singular
+
+  /// jitter_initial > 0, jitter_max >= 0 (below jitter_initial: only jitter 0 is tried),
+  /// jitter_factor > 1, min_pivot_ratio >= 0, all finite. False and
+  /// *why = "GpOptions: <field> must ..., got <value>" otherwise.
+  bool IsValid(std::string* why) const;
 };
 
 /// Cholesky factor of K + jitter I with the GpOptions escalation: jitter 0, then
@@ -73,7 +78,8 @@ double FixedOrderDot(const double* a, const double* b, Eigen::Index n);
 /// One kernel, P outputs sharing it (P = 1 for a plain GP), one factorisation.
 class GaussianProcess {
  public:
-  /// \param[in] num_outputs P >= 1. Throws std::invalid_argument.
+  /// \param[in] num_outputs P >= 1. Throws std::invalid_argument (also for options that fail
+  ///            IsValid).
   GaussianProcess(const Kernel& kernel, int num_outputs = 1, GpOptions options = {});
 
   /// Replaces the data and factorises. X is d x N (d = kernel().input_dim()), Y is N x P.

@@ -40,6 +40,9 @@ struct MultiOutputGpOptions {
   bool shared_kernel = false;     ///< one kernel and one factorisation for every output
   bool normalize_outputs = true;  ///< see the file comment
   GpOptions gp;
+
+  /// gp.IsValid; *why = "MultiOutputGpOptions: GpOptions: ..." otherwise.
+  bool IsValid(std::string* why) const;
 };
 
 /// Posterior of every output at M inputs: mean and latent variance, both M x P, output units
@@ -54,6 +57,7 @@ class MultiOutputGp {
   /// \param[in] prototype Kernel copied to every group (its hyperparameters in normalised
   ///            units when normalize_outputs); input_dim d is taken from it.
   /// \param[in] num_outputs P >= 1 (6 or 7 for pose residuals).
+  /// Throws std::invalid_argument for P < 1 or options that fail IsValid.
   MultiOutputGp(const Kernel& prototype, int num_outputs, MultiOutputGpOptions options = {});
 
   /// X: d x N joint configurations (rad); Y: N x P targets (m or rad). Sets the normaliser.

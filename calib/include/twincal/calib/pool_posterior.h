@@ -52,6 +52,10 @@ struct PoolPosteriorOptions {
   int column_capacity = 0;
   /// Threads sharing the candidates of one update or rebuild (>= 1).
   int num_threads = 1;
+
+  /// A known storage, capacities >= 0, num_threads >= 1; *why =
+  /// "PoolPosteriorOptions: <field> must ..., got <value>" otherwise.
+  bool IsValid(std::string* why) const;
 };
 
 struct PoolUpdateReport {
@@ -62,7 +66,8 @@ struct PoolUpdateReport {
 
 class PoolPosterior {
  public:
-  /// \param[in] candidates d x M joint configurations (rad), copied.
+  /// \param[in] candidates d x M joint configurations (rad), copied. Throws
+  ///            std::invalid_argument for an empty pool or options that fail IsValid.
   explicit PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates,
                          PoolPosteriorOptions options = {});
 

@@ -76,8 +76,8 @@ struct ResidualModelOptions {
   double initial_signal_std = 1.0;
   double initial_noise_std = 1e-2;
 
-  /// fit valid, fit_max_rows >= 0, finite positive initial hyperparameters, a jitter policy
-  /// with 0 < jitter_initial <= jitter_max and jitter_factor > 1; else false with *why.
+  /// fit valid, fit_max_rows >= 0, finite positive initial hyperparameters, gp valid
+  /// (MultiOutputGpOptions::IsValid) with jitter_initial <= jitter_max; else false with *why.
   bool IsValid(std::string* why) const;
 };
 

@@ -56,8 +56,8 @@ struct BuildSpec {
 class SimulatedArm {
  public:
   /// Builds the arm of `model` (its joint origins are the twin's actual geometry).
-  /// Throws std::invalid_argument for a spec of the wrong size or bending/backlash on a
-  /// prismatic joint.
+  /// Throws std::invalid_argument for a spec of the wrong size, a backlash, payload or
+  /// simulation part that fails its IsValid, or bending/backlash on a prismatic joint.
   SimulatedArm(const kinematics::RobotModel& model, const BuildSpec& spec);
   ~SimulatedArm();
   SimulatedArm(const SimulatedArm&) = delete;

@@ -19,13 +19,14 @@ Eigen::VectorXd ReadDhBoundsFile(const std::string& path, int n);
 
 /// Applies `p` to `nominal`: the given delta, or a uniform draw within the bounds from `rng`.
 /// Returns the applied delta (empty for kNone) in *applied when not null. Throws
-/// std::invalid_argument naming the field for a size mismatch, or kDh on a model without a
-/// DH table.
+/// std::invalid_argument naming the field for a size mismatch, a `p` that fails IsValid, or
+/// kDh on a model without a DH table.
 kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
                                        const GeometricPerturbation& p, std::mt19937_64* rng,
                                        Eigen::VectorXd* applied = nullptr);
 
-/// Encoder offsets of size n: the given values, or drawn in [-bound, bound], or zero.
+/// Encoder offsets of size n: the given values, or drawn in [-bound, bound], or zero. Throws
+/// std::invalid_argument for a size other than n or an `e` that fails IsValid.
 Eigen::VectorXd ResolveEncoderOffsets(int n, const EncoderOffsets& e, std::mt19937_64* rng);
 
 }  // namespace twincal::twin

@@ -29,7 +29,7 @@ class SafetyChecker {
   /// Bodies i and i + 1 (sharing a joint) are never checked against each other, nor are
   /// pairs that already overlap at the reference pose (q = 0 clamped into the limits) of
   /// this geometry (IgnoredPairs); the base is not checked against the environment (it is
-  /// mounted on it).
+  /// mounted on it). Throws std::invalid_argument when environment fails IsValid.
   SafetyChecker(const kinematics::RobotModel& model,
                 const std::vector<btCollisionShape*>& body_shapes,
                 const EnvironmentOptions& environment);

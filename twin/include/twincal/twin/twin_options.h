@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ struct GeometricPerturbation {
   /// kDh only, used when `bounds` is empty: a *.bounds.yaml file (urdf/README.md) with d, a,
   /// alpha half-widths per joint (theta_offset bound 0).
   std::string bounds_file;
+
+  /// Robot-independent range checks: false and *error = "field: expected ..., got ..."
+  /// (field relative to this struct) on the first problem.
+  bool IsValid(std::string* error) const;
 };
 
 /// Encoder offsets: the actual joint angle is the command plus the offset (rad or m).
@@ -38,6 +43,8 @@ struct EncoderOffsets {
   /// Given offsets, size n; when empty and `bound` > 0 they are drawn in [-bound, bound].
   Eigen::VectorXd values;
   double bound = 0.0;  ///< rad or m
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 /// A compliant link: two rotational springs (one per bending axis, both perpendicular to the
@@ -51,6 +58,8 @@ struct LinkBending {
   double youngs_modulus = 0.0;  ///< E (Pa)
   double second_moment = 0.0;   ///< I, area moment of inertia of the section (m^4)
   double length = 0.0;          ///< L (m) for the stiffness; 0: the link's beam length
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 /// Largest total play a joint may have (rad, exclusive): the twin's check, and the scenario's.
@@ -64,12 +73,16 @@ struct JointBacklash {
   double rotor_inertia = 0.05;
   /// Viscous damping between rotor and link (N m s/rad).
   double damping = 0.5;
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 /// A point mass rigidly attached to the tool.
 struct Payload {
   double mass = 0.0;                                      ///< kg
   Eigen::Vector3d p_tool_mass = Eigen::Vector3d::Zero();  ///< m, tool frame
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 /// What the sensor reports: X_tracker_marker = noise * X_tracker_base X_base_tool X_tool_marker.
@@ -82,6 +95,8 @@ struct SensorOptions {
   Eigen::Isometry3d X_tracker_base = Eigen::Isometry3d::Identity();
   /// Pose of the measured marker in the tool frame.
   Eigen::Isometry3d X_tool_marker = Eigen::Isometry3d::Identity();
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 /// An obstacle the arm must not touch: a box of full extents `size` (m) at X_base_box.
@@ -89,12 +104,16 @@ struct KeepOutBox {
   std::string name;
   Eigen::Isometry3d X_base_box = Eigen::Isometry3d::Identity();
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 struct EnvironmentOptions {
   bool ground = false;         ///< a ground plane z = ground_height (base frame), normal +z
   double ground_height = 0.0;  ///< m
   std::vector<KeepOutBox> keep_out;
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 struct SimulationOptions {
@@ -117,6 +136,8 @@ struct SimulationOptions {
   double motor_position_gain = 1.0;
   double motor_velocity_gain = 1.0;
   double bending_damping_ratio = 1.0;  ///< of the bending springs
+
+  bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
 struct TwinOptions {
@@ -129,9 +150,19 @@ struct TwinOptions {
   EnvironmentOptions environment;
   SimulationOptions simulation;
 
-  /// Checks ranges that do not depend on the robot (non-negative sigmas, dt > 0, ...).
-  /// Returns false and sets *error to "field: expected ..., got ..." on the first problem.
+  /// Checks ranges that do not depend on the robot (non-negative sigmas, dt > 0, ...): each
+  /// part's IsValid in turn. Returns false and sets *error to "field: expected ..., got ..."
+  /// on the first problem, the field a path from here ("simulation.dt", "backlash[1].width").
   bool IsValid(std::string* error) const;
 };
+
+/// Where an options part enters (a constructor, a function taking it): throws
+/// std::invalid_argument(prefix + the part's IsValid message) when it is not valid, e.g.
+/// CheckValid(spec.simulation, "SimulatedArm: simulation.").
+template <typename Part>
+void CheckValid(const Part& part, const std::string& prefix) {
+  std::string error;
+  if (!part.IsValid(&error)) throw std::invalid_argument(prefix + error);
+}
 
 }  // namespace twincal::twin
