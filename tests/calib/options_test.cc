@@ -22,23 +22,8 @@
 namespace twincal::calib {
 namespace {
 
-// IsValid's message ("" when valid).
-template <typename Options>
-std::string Why(const Options& o) {
-  std::string why;
-  return o.IsValid(&why) ? "" : why;
-}
-
-// The std::invalid_argument message of f ("" if it does not throw one).
-template <typename F>
-std::string ThrownMessage(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using twincal::testing::ThrownMessage;
+using twincal::testing::Why;
 
 kinematics::RobotModel TwoLink() {
   return kinematics::LoadDhYamlFile(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Shared test helpers: pose and matrix comparisons that print the difference, data paths.
+// Shared test helpers: pose and matrix comparisons that print the difference, data paths,
+// the messages of an options struct's IsValid and of a std::invalid_argument.
 #pragma once
 
 #include <gmock/gmock.h>
@@ -7,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <stdexcept>
 #include <string>
 
 #include "twincal/kinematics/pose.h"
@@ -44,6 +46,24 @@ inline ::testing::AssertionResult MatrixNear(const Eigen::MatrixXd& a, const Eig
   return ::testing::AssertionFailure()
          << "max |a - b| = " << d << " at (" << r << ", " << c << "): " << a(r, c) << " vs "
          << b(r, c) << " (tol " << tol << ")";
+}
+
+/// What options.IsValid(&why) reports ("" when valid).
+template <typename Options>
+std::string Why(const Options& options) {
+  std::string why;
+  return options.IsValid(&why) ? "" : why;
+}
+
+/// The message of the std::invalid_argument f() throws ("" if it throws none).
+template <typename F>
+std::string ThrownMessage(F f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace twincal::testing

@@ -19,22 +19,8 @@ namespace twincal::twin {
 namespace {
 
 using testing::LoadArm;
-
-template <typename Part>
-std::string Why(const Part& part) {
-  std::string why;
-  return part.IsValid(&why) ? "" : why;
-}
-
-template <typename F>
-std::string ThrownMessage(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using twincal::testing::ThrownMessage;
+using twincal::testing::Why;
 
 TEST(TwinOptionsTest, DefaultsAreValid) {
   EXPECT_EQ(Why(GeometricPerturbation{}), "");
