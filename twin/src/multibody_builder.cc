@@ -8,11 +8,11 @@
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <btBulletDynamicsCommon.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "link_layout.h"
 #include "twincal/twin/bullet_conversions.h"
 
 namespace twincal::twin {
@@ -21,63 +21,44 @@ namespace {
 using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-using kinematics::JointType;
+using internal::LinkDef;
+using internal::LinkLayout;
 
-constexpr double kMinMass = 1e-3;        // kg, floor for a Bullet link
-constexpr double kMinInertia = 1e-4;     // kg m^2, floor of a principal moment
-constexpr double kMinBeamLength = 1e-3;  // m, shorter bodies do not bend
-constexpr double kHingeFraction = 1.0 / 3.0;
-constexpr double kOmegaDtMax = 0.4;  // stability bound of the explicit springs
-constexpr double kRotorMass = 0.1;   // kg, rotor link (at the pivot: no gravity torque)
-constexpr double kPseudoMassFraction = 1e-3;
 constexpr double kZeroLoadTorque = 1e-9;  // N m, free play: below this the load is "zero"
 constexpr int kMaxSideChanges = 2;        // per joint and Measure
 // PGS stops before solver_iterations once the sum of squared impulse changes of an
 // iteration is below this ((N s)^2): the iteration count is a cap, not a cost.
 constexpr double kSolverResidual = 1e-26;
 
-struct Mass {
-  double m = 0;
-  Vector3d c = Vector3d::Zero();  // body frame
-  Matrix3d I = Matrix3d::Zero();  // about c, body axes
-};
-
-Matrix3d Shift(double m, const Vector3d& d) {
-  return m * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose());
-}
-
-Mass Combine(const Mass& a, const Mass& b) {
-  Mass r;
-  r.m = a.m + b.m;
-  if (r.m <= 0) return r;
-  r.c = (a.m * a.c + b.m * b.c) / r.m;
-  r.I = a.I + Shift(a.m, a.c - r.c) + b.I + Shift(b.m, b.c - r.c);
-  return r;
-}
-
-/// One Bullet link to create.
-struct LinkDef {
-  int parent = -1;  // Bullet link index, -1 base
-  int body = 0;     // model body whose frame the poses below are given in
-  enum class Type { kRevolute, kPrismatic } type = Type::kRevolute;
-  Isometry3d X_parentbody_J = Isometry3d::Identity();  // joint frame, parent's body frame
-  Isometry3d X_body_J = Isometry3d::Identity();        // joint frame, this body frame
-  Vector3d axis_J = Vector3d::UnitZ();
-  Mass mass;
-  btCollisionShape* shape = nullptr;             // in body frame
-  Isometry3d X_body_C = Isometry3d::Identity();  // filled: principal COM frame
-};
-
-/// Principal COM frame and moments of a mass (floors applied).
-Isometry3d PrincipalFrame(const Mass& m, Vector3d* moments) {
-  Eigen::SelfAdjointEigenSolver<Matrix3d> es(0.5 * (m.I + m.I.transpose()));
-  Matrix3d R = es.eigenvectors();
-  if (R.determinant() < 0) R.col(2) = -R.col(2);
-  *moments = es.eigenvalues().cwiseMax(kMinInertia);
-  Isometry3d X = Isometry3d::Identity();
-  X.linear() = R;
-  X.translation() = m.c;
-  return X;
+/// The Bullet multibody of the layout: fixed base, one revolute or prismatic link per def,
+/// each link frame its principal COM frame.
+std::unique_ptr<btMultiBody> CreateMultiBody(const LinkLayout& L) {
+  const std::vector<LinkDef>& defs = L.defs;
+  auto mb = std::make_unique<btMultiBody>(static_cast<int>(defs.size()), L.base_mass.m,
+                                          ToBt(L.base_moments), true, false);
+  mb->setBaseWorldTransform(ToBt(L.X_base_C0));
+  for (size_t k = 0; k < defs.size(); ++k) {
+    const LinkDef& d = defs[k];
+    const Isometry3d X_bodyP_CP = d.parent < 0 ? L.X_base_C0 : defs[d.parent].X_body_C;
+    const Isometry3d X_P_J = X_bodyP_CP.inverse() * d.X_parentbody_J;
+    const Isometry3d X_J_C = d.X_body_J.inverse() * d.X_body_C;
+    const Matrix3d R_PC0 = X_P_J.linear() * X_J_C.linear();
+    const btQuaternion rot_parent_to_this = ToBtQuat(R_PC0.transpose());
+    const Vector3d axis_C = X_J_C.linear().transpose() * d.axis_J;
+    const Vector3d e = X_P_J.translation();
+    const Vector3d dvec = X_J_C.linear().transpose() * X_J_C.translation();
+    if (d.type == LinkDef::Type::kPrismatic) {
+      mb->setupPrismatic(static_cast<int>(k), d.mass.m, ToBt(d.moments), d.parent,
+                         rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
+    } else {
+      mb->setupRevolute(static_cast<int>(k), d.mass.m, ToBt(d.moments), d.parent,
+                        rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
+    }
+  }
+  mb->finalizeMultiDof();
+  mb->setHasSelfCollision(false);
+  mb->setCanSleep(false);
+  return mb;
 }
 
 }  // namespace
@@ -123,166 +104,23 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
   const SimulationOptions& sim = spec.simulation;
   w_->dt = sim.dt;
   w_->kp = sim.motor_position_gain;
-  const auto& joints = model.joints();
-  const auto& bodies = model.bodies();
 
-  auto body_mass = [&](int b) {
-    Mass m{bodies[b].inertial.mass, bodies[b].inertial.p_body_com, bodies[b].inertial.I_com_body};
-    if (b == n && spec.payload.mass > 0) {
-      m = Combine(m, Mass{spec.payload.mass, model.X_last_tool() * spec.payload.p_tool_mass,
-                          Matrix3d::Zero()});
-    }
-    return m;
-  };
-
-  std::vector<LinkDef> defs;
-  std::vector<int> last_link(n + 1, -1);  // last Bullet link of each body
-  motor_link_.assign(n, -1);
-  free_link_.assign(n, -1);
-  body_link_.assign(n + 1, -1);
-  struct PendingSpring {
-    int def;
-    double k;
-    Vector3d hinge, axis;  // body frame
-    int body;
-  };
-  std::vector<PendingSpring> pending;
-
-  for (int i = 1; i <= n; ++i) {
-    const kinematics::Joint& jt = joints[i - 1];
-    const bool prismatic = jt.type == JointType::kPrismatic;
-    const JointBacklash& bl = spec.backlash[i - 1];
-    const double k_bend = spec.bending_stiffness[i];
-    if (prismatic && (bl.width > 0 || k_bend > 0)) {
-      throw std::invalid_argument("joint '" + jt.name +
-                                  "': backlash and bending are for revolute joints only");
-    }
-    const int parent = last_link[i - 1];
-    LinkDef main;
-    main.parent = parent;
-    main.body = i;
-    main.type = prismatic ? LinkDef::Type::kPrismatic : LinkDef::Type::kRevolute;
-    main.X_parentbody_J = jt.Origin();
-    main.axis_J = jt.axis;
-    main.shape = spec.body_shapes[i];
-    if (bl.width > 0) {
-      LinkDef rotor;
-      rotor.parent = parent;
-      rotor.body = i;
-      rotor.X_parentbody_J = jt.Origin();
-      rotor.axis_J = jt.axis;
-      rotor.mass.m = kRotorMass;
-      rotor.mass.I = bl.rotor_inertia * Matrix3d::Identity();
-      motor_link_[i - 1] = static_cast<int>(defs.size());
-      defs.push_back(rotor);
-      main.parent = motor_link_[i - 1];
-      main.X_parentbody_J = Isometry3d::Identity();
-      free_link_[i - 1] = static_cast<int>(defs.size());
-      FreeJoint f;
-      f.link = free_link_[i - 1];
-      f.half_width = 0.5 * bl.width;
-      f.damping = bl.damping;
-      free_joints_.push_back(f);
-    } else {
-      motor_link_[i - 1] = static_cast<int>(defs.size());
-    }
-    Mass m = body_mass(i);
-    // Beam: from the body origin to the next joint origin (or the tool).
-    const Vector3d p_end = i < n ? Vector3d(joints[i].origin_xyz) : Vector3d(model.tool_xyz());
-    const double L = p_end.norm();
-    if (k_bend > 0 && L >= kMinBeamLength) {
-      const Vector3d u = p_end / L;
-      Vector3d e1 = u.unitOrthogonal();
-      Vector3d e2 = u.cross(e1);
-      const Vector3d hinge = kHingeFraction * p_end;
-      // Split the body's own mass by length; the payload stays on the distal part.
-      Mass own{bodies[i].inertial.mass, bodies[i].inertial.p_body_com,
-               bodies[i].inertial.I_com_body};
-      const double fd = 1.0 - kHingeFraction;
-      Mass distal{fd * own.m, own.c - own.c.dot(u) * u + (kHingeFraction + 0.5 * fd) * L * u,
-                  fd * own.I};
-      Mass proximal{(1 - fd) * own.m, Vector3d::Zero(), (1 - fd) * own.I};
-      proximal.c = own.m > 0 ? Vector3d((own.m * own.c - distal.m * distal.c) / proximal.m)
-                             : Vector3d(0.5 * hinge);
-      if (i == n && spec.payload.mass > 0) {
-        distal =
-            Combine(distal, Mass{spec.payload.mass, model.X_last_tool() * spec.payload.p_tool_mass,
-                                 Matrix3d::Zero()});
-      }
-      main.mass = proximal;
-      defs.push_back(main);
-      body_link_[i] = static_cast<int>(defs.size()) - 1;
-      LinkDef pseudo;
-      pseudo.parent = body_link_[i];
-      pseudo.body = i;
-      pseudo.X_parentbody_J.translation() = hinge;
-      pseudo.X_body_J.translation() = hinge;
-      pseudo.axis_J = e1;
-      pseudo.mass.m = std::max(kMinMass, kPseudoMassFraction * own.m);
-      pseudo.mass.c = hinge;
-      pending.push_back({static_cast<int>(defs.size()), k_bend, hinge, e1, i});
-      defs.push_back(pseudo);
-      LinkDef dist;
-      dist.parent = static_cast<int>(defs.size()) - 1;
-      dist.body = i;
-      dist.X_parentbody_J.translation() = hinge;
-      dist.X_body_J.translation() = hinge;
-      dist.axis_J = e2;
-      // Raise the distal inertia so that the explicit spring is stable.
-      const double I_needed = k_bend * sim.dt * sim.dt / (kOmegaDtMax * kOmegaDtMax);
-      double I_axis = 1e300;
-      for (const Vector3d& e : {e1, e2}) {
-        const Vector3d r = distal.c - hinge;
-        I_axis = std::min(
-            I_axis, e.dot(distal.I * e) + distal.m * (r.squaredNorm() - std::pow(r.dot(e), 2)));
-      }
-      if (I_axis < I_needed) distal.I += (I_needed - I_axis) * Matrix3d::Identity();
-      dist.mass = distal;
-      pending.push_back({static_cast<int>(defs.size()), k_bend, hinge, e2, i});
-      defs.push_back(dist);
-    } else {
-      main.mass = m;
-      defs.push_back(main);
-      body_link_[i] = static_cast<int>(defs.size()) - 1;
-    }
-    last_link[i] = static_cast<int>(defs.size()) - 1;
+  const LinkLayout layout = internal::PlanLinks(model, spec);
+  const std::vector<LinkDef>& defs = layout.defs;
+  motor_link_ = layout.motor_link;
+  free_link_ = layout.free_link;
+  body_link_ = layout.body_link;
+  for (int j = 0; j < n; ++j) {
+    if (free_link_[j] < 0) continue;
+    FreeJoint f;
+    f.link = free_link_[j];
+    f.half_width = 0.5 * spec.backlash[j].width;
+    f.damping = spec.backlash[j].damping;
+    free_joints_.push_back(f);
   }
+  for (const internal::SpringDef& sp : layout.springs) springs_.push_back({sp.def, sp.k, sp.c});
 
-  // Principal frames.
-  std::vector<Vector3d> moments(defs.size());
-  for (size_t k = 0; k < defs.size(); ++k) {
-    defs[k].mass.m = std::max(defs[k].mass.m, kMinMass);
-    defs[k].X_body_C = PrincipalFrame(defs[k].mass, &moments[k]);
-  }
-  Mass base_mass{std::max(bodies[0].inertial.mass, kMinMass), bodies[0].inertial.p_body_com,
-                 bodies[0].inertial.I_com_body};
-  Vector3d base_moments;
-  const Isometry3d X_base_C0 = PrincipalFrame(base_mass, &base_moments);
-
-  auto mb = std::make_unique<btMultiBody>(static_cast<int>(defs.size()), base_mass.m,
-                                          ToBt(base_moments), true, false);
-  mb->setBaseWorldTransform(ToBt(X_base_C0));
-  for (size_t k = 0; k < defs.size(); ++k) {
-    const LinkDef& d = defs[k];
-    const Isometry3d X_bodyP_CP = d.parent < 0 ? X_base_C0 : defs[d.parent].X_body_C;
-    const Isometry3d X_P_J = X_bodyP_CP.inverse() * d.X_parentbody_J;
-    const Isometry3d X_J_C = d.X_body_J.inverse() * d.X_body_C;
-    const Matrix3d R_PC0 = X_P_J.linear() * X_J_C.linear();
-    const btQuaternion rot_parent_to_this = ToBtQuat(R_PC0.transpose());
-    const Vector3d axis_C = X_J_C.linear().transpose() * d.axis_J;
-    const Vector3d e = X_P_J.translation();
-    const Vector3d dvec = X_J_C.linear().transpose() * X_J_C.translation();
-    if (d.type == LinkDef::Type::kPrismatic) {
-      mb->setupPrismatic(static_cast<int>(k), d.mass.m, ToBt(moments[k]), d.parent,
-                         rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
-    } else {
-      mb->setupRevolute(static_cast<int>(k), d.mass.m, ToBt(moments[k]), d.parent,
-                        rot_parent_to_this, ToBt(axis_C), ToBt(e), ToBt(dvec), true);
-    }
-  }
-  mb->finalizeMultiDof();
-  mb->setHasSelfCollision(false);
-  mb->setCanSleep(false);
+  std::unique_ptr<btMultiBody> mb = CreateMultiBody(layout);
   w_->world.addMultiBody(mb.get());
   w_->world.setGravity(ToBt(sim.gravity));
   btContactSolverInfo& info = w_->world.getSolverInfo();
@@ -315,7 +153,7 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
     }
     w_->colliders.push_back(std::move(col));
   };
-  make_collider(-1, spec.body_shapes[0], X_base_C0);
+  make_collider(-1, spec.body_shapes[0], layout.X_base_C0);
   for (size_t k = 0; k < defs.size(); ++k) {
     const bool owns_geometry = body_link_[defs[k].body] == static_cast<int>(k);
     make_collider(static_cast<int>(k), owns_geometry ? defs[k].shape : nullptr, defs[k].X_body_C);
@@ -323,55 +161,28 @@ SimulatedArm::SimulatedArm(const kinematics::RobotModel& model, const BuildSpec&
 
   // Motors and backlash limits.
   const double max_impulse = sim.motor_max_torque * sim.dt;
-  for (int j = 0; j < n; ++j) {
-    auto motor =
-        std::make_unique<btMultiBodyJointMotor>(mb.get(), motor_link_[j], 0.0, max_impulse);
+  auto add_motor = [&](int link, double position_gain, double velocity_gain,
+                       std::vector<btMultiBodyJointMotor*>* motors) {
+    auto motor = std::make_unique<btMultiBodyJointMotor>(mb.get(), link, 0.0, max_impulse);
     motor->setErp(1.0);
-    motor->setPositionTarget(0.0, sim.motor_position_gain);
-    motor->setVelocityTarget(0.0, sim.motor_velocity_gain);
-    w_->motors.push_back(motor.get());
+    motor->setPositionTarget(0.0, position_gain);
+    motor->setVelocityTarget(0.0, velocity_gain);
+    motors->push_back(motor.get());
     w_->world.addMultiBodyConstraint(motor.get());
     w_->constraints.push_back(std::move(motor));
-  }
-  for (const FreeJoint& f : free_joints_) {
-    auto motor = std::make_unique<btMultiBodyJointMotor>(mb.get(), f.link, 0.0, max_impulse);
-    motor->setErp(1.0);
-    motor->setPositionTarget(0.0, 1.0);
-    motor->setVelocityTarget(0.0, 1.0);
-    w_->free_motors.push_back(motor.get());
-    w_->world.addMultiBodyConstraint(motor.get());
-    w_->constraints.push_back(std::move(motor));
-  }
+  };
+  for (int j = 0; j < n; ++j)
+    add_motor(motor_link_[j], sim.motor_position_gain, sim.motor_velocity_gain, &w_->motors);
+  for (const FreeJoint& f : free_joints_) add_motor(f.link, 1.0, 1.0, &w_->free_motors);
 
-  // Springs: damping for the inertia about the hinge axis of the segments beyond the hinge
-  // within the body (the explicit damping is stable for it: c dt / I = 2 zeta omega dt).
-  for (const PendingSpring& p : pending) {
-    const LinkDef& d = defs[p.def];
-    Mass beyond = d.mass;
-    beyond.I = defs[p.def].X_body_C.linear() * moments[p.def].asDiagonal() *
-               defs[p.def].X_body_C.linear().transpose();
-    if (p.def + 1 < static_cast<int>(defs.size()) && defs[p.def + 1].body == p.body) {
-      const LinkDef& dn = defs[p.def + 1];
-      Mass m2 = dn.mass;
-      m2.I =
-          dn.X_body_C.linear() * moments[p.def + 1].asDiagonal() * dn.X_body_C.linear().transpose();
-      beyond = Combine(beyond, m2);
-    }
-    const Vector3d r = beyond.c - p.hinge;
-    const double I_axis =
-        p.axis.dot(beyond.I * p.axis) + beyond.m * (r.squaredNorm() - std::pow(r.dot(p.axis), 2));
-    const double c = 2.0 * sim.bending_damping_ratio * std::sqrt(p.k * I_axis);
-    springs_.push_back({p.def, p.k, c});
-  }
-
-  tool_link_ = last_link[n];
+  tool_link_ = layout.last_link[n];
   if (tool_link_ < 0) {
-    X_C_tool_ = X_base_C0.inverse() * model.X_last_tool();
+    X_C_tool_ = layout.X_base_C0.inverse() * model.X_last_tool();
   } else {
     X_C_tool_ = defs[tool_link_].X_body_C.inverse() * model.X_last_tool();
   }
   X_C_body_.resize(n + 1);
-  X_C_body_[0] = X_base_C0.inverse();
+  X_C_body_[0] = layout.X_base_C0.inverse();
   for (int i = 1; i <= n; ++i) X_C_body_[i] = defs[body_link_[i]].X_body_C.inverse();
   mb_ = mb.get();
   w_->mb = std::move(mb);
