@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -128,36 +129,31 @@ CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::st
   }
 }
 
-CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
-  auto line = [](const YAML::Node& n) { return n.IsDefined() ? n.Mark().line + 1 : 0; };
-  auto need = [&](const char* key) {
-    const YAML::Node n = root[key];
-    if (!n) throw kinematics::ModelError(path, 0, key, "missing required field");
-    return n;
-  };
-  kinematics::CheckYamlKeys(path, root, "",
-                            {"format", "version", "model", "outputs", "kernel", "kernels",
-                             "base_urdf", "physics", "parameters", "measurements"});
-  if (need("format").as<std::string>() != kFormat || need("version").as<int>() != kVersion) {
-    throw kinematics::ModelError(path, line(root["format"]), "format",
-                                 std::string("expected \"") + kFormat + "\" version 1");
-  }
-  CorrectedModel out;
-  const std::string kind = need("model").as<std::string>();
-  bool kind_ok = false;
-  for (ModelKind k : {ModelKind::kNonparametric, ModelKind::kHybrid, ModelKind::kParametric}) {
-    if (kind == ToString(k)) {
-      out.kind_ = k;
-      kind_ok = true;
-    }
-  }
-  if (!kind_ok) {
-    throw kinematics::ModelError(
-        path, line(root["model"]), "model",
-        "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
-  }
+namespace {
+
+using kinematics::ModelError;
+
+int Line(const YAML::Node& n) { return n.IsDefined() ? n.Mark().line + 1 : 0; }
+
+// root[key], or a ModelError when it is missing.
+YAML::Node Need(const YAML::Node& root, const char* key, const std::string& path) {
+  const YAML::Node n = root[key];
+  if (!n) throw ModelError(path, 0, key, "missing required field");
+  return n;
+}
+
+ModelKind ParseKind(const YAML::Node& root, const std::string& path) {
+  const std::string kind = Need(root, "model", path).as<std::string>();
+  for (ModelKind k : {ModelKind::kNonparametric, ModelKind::kHybrid, ModelKind::kParametric})
+    if (kind == ToString(k)) return k;
+  throw ModelError(path, Line(root["model"]), "model",
+                   "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
+}
+
+// outputs and kernel: the residual model's options.
+ResidualModelOptions ParseResidualOptions(const YAML::Node& root, const std::string& path) {
   ResidualModelOptions o;
-  const std::string outputs = need("outputs").as<std::string>();
+  const std::string outputs = Need(root, "outputs", path).as<std::string>();
   bool outputs_ok = false;
   for (ResidualOutputs r : {ResidualOutputs::kPositionRotation,
                             ResidualOutputs::kPositionQuaternion, ResidualOutputs::kPosition}) {
@@ -167,109 +163,110 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     }
   }
   if (!outputs_ok) {
-    throw kinematics::ModelError(path, line(root["outputs"]), "outputs",
-                                 "expected position-rotation, position-quaternion or position");
+    throw ModelError(path, Line(root["outputs"]), "outputs",
+                     "expected position-rotation, position-quaternion or position");
   }
-  const YAML::Node kernel = need("kernel");
-  if (!kernel.IsMap())
-    throw kinematics::ModelError(path, line(kernel), "kernel", "expected a mapping");
+  const YAML::Node kernel = Need(root, "kernel", path);
+  if (!kernel.IsMap()) throw ModelError(path, Line(kernel), "kernel", "expected a mapping");
   kinematics::CheckYamlKeys(path, kernel, "kernel.", {"type", "ard", "shared"});
   for (const char* k : {"type", "ard", "shared"}) {
     if (!kernel[k])
-      throw kinematics::ModelError(path, line(kernel), std::string("kernel.") + k,
-                                   "missing required field");
+      throw ModelError(path, Line(kernel), std::string("kernel.") + k, "missing required field");
   }
   const std::string type = kernel["type"].as<std::string>();
   if (type != "matern52" && type != "squared-exponential") {
-    throw kinematics::ModelError(path, line(kernel["type"]), "kernel.type",
-                                 "expected matern52 or squared-exponential, got \"" + type + "\"");
+    throw ModelError(path, Line(kernel["type"]), "kernel.type",
+                     "expected matern52 or squared-exponential, got \"" + type + "\"");
   }
   o.kernel = type == "matern52" ? KernelType::kMatern52 : KernelType::kSquaredExponential;
   o.ard = kernel["ard"].as<bool>();
   o.gp.shared_kernel = kernel["shared"].as<bool>();
-  const kinematics::RobotModel base =
-      kinematics::LoadUrdfString(need("base_urdf").as<std::string>(), {}, path + " (base_urdf)");
-  out.residual_ = std::make_shared<ResidualModel>(base, o);
-  if (const YAML::Node ph = root["physics"]) {
-    // The estimate's prediction with the frame and marker already folded into `base`.
-    auto pb = std::make_shared<ParametricEstimate>();
-    pb->model = base;
-    if (!ph.IsMap() || !ph["nominal_urdf"] || !ph["nominal_urdf"].IsScalar()) {
-      throw kinematics::ModelError(path, line(ph), "physics",
-                                   "expected a mapping with gravity, phi and nominal_urdf");
+  return o;
+}
+
+// Every value finite and at most `limit` in magnitude, or a ModelError at `line` naming
+// `field`, the bound and the value (`what` follows the bound, e.g. " in magnitude (rad, m)").
+void CheckFiniteWithin(const std::vector<double>& values, double limit, const std::string& path,
+                       int line, const std::string& field, const std::string& what) {
+  for (double x : values) {
+    if (!std::isfinite(x) || std::abs(x) > limit) {
+      throw ModelError(
+          path, line, field,
+          "expected finite values of at most " + Num(limit) + what + ", got " + Num(x));
     }
-    kinematics::CheckYamlKeys(path, ph, "physics.",
-                              {"gravity", "phi", "nominal_urdf", "load_urdf"});
-    pb->nominal = kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {},
-                                             path + " (physics.nominal_urdf)");
-    pb->load_model = pb->nominal;
-    if (const YAML::Node lu = ph["load_urdf"]) {
-      if (!lu.IsScalar())
-        throw kinematics::ModelError(path, line(lu), "physics.load_urdf", "expected a URDF text");
-      pb->load_model = kinematics::LoadUrdfString(lu.Scalar(), {}, path + " (physics.load_urdf)");
-    }
-    pb->beams = BeamGeometry::Of(pb->load_model);
-    const auto phi = NumberList(ph["phi"], path, "physics.phi");
-    const auto g = NumberList(ph["gravity"], path, "physics.gravity");
-    const int size = PhysicalLayout{base.num_joints()}.size();
-    if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
-        pb->nominal.num_joints() != base.num_joints() ||
-        pb->load_model.num_joints() != base.num_joints()) {
-      throw kinematics::ModelError(
-          path, line(ph), "physics",
-          "expected phi of " + std::to_string(size) +
-              " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
-              std::to_string(base.num_joints()) + " joints");
-    }
-    // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
-    // huge one would make every prediction non-finite.
-    for (const auto* values : {&phi, &g}) {
-      for (double x : *values) {
-        if (!std::isfinite(x) || std::abs(x) > kMaxModelValue) {
-          throw kinematics::ModelError(path, line(ph),
-                                       values == &phi ? "physics.phi" : "physics.gravity",
-                                       "expected finite values of at most " + Num(kMaxModelValue) +
-                                           " in magnitude, got " + Num(x));
-        }
-      }
-    }
-    pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
-    pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
-    out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {
-      return pb->PredictMeasurement(q, prev);
-    });
   }
-  std::vector<Kernel> kernels = out.residual_->kernels();
-  const YAML::Node ks = need("kernels");
-  if (!ks.IsSequence() || ks.size() != kernels.size()) {
-    throw kinematics::ModelError(path, line(ks), "kernels",
-                                 "expected " + std::to_string(kernels.size()) + " kernels");
+}
+
+// The physics section: the estimate's prediction with the frame and marker already folded
+// into `base`.
+std::shared_ptr<ParametricEstimate> ParsePhysics(const YAML::Node& ph, const std::string& path,
+                                                 const kinematics::RobotModel& base) {
+  auto pb = std::make_shared<ParametricEstimate>();
+  pb->model = base;
+  if (!ph.IsMap() || !ph["nominal_urdf"] || !ph["nominal_urdf"].IsScalar()) {
+    throw ModelError(path, Line(ph), "physics",
+                     "expected a mapping with gravity, phi and nominal_urdf");
   }
-  for (size_t g = 0; g < kernels.size(); ++g) {
+  kinematics::CheckYamlKeys(path, ph, "physics.", {"gravity", "phi", "nominal_urdf", "load_urdf"});
+  pb->nominal =
+      kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {}, path + " (physics.nominal_urdf)");
+  pb->load_model = pb->nominal;
+  if (const YAML::Node lu = ph["load_urdf"]) {
+    if (!lu.IsScalar())
+      throw ModelError(path, Line(lu), "physics.load_urdf", "expected a URDF text");
+    pb->load_model = kinematics::LoadUrdfString(lu.Scalar(), {}, path + " (physics.load_urdf)");
+  }
+  pb->beams = BeamGeometry::Of(pb->load_model);
+  const auto phi = NumberList(ph["phi"], path, "physics.phi");
+  const auto g = NumberList(ph["gravity"], path, "physics.gravity");
+  const int size = PhysicalLayout{base.num_joints()}.size();
+  if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
+      pb->nominal.num_joints() != base.num_joints() ||
+      pb->load_model.num_joints() != base.num_joints()) {
+    throw ModelError(path, Line(ph), "physics",
+                     "expected phi of " + std::to_string(size) +
+                         " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
+                         std::to_string(base.num_joints()) + " joints");
+  }
+  // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
+  // huge one would make every prediction non-finite.
+  CheckFiniteWithin(phi, kMaxModelValue, path, Line(ph), "physics.phi", " in magnitude");
+  CheckFiniteWithin(g, kMaxModelValue, path, Line(ph), "physics.gravity", " in magnitude");
+  pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
+  pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
+  return pb;
+}
+
+// The kernels list: one list of log-hyperparameters per kernel, in place.
+void ParseKernels(const YAML::Node& ks, const std::string& path, std::vector<Kernel>* kernels) {
+  if (!ks.IsSequence() || ks.size() != kernels->size()) {
+    throw ModelError(path, Line(ks), "kernels",
+                     "expected " + std::to_string(kernels->size()) + " kernels");
+  }
+  for (size_t g = 0; g < kernels->size(); ++g) {
+    Kernel& k = (*kernels)[g];
     const std::string field = "kernels[" + std::to_string(g) + "]";
     const auto v = NumberList(ks[g], path, field);
-    if (static_cast<int>(v.size()) != kernels[g].num_params()) {
-      throw kinematics::ModelError(
-          path, line(ks[g]), field,
-          "expected " + std::to_string(kernels[g].num_params()) + " log-hyperparameters");
+    if (static_cast<int>(v.size()) != k.num_params()) {
+      throw ModelError(path, Line(ks[g]), field,
+                       "expected " + std::to_string(k.num_params()) + " log-hyperparameters");
     }
     for (double x : v) {
       if (!std::isfinite(x) || std::abs(x) > kMaxLogHyperparameter) {
-        throw kinematics::ModelError(path, line(ks[g]), field,
-                                     "expected log-hyperparameters in [-" +
-                                         Num(kMaxLogHyperparameter) + ", " +
-                                         Num(kMaxLogHyperparameter) + "], got " + Num(x));
+        throw ModelError(path, Line(ks[g]), field,
+                         "expected log-hyperparameters in [-" + Num(kMaxLogHyperparameter) + ", " +
+                             Num(kMaxLogHyperparameter) + "], got " + Num(x));
       }
     }
-    kernels[g].set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
+    k.set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
   }
-  out.residual_->SetKernels(std::move(kernels));  // no data yet: nothing is factorised
-  const int n = base.num_joints();
-  const YAML::Node rows = need("measurements");
+}
+
+// The measurements list: rows of q (n), position (3), quaternion w x y z (4), position_only.
+std::vector<Measurement> ParseMeasurements(const YAML::Node& rows, const std::string& path, int n) {
   if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
-    throw kinematics::ModelError(
-        path, line(rows), "measurements",
-        "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows");
+    throw ModelError(path, Line(rows), "measurements",
+                     "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows");
   }
   std::vector<Measurement> measurements;
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -277,20 +274,14 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     const std::string field = "measurements[" + std::to_string(i) + "]";
     const auto v = NumberList(row, path, field);
     if (static_cast<int>(v.size()) != n + 8) {
-      throw kinematics::ModelError(path, line(row), field,
-                                   "expected " + std::to_string(n + 8) + " numbers per row");
+      throw ModelError(path, Line(row), field,
+                       "expected " + std::to_string(n + 8) + " numbers per row");
     }
-    for (double x : v) {
-      if (!std::isfinite(x) || std::abs(x) > kMaxModelValue) {
-        throw kinematics::ModelError(path, line(row), field,
-                                     "expected finite values of at most " + Num(kMaxModelValue) +
-                                         " in magnitude (rad, m), got " + Num(x));
-      }
-    }
+    CheckFiniteWithin(v, kMaxModelValue, path, Line(row), field, " in magnitude (rad, m)");
     const Eigen::Quaterniond quat(v[n + 3], v[n + 4], v[n + 5], v[n + 6]);
     if (!(quat.norm() > kMinQuaternionNorm)) {
-      throw kinematics::ModelError(path, line(row), field,
-                                   "expected a non-zero orientation quaternion (w, x, y, z)");
+      throw ModelError(path, Line(row), field,
+                       "expected a non-zero orientation quaternion (w, x, y, z)");
     }
     Measurement m;
     m.q = Eigen::Map<const Eigen::VectorXd>(v.data(), n);
@@ -299,8 +290,39 @@ CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& 
     m.position_only = v[n + 7] != 0.0;
     measurements.push_back(std::move(m));
   }
+  return measurements;
+}
+
+}  // namespace
+
+CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
+  kinematics::CheckYamlKeys(path, root, "",
+                            {"format", "version", "model", "outputs", "kernel", "kernels",
+                             "base_urdf", "physics", "parameters", "measurements"});
+  if (Need(root, "format", path).as<std::string>() != kFormat ||
+      Need(root, "version", path).as<int>() != kVersion) {
+    throw ModelError(path, Line(root["format"]), "format",
+                     std::string("expected \"") + kFormat + "\" version 1");
+  }
+  CorrectedModel out;
+  out.kind_ = ParseKind(root, path);
+  const ResidualModelOptions o = ParseResidualOptions(root, path);
+  const kinematics::RobotModel base = kinematics::LoadUrdfString(
+      Need(root, "base_urdf", path).as<std::string>(), {}, path + " (base_urdf)");
+  out.residual_ = std::make_shared<ResidualModel>(base, o);
+  if (const YAML::Node ph = root["physics"]) {
+    const std::shared_ptr<ParametricEstimate> pb = ParsePhysics(ph, path, base);
+    out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {
+      return pb->PredictMeasurement(q, prev);
+    });
+  }
+  std::vector<Kernel> kernels = out.residual_->kernels();
+  ParseKernels(Need(root, "kernels", path), path, &kernels);
+  out.residual_->SetKernels(std::move(kernels));  // no data yet: nothing is factorised
   // One batch factorisation at the saved hyperparameters; a parametric model needs no GP.
-  out.residual_->SetMeasurements(std::move(measurements), out.kind_ != ModelKind::kParametric);
+  out.residual_->SetMeasurements(
+      ParseMeasurements(Need(root, "measurements", path), path, base.num_joints()),
+      out.kind_ != ModelKind::kParametric);
   return out;
 }
 
