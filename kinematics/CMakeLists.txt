@@ -7,6 +7,8 @@ twincal_add_library(kinematics
     src/so3.cc
     src/robot_model.cc
     src/urdf_io.cc
+    src/urdf_checker.cc
+    src/urdf_export.cc
     src/dh_yaml.cc
     src/mesh_uri.cc
     src/yaml_diagnostics.cc
