@@ -8,7 +8,10 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 #include "q_parse.h"
@@ -49,16 +52,131 @@ std::pair<double, double> FitRms(const calib::Calibrator& c,
   return {std::sqrt(sp / std::max<size_t>(ms.size(), 1)), nr ? std::sqrt(sr / nr) : 0.0};
 }
 
+struct CalibrateArgs {
+  RobotArgs robot;
+  std::string data, model = "hybrid", out = "calibration", outputs;
+  std::vector<std::string> physics;
+  int max_gp_rows = calib::kDefaultMaxGpRows;
+};
+
+// The log fits an offline calibration of `robot` and --out can be a folder; else prints
+// why and returns false (bad input).
+bool CheckLog(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
+              const std::vector<calib::Measurement>& measurements) {
+  if (measurements.empty()) {
+    std::cerr << "twincal: error: " << opt.data << ": no measurement rows\n";
+    return false;
+  }
+  // Offline calibration fits a GP's hyperparameters over every row (O(N^3) per step, done
+  // for every model kind): past this many rows it runs for many minutes.
+  constexpr std::size_t kMaxCalibrateRows = 5000;
+  if (measurements.size() > kMaxCalibrateRows) {
+    std::cerr << "twincal: error: " << opt.data << ": " << measurements.size()
+              << " measurement rows, more than the " << kMaxCalibrateRows
+              << " offline calibration takes (a GP over every row); calibrate from a subset\n";
+    return false;
+  }
+  std::error_code out_ec;
+  if (fs::exists(opt.out, out_ec) && !fs::is_directory(opt.out, out_ec)) {
+    std::cerr << "twincal: error: --out: " << opt.out << " exists and is not a directory\n";
+    return false;
+  }
+  for (size_t i = 0; i < measurements.size(); ++i) {
+    if (const std::string e = robot.CheckLimits(measurements[i].q); !e.empty()) {
+      std::cerr << "twincal: error: " << opt.data << ": row " << i + 1 << ": " << e << "\n";
+      return false;
+    }
+  }
+  return true;
+}
+
+// The calibrator's options from the flags and the log, or nullopt after printing why (the
+// exact-GP cap, outputs a position-only log cannot have, not enough memory).
+std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
+    const CalibrateArgs& opt, const std::vector<calib::Measurement>& measurements) {
+  calib::CalibratorOptions co;
+  co.model = opt.model == "parametric"      ? calib::ModelKind::kParametric
+             : opt.model == "nonparametric" ? calib::ModelKind::kNonparametric
+                                            : calib::ModelKind::kHybrid;
+  co.max_gp_rows = opt.max_gp_rows;
+  if (co.model != calib::ModelKind::kParametric && co.max_gp_rows > 0 &&
+      measurements.size() > static_cast<size_t>(co.max_gp_rows)) {
+    std::cerr << "twincal: error: " << opt.data << ": " << measurements.size()
+              << " rows exceed the exact-GP cap of " << co.max_gp_rows << " rows for --model "
+              << opt.model << " (its factors take 8 N^2 bytes per output and N^3 time); "
+              << "raise it with --max-gp-rows N (0: no cap) or use --model parametric\n";
+    return std::nullopt;
+  }
+  const bool position_only = measurements.front().position_only;
+  std::string outputs =
+      opt.outputs.empty() ? (position_only ? "position" : "position-rotation") : opt.outputs;
+  if (position_only && outputs != "position") {
+    std::cerr << "twincal: error: --outputs " << outputs
+              << ": the log is position-only; use --outputs position\n";
+    return std::nullopt;
+  }
+  co.residual.outputs = outputs == "position" ? calib::ResidualOutputs::kPosition
+                        : outputs == "position-quaternion"
+                            ? calib::ResidualOutputs::kPositionQuaternion
+                            : calib::ResidualOutputs::kPositionRotation;
+  co.budget = static_cast<int>(measurements.size());
+  for (const std::string& t : opt.physics) {
+    calib::PhysicalTerms& p = co.parametric.physics;
+    (t == "joint_compliance" ? p.joint_compliance
+     : t == "link_bending"   ? p.link_bending
+     : t == "payload"        ? p.payload
+                             : p.backlash) = true;
+  }
+  // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
+  const double n = static_cast<double>(measurements.size());
+  const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
+  if (need > AvailableMemoryBytes()) {
+    std::cerr << "twincal: error: " << opt.data << ": a GP over " << measurements.size()
+              << " rows would need about " << FormatBytes(need) << " of memory, more than the "
+              << FormatBytes(AvailableMemoryBytes()) << " available\n";
+    return std::nullopt;
+  }
+  return co;
+}
+
+// Fits, writes model.yaml (and corrected.urdf for a parametric part) to --out and prints the
+// summary JSON.
+int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
+                const std::vector<calib::Measurement>& measurements,
+                const calib::CalibratorOptions& co) {
+  calib::Calibrator calibrator(robot, co);
+  calibrator.FitOffline(measurements);
+  std::error_code ec;
+  fs::create_directories(opt.out, ec);
+  if (ec) {
+    std::cerr << "twincal: error: --out: cannot create " << opt.out << ": " << ec.message() << "\n";
+    return kExitBadInput;
+  }
+  const std::string model_path = (fs::path(opt.out) / "model.yaml").string();
+  calib::SaveCorrectedModel(calibrator, model_path);
+  nlohmann::json j;
+  const auto [rms_p, rms_r] = FitRms(calibrator, measurements);
+  j["measurements"] = measurements.size();
+  j["model"] = opt.model;
+  j["fit_rms_position_m"] = rms_p;
+  j["fit_rms_rotation_rad"] = rms_r;
+  j["model_file"] = model_path;
+  if (co.model != calib::ModelKind::kNonparametric) {
+    const std::string urdf = (fs::path(opt.out) / "corrected.urdf").string();
+    kinematics::WriteFileAtomically(
+        urdf, calib::ExportCalibratedUrdf(calibrator.parametric(),
+                                          calib::UncarriedTerms(calibrator.estimate())));
+    j["corrected_urdf"] = urdf;
+    j["parametric"] = ParametricJson(calibrator.estimate());
+  }
+  std::cout << j.dump(2) << "\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 CommandRunner RegisterCalibrate(CLI::App* app) {
-  struct Options {
-    RobotArgs robot;
-    std::string data, model = "hybrid", out = "calibration", outputs;
-    std::vector<std::string> physics;
-    int max_gp_rows = calib::kDefaultMaxGpRows;
-  };
-  auto opt = std::make_shared<Options>();
+  auto opt = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app->add_subcommand(
       "calibrate", "Calibrate a robot offline from recorded measurements (CSV); writes the model");
   AddRobotOptions(cmd, &opt->robot);
@@ -84,102 +202,10 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   return [opt]() {
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
-    if (measurements.empty()) {
-      std::cerr << "twincal: error: " << opt->data << ": no measurement rows\n";
-      return kExitBadInput;
-    }
-    // Offline calibration fits a GP's hyperparameters over every row (O(N^3) per step, done
-    // for every model kind): past this many rows it runs for many minutes.
-    constexpr std::size_t kMaxCalibrateRows = 5000;
-    if (measurements.size() > kMaxCalibrateRows) {
-      std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
-                << " measurement rows, more than the " << kMaxCalibrateRows
-                << " offline calibration takes (a GP over every row); calibrate from a subset\n";
-      return kExitBadInput;
-    }
-    std::error_code out_ec;
-    if (fs::exists(opt->out, out_ec) && !fs::is_directory(opt->out, out_ec)) {
-      std::cerr << "twincal: error: --out: " << opt->out << " exists and is not a directory\n";
-      return kExitBadInput;
-    }
-    for (size_t i = 0; i < measurements.size(); ++i) {
-      if (const std::string e = robot.CheckLimits(measurements[i].q); !e.empty()) {
-        std::cerr << "twincal: error: " << opt->data << ": row " << i + 1 << ": " << e << "\n";
-        return kExitBadInput;
-      }
-    }
-    calib::CalibratorOptions co;
-    co.model = opt->model == "parametric"      ? calib::ModelKind::kParametric
-               : opt->model == "nonparametric" ? calib::ModelKind::kNonparametric
-                                               : calib::ModelKind::kHybrid;
-    co.max_gp_rows = opt->max_gp_rows;
-    if (co.model != calib::ModelKind::kParametric && co.max_gp_rows > 0 &&
-        measurements.size() > static_cast<size_t>(co.max_gp_rows)) {
-      std::cerr << "twincal: error: " << opt->data << ": " << measurements.size()
-                << " rows exceed the exact-GP cap of " << co.max_gp_rows << " rows for --model "
-                << opt->model << " (its factors take 8 N^2 bytes per output and N^3 time); "
-                << "raise it with --max-gp-rows N (0: no cap) or use --model parametric\n";
-      return kExitBadInput;
-    }
-    const bool position_only = measurements.front().position_only;
-    std::string outputs =
-        opt->outputs.empty() ? (position_only ? "position" : "position-rotation") : opt->outputs;
-    if (position_only && outputs != "position") {
-      std::cerr << "twincal: error: --outputs " << outputs
-                << ": the log is position-only; use --outputs position\n";
-      return kExitBadInput;
-    }
-    co.residual.outputs = outputs == "position" ? calib::ResidualOutputs::kPosition
-                          : outputs == "position-quaternion"
-                              ? calib::ResidualOutputs::kPositionQuaternion
-                              : calib::ResidualOutputs::kPositionRotation;
-    co.budget = static_cast<int>(measurements.size());
-    for (const std::string& t : opt->physics) {
-      calib::PhysicalTerms& p = co.parametric.physics;
-      (t == "joint_compliance" ? p.joint_compliance
-       : t == "link_bending"   ? p.link_bending
-       : t == "payload"        ? p.payload
-                               : p.backlash) = true;
-    }
-    {
-      // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
-      const double n = static_cast<double>(measurements.size());
-      const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
-      if (need > AvailableMemoryBytes()) {
-        std::cerr << "twincal: error: " << opt->data << ": a GP over " << measurements.size()
-                  << " rows would need about " << FormatBytes(need) << " of memory, more than the "
-                  << FormatBytes(AvailableMemoryBytes()) << " available\n";
-        return kExitBadInput;
-      }
-    }
-    calib::Calibrator calibrator(robot, co);
-    calibrator.FitOffline(measurements);
-    std::error_code ec;
-    fs::create_directories(opt->out, ec);
-    if (ec) {
-      std::cerr << "twincal: error: --out: cannot create " << opt->out << ": " << ec.message()
-                << "\n";
-      return kExitBadInput;
-    }
-    const std::string model_path = (fs::path(opt->out) / "model.yaml").string();
-    calib::SaveCorrectedModel(calibrator, model_path);
-    nlohmann::json j;
-    const auto [rms_p, rms_r] = FitRms(calibrator, measurements);
-    j["measurements"] = measurements.size();
-    j["model"] = opt->model;
-    j["fit_rms_position_m"] = rms_p;
-    j["fit_rms_rotation_rad"] = rms_r;
-    j["model_file"] = model_path;
-    if (co.model != calib::ModelKind::kNonparametric) {
-      const std::string urdf = (fs::path(opt->out) / "corrected.urdf").string();
-      kinematics::WriteFileAtomically(
-          urdf, calib::ExportCalibratedUrdf(calibrator.parametric(),
-                                            calib::UncarriedTerms(calibrator.estimate())));
-      j["corrected_urdf"] = urdf;
-      j["parametric"] = ParametricJson(calibrator.estimate());
-    }
-    std::cout << j.dump(2) << "\n";
-    return kExitOk;
+    if (!CheckLog(*opt, robot, measurements)) return kExitBadInput;
+    const std::optional<calib::CalibratorOptions> co = CalibratorOptionsFor(*opt, measurements);
+    if (!co) return kExitBadInput;
+    return FitAndWrite(*opt, robot, measurements, *co);
   };
 }
 
