@@ -57,7 +57,8 @@ json ParametricJson(const calib::ParametricEstimate& e) {
   const int P = static_cast<int>(e.parameters.size());
   for (int i = P; i < static_cast<int>(e.all_names.size()); ++i) {
     if (i >= e.stddev.size() || !(e.stddev[i] > 0)) continue;  // not estimated
-    terms.push_back({{"name", e.all_names[i]}, {"value", e.all_values[i]}, {"stddev", e.stddev[i]}});
+    terms.push_back(
+        {{"name", e.all_names[i]}, {"value", e.all_values[i]}, {"stddev", e.stddev[i]}});
   }
   double geometry_max_stddev = 0;
   for (int i = 0; i < P && i < e.stddev.size(); ++i)
@@ -77,11 +78,12 @@ std::vector<std::string> RobotLinkNames(const kinematics::RobotModel& model) {
   return names;
 }
 
-void WriteResults(const std::string& dir_name, const RunRecord& r) {
-  const fs::path dir(dir_name);
+namespace {
+
+// results.json's content (docs/scenarios.md describes the fields).
+json ResultsJson(const RunRecord& r) {
   const Scenario& s = *r.scenario;
   const calib::RunResult& res = *r.result;
-
   json j;
   j["twincal_version"] = kTwincalVersion;
   j["scenario"] = {{"name", s.name},
@@ -105,8 +107,8 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
   if (r.nominal) {
     json joints = json::array();
     for (const auto& jt : r.nominal->joints()) joints.push_back(jt.name);
-    j["robot"] = {{"name", r.nominal->name()}, {"links", RobotLinkNames(*r.nominal)},
-                  {"joints", joints}};
+    j["robot"] = {
+        {"name", r.nominal->name()}, {"links", RobotLinkNames(*r.nominal)}, {"joints", joints}};
   }
   j["source"] = r.source_description;
   j["journal"] = {{"identity", r.journal_hash}, {"replayed", r.replayed}};
@@ -150,54 +152,72 @@ void WriteResults(const std::string& dir_name, const RunRecord& r) {
                     {"pool_update_seconds", ph.pool_update},
                     {"score_seconds", ph.score}}},
                   {"refits", {{"run", res.refits_run}, {"skipped", res.refits_skipped}}}};
+  return j;
+}
+
+// One row per point of the learning curve (the initial metrics first).
+void WriteCurveCsv(const fs::path& dir, const calib::RunResult& res) {
+  OutFile f(dir / "curve.csv");
+  f << "num_measurements,position_rms_m,position_median_m,position_max_m,rotation_rms_rad,"
+       "rotation_median_rad,rotation_max_rad,paper_norm,seconds\n";
+  auto row = [&](const calib::Metrics& m) {
+    f << m.num_measurements << ',' << m.position_rms << ',' << m.position_median << ','
+      << m.position_max << ',' << m.rotation_rms << ',' << m.rotation_median << ','
+      << m.rotation_max << ',' << m.paper_norm << ',' << m.seconds << '\n';
+  };
+  row(res.initial);
+  for (const auto& m : res.curve) row(m);
+  f.Commit();
+}
+
+// One row per hold-out configuration: its final error and q.
+void WriteErrorsCsv(const fs::path& dir, const RunRecord& r) {
+  const auto& fe = r.result->final_errors;
+  OutFile f(dir / "errors.csv");
+  f << "index,kind,ex_m,ey_m,ez_m,position_error_m,rotation_error_rad";
+  const int n = r.holdout->set.q.empty() ? 0 : static_cast<int>(r.holdout->set.q[0].size());
+  for (int k = 0; k < n; ++k) f << ",q" << (k + 1);
+  f << '\n';
+  for (size_t i = 0; i < fe.position_error.size(); ++i) {
+    const auto& e = fe.position_error[i];
+    const bool line = static_cast<int>(i) >= r.holdout->line_begin;
+    f << i << ',' << (line ? "line" : "random") << ',' << e.x() << ',' << e.y() << ',' << e.z()
+      << ',' << e.norm() << ',' << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0);
+    for (int k = 0; k < n; ++k) f << ',' << r.holdout->set.q[i][k];
+    f << '\n';
+  }
+  f.Commit();
+}
+
+// The straight-line test: one row per (safe) line point.
+void WriteLineCsv(const fs::path& dir, const RunRecord& r) {
+  const auto& fe = r.result->final_errors;
+  OutFile f(dir / "line.csv");
+  f << "s_m,target_x_m,target_y_m,target_z_m,position_error_m,rotation_error_rad\n";
+  for (int k = 0; k < r.holdout->line_count; ++k) {
+    const size_t i = r.holdout->line_begin + k;
+    if (i >= fe.position_error.size()) break;
+    const auto& t = r.holdout->line_target[k];
+    f << r.holdout->line_s[k] << ',' << t.x() << ',' << t.y() << ',' << t.z() << ','
+      << fe.position_error[i].norm() << ','
+      << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0) << '\n';
+  }
+  f.Commit();
+}
+
+}  // namespace
+
+void WriteResults(const std::string& dir_name, const RunRecord& r) {
+  const fs::path dir(dir_name);
+  const Scenario& s = *r.scenario;
   {
     OutFile f(dir / "results.json");
-    f << j.dump(2) << "\n";
+    f << ResultsJson(r).dump(2) << "\n";
     f.Commit();
   }
-  {
-    OutFile f(dir / "curve.csv");
-    f << "num_measurements,position_rms_m,position_median_m,position_max_m,rotation_rms_rad,"
-         "rotation_median_rad,rotation_max_rad,paper_norm,seconds\n";
-    auto row = [&](const calib::Metrics& m) {
-      f << m.num_measurements << ',' << m.position_rms << ',' << m.position_median << ','
-        << m.position_max << ',' << m.rotation_rms << ',' << m.rotation_median << ','
-        << m.rotation_max << ',' << m.paper_norm << ',' << m.seconds << '\n';
-    };
-    row(res.initial);
-    for (const auto& m : res.curve) row(m);
-    f.Commit();
-  }
-  const auto& fe = res.final_errors;
-  {
-    OutFile f(dir / "errors.csv");
-    f << "index,kind,ex_m,ey_m,ez_m,position_error_m,rotation_error_rad";
-    const int n = r.holdout->set.q.empty() ? 0 : static_cast<int>(r.holdout->set.q[0].size());
-    for (int k = 0; k < n; ++k) f << ",q" << (k + 1);
-    f << '\n';
-    for (size_t i = 0; i < fe.position_error.size(); ++i) {
-      const auto& e = fe.position_error[i];
-      const bool line = static_cast<int>(i) >= r.holdout->line_begin;
-      f << i << ',' << (line ? "line" : "random") << ',' << e.x() << ',' << e.y() << ',' << e.z()
-        << ',' << e.norm() << ',' << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0);
-      for (int k = 0; k < n; ++k) f << ',' << r.holdout->set.q[i][k];
-      f << '\n';
-    }
-    f.Commit();
-  }
-  if (r.holdout->line_count > 0) {
-    OutFile f(dir / "line.csv");
-    f << "s_m,target_x_m,target_y_m,target_z_m,position_error_m,rotation_error_rad\n";
-    for (int k = 0; k < r.holdout->line_count; ++k) {
-      const size_t i = r.holdout->line_begin + k;
-      if (i >= fe.position_error.size()) break;
-      const auto& t = r.holdout->line_target[k];
-      f << r.holdout->line_s[k] << ',' << t.x() << ',' << t.y() << ',' << t.z() << ','
-        << fe.position_error[i].norm() << ','
-        << (i < fe.rotation_error.size() ? fe.rotation_error[i] : 0.0) << '\n';
-    }
-    f.Commit();
-  }
+  WriteCurveCsv(dir, *r.result);
+  WriteErrorsCsv(dir, r);
+  if (r.holdout->line_count > 0) WriteLineCsv(dir, r);
   if (r.calibrator) calib::SaveCorrectedModel(*r.calibrator, (dir / "model.yaml").string());
   if (s.calibrator.model != calib::ModelKind::kNonparametric && r.calibrator) {
     OutFile f(dir / "corrected.urdf");
