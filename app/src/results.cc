@@ -139,6 +139,11 @@ json ResultsJson(const RunRecord& r) {
   if (r.calibrator && s.calibrator.model != calib::ModelKind::kNonparametric) {
     j["parametric"] = ParametricJson(r.calibrator->estimate());
   }
+  const calib::RunResult::ParametricSteps& steps = res.parametric_steps;
+  j["parametric_steps"] = {{"run", steps.run},
+                           {"skipped", steps.skipped},
+                           {"failed", steps.failed},
+                           {"last_failure", steps.last_failure}};
   j["stop_reason"] = res.stop_reason;
   j["measurements"] = res.measurements.size();
   const auto& ph = res.phase_seconds;

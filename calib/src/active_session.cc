@@ -78,7 +78,8 @@ ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const S
 
   Eigen::MatrixXd Q(calibrator_.nominal_.num_joints(),
                     static_cast<Eigen::Index>(test_set_.q.size()));
-  for (size_t i = 0; i < test_set_.q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = test_set_.q[i];
+  for (size_t i = 0; i < test_set_.q.size(); ++i)
+    Q.col(static_cast<Eigen::Index>(i)) = test_set_.q[i];
   score_cache_ = std::make_unique<PredictionCache>(std::move(Q));
   result_.initial = calibrator_.Score(test_set_, nullptr, score_cache_.get());
   result_.initial.seconds = Elapsed();
@@ -238,7 +239,7 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
     PhaseTimer timer(&result_.phase_seconds.parametric);
     if (o.model != ModelKind::kNonparametric && o.parametric_every > 0 &&
         (n <= o.parametric_every || n % o.parametric_every == 0)) {
-      calibrator_.RefreshParametric(result_.measurements);
+      calibrator_.RefreshParametric(result_.measurements, &result_.parametric_steps);
       if (const int rows = ParametricRows())
         parametric_posterior_.Reset(calibrator_.estimate(), posterior_->candidates(), rows);
     } else if (ParametricRows() > 0) {
@@ -285,7 +286,7 @@ RunResult ActiveSession::Finish() {
     // A last identification on every measurement; the final entry of the curve is rescored.
     {
       PhaseTimer timer(&result_.phase_seconds.parametric);
-      calibrator_.RefreshParametric(result_.measurements);
+      calibrator_.RefreshParametric(result_.measurements, &result_.parametric_steps);
     }
     if (!result_.curve.empty()) {
       PhaseTimer timer(&result_.phase_seconds.score);

@@ -71,9 +71,22 @@ void Calibrator::ResetParametric() {
   parametric_ = nominal_;
 }
 
-void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements) {
+void Calibrator::RefreshParametric(const std::vector<Measurement>& measurements,
+                                   RunResult::ParametricSteps* steps) {
   if (options_.model == ModelKind::kNonparametric) return;
-  estimate_ = IdentifyParametric(nominal_, estimate_, measurements, options_.parametric);
+  bool ok = false;
+  std::string failure;
+  estimate_ =
+      IdentifyParametric(nominal_, estimate_, measurements, options_.parametric, &ok, &failure);
+  if (steps) {
+    ++steps->run;
+    if (!failure.empty()) {
+      ++steps->failed;
+      steps->last_failure = failure;
+    } else if (!ok) {
+      ++steps->skipped;
+    }
+  }
   estimate_version_ = NextModelVersion();
   parametric_ = FoldedModel(estimate_);
   if (options_.model == ModelKind::kHybrid) {
@@ -131,7 +144,8 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors,
   if (errors) *errors = {};
   const bool position_only = options_.residual.outputs == ResidualOutputs::kPosition;
   Eigen::MatrixXd Q(nominal_.num_joints(), static_cast<Eigen::Index>(test_set.q.size()));
-  for (size_t i = 0; i < test_set.q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = test_set.q[i];
+  for (size_t i = 0; i < test_set.q.size(); ++i)
+    Q.col(static_cast<Eigen::Index>(i)) = test_set.q[i];
   if (cache != nullptr && cache->size() != static_cast<int>(test_set.q.size())) {
     throw std::invalid_argument("Calibrator::Score: the cache holds " +
                                 std::to_string(cache->size()) + " queries, the test set " +

@@ -111,16 +111,27 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
 
 namespace {
 
+// "termination: message" of a failed solve.
+std::string FailureOf(const CalibrationSummary& s) {
+  return std::string(ToString(s.termination_type)) + ": " + s.message;
+}
+
+// One identification from `previous`; on a failed solve returns `previous` with *failure
+// set, on too few measurements returns it with *failure untouched.
 ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
                                 const ParametricEstimate& previous,
                                 const std::vector<Measurement>& measurements,
-                                const ParametricStepOptions& options, bool* ok) {
+                                const ParametricStepOptions& options, bool* ok,
+                                std::string* failure) {
   if (ok) *ok = false;
   if (options.method == ParametricStepOptions::Method::kLinearized) {
     LinearCalibrationOptions lo;
     lo.method = LinearCalibrationOptions::Method::kPseudoInverse;
     const LinearCalibrationResult lin = CalibrateLinearized(nominal, measurements, lo);
-    if (!lin.summary.IsSolutionUsable()) return previous;
+    if (!lin.summary.IsSolutionUsable()) {
+      *failure = FailureOf(lin.summary);
+      return previous;
+    }
     ParametricEstimate e = NominalEstimate(nominal, options);
     e.model = lin.model;
     e.parameters = lin.parameters;
@@ -188,7 +199,10 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
     }
   }
   ParametricEstimate r = CalibrateNonlinear(nominal, measurements, o);
-  if (!r.summary.IsSolutionUsable()) return previous;
+  if (!r.summary.IsSolutionUsable()) {
+    *failure = FailureOf(r.summary);
+    return previous;
+  }
   // The loads were computed on o.load_model; solve again on the geometry just found until it
   // stops moving (a few passes: the loads depend on the geometry to first order only through
   // the centres of mass and the beams).
@@ -214,11 +228,13 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
 ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
                                       const ParametricEstimate& previous,
                                       const std::vector<Measurement>& measurements,
-                                      const ParametricStepOptions& options, bool* ok) {
+                                      const ParametricStepOptions& options, bool* ok,
+                                      std::string* failure) {
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument("IdentifyParametric: " + why);
+  std::string failed;
   bool ok_warm = false;
-  ParametricEstimate r = IdentifyFrom(nominal, previous, measurements, options, &ok_warm);
+  ParametricEstimate r = IdentifyFrom(nominal, previous, measurements, options, &ok_warm, &failed);
   // A warm start that ends far above the sensor's noise may sit in the basin an early, poorly
   // conditioned fit fell into (wam7_real seed 7, an unknown tracker placement: 35 mm fit RMS
   // from measurement 20 on, where a start from the nominal reaches 20 um). Start once more
@@ -227,14 +243,15 @@ ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
   if (options.method == ParametricStepOptions::Method::kNonlinear && !from_nominal &&
       (!ok_warm || r.summary.rms_position > RestartThreshold(measurements))) {
     bool ok_fresh = false;
-    ParametricEstimate fresh =
-        IdentifyFrom(nominal, NominalEstimate(nominal, options), measurements, options, &ok_fresh);
+    ParametricEstimate fresh = IdentifyFrom(nominal, NominalEstimate(nominal, options),
+                                            measurements, options, &ok_fresh, &failed);
     if (ok_fresh && (!ok_warm || fresh.summary.rms_position < r.summary.rms_position)) {
       r = std::move(fresh);
       ok_warm = true;
     }
   }
   if (ok) *ok = ok_warm;
+  if (failure) *failure = ok_warm ? std::string() : failed;
   return r;
 }
 

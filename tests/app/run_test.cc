@@ -135,6 +135,8 @@ TEST_P(ShippedScenarioTest, RunsWithReducedBudget) {
   EXPECT_TRUE(fs::exists(dir / "errors.csv"));
   EXPECT_TRUE(fs::exists(dir / "scenario.yaml"));
   EXPECT_GT(r["initial"]["position_rms"].get<double>(), 0.0);
+  ASSERT_TRUE(r.contains("parametric_steps"));
+  EXPECT_EQ(r["parametric_steps"]["failed"], 0) << r["parametric_steps"].dump();
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, ShippedScenarioTest,

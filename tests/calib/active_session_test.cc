@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "test_support.h"
+#include "twincal/calib/parametric_refresh.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::calib {
@@ -115,7 +117,8 @@ TEST(ActiveSession, RefusesBadTellsAndTakesUnplannedOnes) {
   ExactArm arm(Truth(nominal));
   Calibrator cal(nominal, Options(3, 1, ModelKind::kNonparametric));
   auto strat = Make("gp-ucb");
-  ActiveSession s(cal, *strat, [](const Eigen::VectorXd&) { return true; }, TestSet{});
+  ActiveSession s(
+      cal, *strat, [](const Eigen::VectorXd&) { return true; }, TestSet{});
   Measurement off = arm.Measure(Eigen::Vector2d(0.1, 0.2));
   EXPECT_NE(s.CheckTell(off, false).find("no pose is pending"), std::string::npos);
   const std::vector<PendingPose> asked = s.Ask(1);
@@ -142,6 +145,72 @@ TEST(ActiveSession, RefusesBadTellsAndTakesUnplannedOnes) {
   EXPECT_NE(s.CheckTell(off, true).find("budget"), std::string::npos);
   EXPECT_TRUE(s.Ask().empty());
   EXPECT_EQ(s.Finish().measurements.size(), 3u);
+}
+
+// A failed identification is recorded and skipped (issue 15 item 3): IdentifyParametric
+// returns the previous estimate with the failed solve's summary; a session counts it in
+// RunResult::parametric_steps and goes on. A measured position of 1e160 m is finite (the
+// session takes it) but its squared whitened residual overflows: Ceres fails.
+constexpr double kHugePosition = 1e160;  // m
+
+TEST(ParametricSteps, AFailedIdentificationKeepsThePreviousEstimateAndSaysWhy) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  ExactArm arm(Truth(nominal));
+  std::vector<Measurement> ms;
+  for (double a = -1.0; a <= 1.0; a += 0.25) ms.push_back(arm.Measure(Eigen::Vector2d(a, 0.5 - a)));
+  const ParametricStepOptions step;
+  const ParametricEstimate start = NominalEstimate(nominal, step);
+  bool ok = false;
+  std::string failure = "stale";
+  const ParametricEstimate good = IdentifyParametric(nominal, start, ms, step, &ok, &failure);
+  EXPECT_TRUE(ok);
+  EXPECT_EQ(failure, "");
+  ms[3].X_meas_tool.translation().x() = kHugePosition;
+  const ParametricEstimate bad = IdentifyParametric(nominal, good, ms, step, &ok, &failure);
+  EXPECT_FALSE(ok);
+  EXPECT_NE(failure.find("FAILURE: "), std::string::npos) << failure;
+  EXPECT_EQ(bad.parameters, good.parameters);  // the previous estimate, unchanged
+  // Too few measurements for least squares is a skip, not a failure.
+  const ParametricEstimate few = IdentifyParametric(nominal, good, {ms[0]}, step, &ok, &failure);
+  EXPECT_FALSE(ok);
+  EXPECT_EQ(failure, "");
+  EXPECT_EQ(few.parameters, good.parameters);
+}
+
+TEST(ParametricSteps, ASessionCountsFailedIdentificationsAndGoesOn) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  ExactArm arm(Truth(nominal));
+  constexpr int kBudget = 12;
+  for (const bool corrupt : {false, true}) {
+    Calibrator cal(nominal, Options(kBudget, 1, ModelKind::kHybrid));
+    auto strat = Make("gp-ucb");
+    ActiveSession s(
+        cal, *strat, [&](const Eigen::VectorXd& q) { return arm.IsSafe(q, nullptr); },
+        Grid(Truth(nominal)));
+    while (!s.done()) {
+      for (const PendingPose& p : s.Ask()) {
+        Measurement m = arm.Measure(p.q);
+        if (corrupt && s.num_measurements() == 7) m.X_meas_tool.translation().x() = kHugePosition;
+        s.Tell(m);
+      }
+    }
+    const RunResult r = s.Finish();
+    EXPECT_EQ(static_cast<int>(r.measurements.size()), kBudget) << corrupt;
+    const RunResult::ParametricSteps& steps = r.parametric_steps;
+    // Refreshes after measurements 1-5, 10 and the final one; the first ones are skipped
+    // (fewer residuals than twice the unknowns).
+    EXPECT_EQ(steps.run, 7) << corrupt;
+    EXPECT_GT(steps.skipped, 0) << corrupt;
+    if (!corrupt) {
+      EXPECT_EQ(steps.failed, 0);
+      EXPECT_EQ(steps.last_failure, "");
+    } else {
+      EXPECT_EQ(steps.failed, 2);  // measurement 10 and the final one see the corrupt row
+      EXPECT_NE(steps.last_failure.find("FAILURE: "), std::string::npos) << steps.last_failure;
+    }
+  }
 }
 
 }  // namespace

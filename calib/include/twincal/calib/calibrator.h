@@ -56,10 +56,10 @@ struct CalibratorOptions {
   ResidualModelOptions residual;
   ParametricStepOptions parametric;  ///< the parametric step of hybrid and parametric models
   CandidatePoolOptions pool;
-  int budget = 30;               ///< measurements
-  int batch_size = 1;            ///< poses chosen per round (batch-ucb)
-  int refit_every = 5;           ///< hyperparameter refit period (measurements); 0: never
-  int refit_until = 200;         ///< no periodic refits past this many measurements
+  int budget = 30;        ///< measurements
+  int batch_size = 1;     ///< poses chosen per round (batch-ucb)
+  int refit_every = 5;    ///< hyperparameter refit period (measurements); 0: never
+  int refit_until = 200;  ///< no periodic refits past this many measurements
   /// Hybrid and parametric models: gp-ucb and ei rank candidates on the whole model's
   /// predictive variance, the GP's plus the parametric part's (parametric_posterior.h); false:
   /// the GP's alone (the paper's form).
@@ -110,6 +110,13 @@ struct RunResult {
   /// Scheduled hyperparameter refits: run, and skipped by the refit gate because the marginal
   /// likelihood had not moved enough (ResidualModelOptions::refit_gate).
   int refits_run = 0, refits_skipped = 0;
+  /// Parametric identifications (hybrid, parametric): run, skipped for too few measurements,
+  /// and failed (every solve failed: the previous estimate was kept and the run went on),
+  /// with the last failure's "termination: message".
+  struct ParametricSteps {
+    int run = 0, skipped = 0, failed = 0;
+    std::string last_failure;
+  } parametric_steps;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).
@@ -163,7 +170,10 @@ class Calibrator {
 
  private:
   friend class ActiveSession;  // the loop of Run, one step at a time (active_session.h)
-  void RefreshParametric(const std::vector<Measurement>& measurements);
+  /// Identifies the parametric part on `measurements` (hybrid, parametric); counts the
+  /// outcome in *steps when given (RunResult::ParametricSteps).
+  void RefreshParametric(const std::vector<Measurement>& measurements,
+                         RunResult::ParametricSteps* steps = nullptr);
   void ResetParametric();
 
   kinematics::RobotModel nominal_;

@@ -77,10 +77,14 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
 /// which. The linearized method restarts from `nominal` every time, as Kalibrot does. A
 /// nonlinear warm start that fails, or ends above 5 times the fit RMS the sensor noise alone
 /// would leave (at least 10 um), is tried again from the nominal; the better fit is kept.
+/// *failure (if given) is emptied, then, when `previous` comes back because every solve
+/// failed, set to the last failed solve's summary ("termination: message"); a skip for too
+/// few measurements leaves it empty.
 ParametricEstimate IdentifyParametric(const kinematics::RobotModel& nominal,
                                       const ParametricEstimate& previous,
                                       const std::vector<Measurement>& measurements,
-                                      const ParametricStepOptions& options, bool* ok = nullptr);
+                                      const ParametricStepOptions& options, bool* ok = nullptr,
+                                      std::string* failure = nullptr);
 
 /// The estimate's geometry with the measurement frame folded into the first joint's origin
 /// and the marker into the tool transform: its ToolPose predicts X_meas_tool of the rigid
