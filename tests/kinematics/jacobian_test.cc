@@ -177,7 +177,9 @@ TEST(JacobianTest, IdentityDeflectionsGiveTheRigidJacobiansBitForBit) {
     const Eigen::VectorXd q = Random(model, &rng);
     const std::vector<Eigen::Isometry3d> I(model.num_joints(), Eigen::Isometry3d::Identity());
     EXPECT_EQ(model.OriginParameterJacobian(q, I), model.OriginParameterJacobian(q));
-    if (model.dh()) EXPECT_EQ(model.DhParameterJacobian(q, I), model.DhParameterJacobian(q));
+    if (model.dh()) {
+      EXPECT_EQ(model.DhParameterJacobian(q, I), model.DhParameterJacobian(q));
+    }
   }
 }
 
