@@ -95,4 +95,14 @@ inline double Median(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// Prints and checks the median and the worst of per-seed hold-out position RMS values (m).
+inline void ExpectMedianAndWorst(const std::vector<double>& v, double max_median,
+                                 double max_worst) {
+  const double med = Median(v);
+  const double worst = *std::max_element(v.begin(), v.end());
+  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
+  EXPECT_LE(med, max_median) << "median hold-out position RMS (m)";
+  EXPECT_LE(worst, max_worst) << "worst seed's hold-out position RMS (m)";
+}
+
 }  // namespace twincal::regression

@@ -23,11 +23,7 @@ constexpr double kMaxWorstM = 25e-6;
 TEST(Wam7HybridRegression, HybridReachesMicrometres) {
   const RunSpec spec{"tests/regression/scenarios/wam7_hybrid.yaml", "gp-ucb", 40, 2000, 100};
   const std::vector<double> v = FinalPositionRms("wam7_hybrid", spec, kSeeds);
-  const double med = Median(v);
-  const double worst = *std::max_element(v.begin(), v.end());
-  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
-  EXPECT_LE(med, kMaxMedianM) << "median hold-out position RMS (m)";
-  EXPECT_LE(worst, kMaxWorstM) << "worst seed's hold-out position RMS (m)";
+  ExpectMedianAndWorst(v, kMaxMedianM, kMaxWorstM);
 }
 
 }  // namespace

@@ -21,11 +21,7 @@ constexpr double kRealMaxWorstM = 100e-6;
 TEST(Wam7RealRegression, PhysicalModelReachesTensOfMicrometresAt50) {
   const RunSpec spec{"scenarios/wam7_real.yaml", "gp-ucb", 50, 2000, 100};
   const std::vector<double> v = FinalPositionRms("wam7_real", spec, kSeeds);
-  const double med = Median(v);
-  const double worst = *std::max_element(v.begin(), v.end());
-  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
-  EXPECT_LE(med, kRealMaxMedianM) << "median hold-out position RMS (m)";
-  EXPECT_LE(worst, kRealMaxWorstM) << "worst seed's hold-out position RMS (m)";
+  ExpectMedianAndWorst(v, kRealMaxMedianM, kRealMaxWorstM);
 }
 
 // Measured 2026-12-16 (the scenario's budget 50, pool 5000, 300 + 50 hold-out poses, GP-UCB):
@@ -38,11 +34,7 @@ constexpr double kRigidMaxWorstM = 15e-6;
 TEST(Wam7RealRegression, RigidArmReachesTenMicrometresAt50) {
   const RunSpec spec{"tests/regression/scenarios/wam7_rigid_known.yaml", "gp-ucb"};
   const std::vector<double> v = FinalPositionRms("wam7_rigid_known", spec, kSeeds);
-  const double med = Median(v);
-  const double worst = *std::max_element(v.begin(), v.end());
-  std::cout << "median " << med * 1e6 << " um, worst " << worst * 1e6 << " um\n";
-  EXPECT_LE(med, kRigidMaxMedianM) << "median hold-out position RMS (m)";
-  EXPECT_LE(worst, kRigidMaxWorstM) << "worst seed's hold-out position RMS (m)";
+  ExpectMedianAndWorst(v, kRigidMaxMedianM, kRigidMaxWorstM);
 }
 
 }  // namespace
