@@ -133,7 +133,7 @@ CommandRunner RegisterSweep(CLI::App* app) {
     std::string scenario, strategies = "gp-ucb,random", out, slurm;
     int seeds = 3, jobs = 0, budget = 0;
     SlurmOptions slurm_options;
-    bool no_plots = false, quiet = false;
+    bool no_plots = false, quiet = false, no_time_check = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
@@ -171,6 +171,10 @@ CommandRunner RegisterSweep(CLI::App* app) {
   cmd->get_option("--slurm")->excludes("--out");
   cmd->get_option("--time")->needs("--slurm");
   cmd->get_option("--mem")->needs("--slurm");
+  cmd->add_flag("--no-time-check", opt->no_time_check,
+                "With --slurm: do not refuse tasks whose time estimate (measured on a 2-core "
+                "machine) exceeds --time")
+      ->needs("--slurm");
   return [opt]() {
     const Scenario s = LoadScenario(opt->scenario);
     SweepPlan plan;
@@ -186,8 +190,12 @@ CommandRunner RegisterSweep(CLI::App* app) {
       // A task that would outlast its --time is refused now, not killed at the limit.
       Scenario task = s;
       if (plan.budget > 0) task.calibrator.budget = plan.budget;
-      CheckRunFitsInTime(task, kinematics::LoadRobot(task.robot_file, task.load), task_seconds,
-                         "the tasks' --time " + opt->slurm_options.time);
+      if (!opt->no_time_check) {
+        CheckRunFitsInTime(task, kinematics::LoadRobot(task.robot_file, task.load),
+                           task_seconds,
+                           "the tasks' --time " + opt->slurm_options.time +
+                               " (--no-time-check to submit anyway)");
+      }
       opt->slurm_options.max_running = opt->jobs;
       plan.out = opt->slurm;
       fs::create_directories(plan.out);
