@@ -16,7 +16,9 @@ calibrator:
   outputs: position-rotation
   refit_every: 10
   refit_until: 300
-  pool: {size: 20000, range_fraction: 0.8}
+  # float32 V: 288 MB instead of 576 MB (6 outputs x 600 x 20000); same result to 1e-6 on
+  # seed 1 and to 6 digits on 10 WAM seeds (docs/performance.md).
+  pool: {size: 20000, range_fraction: 0.8, storage: float32}
 strategy:
   name: gp-ucb
 budget: 600

@@ -119,6 +119,9 @@ json ResultsJson(const RunRecord& r) {
   const calib::PoolRefinementOptions& refine = s.calibrator.pool.refine;
   j["pool"] = {{"size", res.pool_size},
                {"rejected_unsafe", res.pool_rejected_unsafe},
+               {"storage", s.calibrator.pool_storage == calib::PoolStorage::kFloat32 ? "float32"
+                                                                                      : "float64"},
+               {"posterior_bytes", res.pool_posterior_bytes},
                {"refine",
                 {{"enabled", refine.enabled},
                  {"centers", refine.centers},

@@ -23,7 +23,8 @@ RunMemoryEstimate EstimateRunMemory(const Scenario& s, int num_joints) {
   const double t = static_cast<double>(s.test_set.random_size) +
                    (s.test_set.line.enabled ? s.test_set.line.points : 0);
   RunMemoryEstimate e;
-  e.pool_posterior_bytes = groups * n * m * 8.0;
+  const double v_bytes = c.pool_storage == calib::PoolStorage::kFloat32 ? 4.0 : 8.0;
+  e.pool_posterior_bytes = groups * n * m * v_bytes;
   e.gp_bytes = 3.0 * groups * n * n * 8.0;
   e.candidates_bytes = d * c.pool.size * 8.0 * std::max(1, c.pool.max_draws_factor);
   e.test_set_bytes = t * (d + 16.0) * 8.0 * 4.0;

@@ -141,13 +141,18 @@ void BindRefine(Checker& c, const YAML::Node& pool, const std::string& pp,
     r->enabled = enabled_before;  // not a mapping: nothing bound
 }
 
-void BindPool(const YAML::Node& pool, Checker& c, calib::CandidatePoolOptions* o) {
+void BindPool(const YAML::Node& pool, Checker& c, calib::CandidatePoolOptions* o,
+              calib::PoolStorage* storage) {
   c.BindFields(
       pool, kCp + ".pool",
       {IntegerField("size", &o->size, "a positive number of candidates", 1, kMaxPoolSize),
        NumberField("range_fraction", &o->range_fraction, "a fraction in (0, 1]", kFraction),
        IntegerField("max_draws_factor", &o->max_draws_factor,
                     "a positive factor (draws per candidate wanted)", 1, 200),
+       EnumField("storage",
+                 {{"float64", calib::PoolStorage::kFloat64},
+                  {"float32", calib::PoolStorage::kFloat32}},
+                 storage),
        {"refine", [o](Checker& checker, const YAML::Node& map, const std::string& path) {
           BindRefine(checker, map, path, &o->refine);
         }}});
@@ -203,7 +208,7 @@ void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
   c.BindBool(ca, kCp, "ard", &o->residual.ard);
   BindParametric(ca, ctx, o);
   BindResidualAndSchedule(ca, c, o);
-  if (const YAML::Node pool = ca["pool"]) BindPool(pool, c, &o->pool);
+  if (const YAML::Node pool = ca["pool"]) BindPool(pool, c, &o->pool, &o->pool_storage);
 }
 
 }  // namespace twincal::app::scenario_internal

@@ -60,6 +60,7 @@ ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const S
   PoolPosteriorOptions ppo;
   ppo.capacity = o.budget;
   ppo.num_threads = o.pool_threads;
+  ppo.storage = o.pool_storage;
   if (refine.enabled) {
     // Room for the most refinement can add (every round after the first refines), up to
     // doubling the pool; past that V grows by half when needed. Untouched columns cost
@@ -302,6 +303,7 @@ RunResult ActiveSession::Finish() {
                               ? "budget reached"
                               : "finished after " + std::to_string(num_measurements()) + " of " +
                                     std::to_string(calibrator_.options_.budget) + " measurements";
+  result_.pool_posterior_bytes = posterior_->storage_bytes();
   calibrator_.residual_->Finalize();  // the batch state that SaveCorrectedModel writes
   calibrator_.Score(test_set_, &result_.final_errors, score_cache_.get());
   return std::move(result_);

@@ -388,5 +388,20 @@ TEST(ScenarioTest, PoolMaxDrawsFactorIsBoundAndChecked) {
             "mean 'max_draws_factor'?)");
 }
 
+// The pool posterior's element type: float64 unless the scenario says float32.
+TEST(ScenarioTest, PoolStorageIsBoundAndChecked) {
+  EXPECT_EQ(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.pool_storage,
+            calib::PoolStorage::kFloat64);
+  EXPECT_EQ(LoadScenarioString(Base() + "calibrator: {pool: {storage: float32}}\n", "s.yaml",
+                               kUrdfDir)
+                .calibrator.pool_storage,
+            calib::PoolStorage::kFloat32);
+  const auto p = Problems(Base() + "calibrator: {pool: {storage: float16}}\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0],
+            "s.yaml:7: calibrator.pool.storage: expected one of float64, float32, got "
+            "\"float16\" (did you mean 'float64'?)");
+}
+
 }  // namespace
 }  // namespace twincal::app

@@ -84,13 +84,15 @@ CalibratorOptions SmallOptions(int budget, uint64_t seed) {
 }
 
 RunResult RunStrategy(const std::string& name, uint64_t seed, int budget, int batch = 1,
-                      ModelKind model = ModelKind::kNonparametric) {
+                      ModelKind model = ModelKind::kNonparametric,
+                      PoolStorage storage = PoolStorage::kFloat64) {
   const kinematics::RobotModel nominal =
       kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
   PerturbedArm arm(PerturbedPlanar(nominal, seed));
   CalibratorOptions o = SmallOptions(budget, seed);
   o.batch_size = batch;
   o.model = model;
+  o.pool_storage = storage;
   Calibrator calibrator(nominal, o);
   StrategyOptions so;
   so.name = name;
@@ -210,6 +212,21 @@ TEST(CalibratorTest, SameSeedSameResult) {
   const RunResult a = RunStrategy("gp-ucb", kSeed, 10);
   const RunResult b = RunStrategy("gp-ucb", kSeed, 10);
   EXPECT_EQ(a.curve.back().position_rms, b.curve.back().position_rms);
+}
+
+// float32 V matrices hold half the bytes; the selections they rank stay those of float64
+// here (no near tie on these seeds), so the error agrees to the rounding of the variances.
+TEST(CalibratorTest, Float32PoolStorageHalvesTheVAndKeepsTheResult) {
+  constexpr double kRelativeTolerance = 1e-4;
+  for (int s = 0; s < 3; ++s) {
+    const RunResult f64 = RunStrategy("gp-ucb", kSeed + s, 20);
+    const RunResult f32 = RunStrategy("gp-ucb", kSeed + s, 20, 1, ModelKind::kNonparametric,
+                                      PoolStorage::kFloat32);
+    EXPECT_GT(f64.pool_posterior_bytes, 0u);
+    EXPECT_EQ(f32.pool_posterior_bytes * 2, f64.pool_posterior_bytes);
+    const double rms64 = f64.curve.back().position_rms;
+    EXPECT_NEAR(f32.curve.back().position_rms, rms64, kRelativeTolerance * rms64);
+  }
 }
 
 TEST(CalibratorTest, SavedModelPredictsAsTheCalibrator) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <functional>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "twincal/calib/candidate_pool.h"
 #include "twincal/calib/measurement_source.h"
 #include "twincal/calib/parametric_refresh.h"
+#include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/residual_model.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/robot_model.h"
@@ -77,6 +79,11 @@ struct CalibratorOptions {
   /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
   /// Results are reproducible for a given seed and thread count.
   int pool_threads = 2;
+  /// Element type of the pool posterior's V matrices (pool_posterior.h): float64 (default)
+  /// or float32, which halves their memory (6 x 600 x 20000 doubles are 576 MB) and the
+  /// memory traffic of each O(N M) update; selection then ranks on variances with a relative
+  /// error of about 1e-7 and may pick another candidate in a near tie.
+  PoolStorage pool_storage = PoolStorage::kFloat64;
 
   /// budget and batch_size >= 1, periods >= 0 (metrics_every >= 1), stop_position_rms >= 0,
   /// max_gp_rows >= 0, pool_threads >= 1, and the residual, parametric and pool options
@@ -91,6 +98,9 @@ struct RunResult {
   TestErrors final_errors;
   std::string stop_reason;
   int pool_size = 0, pool_rejected_unsafe = 0;  ///< the initial Halton pool
+  /// Bytes allocated for the pool posterior's V matrices at the end of the run (groups x rows
+  /// x column capacity x 8 or 4; CalibratorOptions::pool_storage).
+  std::size_t pool_posterior_bytes = 0;
   /// Pool refinement (options.pool.refine): perturbations drawn, appended to the pool, and
   /// dropped for leaving the pool box (the joint limits) or for being unsafe; measurements
   /// taken at refined candidates.
