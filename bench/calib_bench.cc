@@ -106,6 +106,46 @@ void RunOffline(benchmark::State& state, ModelKind model) {
   }
 }
 void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind::kParametric); }
+
+// The hybrid's hyperparameter fit on at most `fit_rows` strided rows
+// (ResidualModelOptions::fit_max_rows), on a log whose arm also has a smooth encoder
+// nonlinearity the DH model cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP
+// has a residual to learn. Counter holdout_um: position RMS on 550 fresh poses.
+void BM_OfflineHybridFitRows(benchmark::State& state) {
+  const int rows = static_cast<int>(state.range(0));
+  std::vector<Measurement> log = SyntheticLog(rows, kSeed);
+  kinematics::RobotModel truth = Wam();
+  {
+    std::mt19937_64 rng(kSeed);  // the same DH draw as SyntheticLog's
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Eigen::VectorXd p = truth.DhParameters();
+    for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += 2e-3 * u(rng);
+    truth.SetDhParameters(p);
+  }
+  const auto encoder = [](const Eigen::VectorXd& q) -> Eigen::VectorXd {
+    return q + 1e-3 * (2.0 * q.array()).sin().matrix();
+  };
+  for (Measurement& m : log) {
+    const Eigen::Vector3d noise = m.X_meas_tool.translation() - truth.ToolPose(m.q).translation();
+    m.X_meas_tool = truth.ToolPose(encoder(m.q));
+    m.X_meas_tool.translation() += noise;
+  }
+  TestSet test;
+  std::mt19937_64 rng(kSeed + 7);
+  for (int k = 0; k < 550; ++k) {
+    test.q.push_back(RandomConfiguration(Wam(), rng));
+    test.X_meas_tool_true.push_back(truth.ToolPose(encoder(test.q.back())));
+  }
+  double holdout = 0;
+  for (auto _ : state) {
+    CalibratorOptions o = PositionOnly(ModelKind::kHybrid);
+    o.residual.fit_max_rows = static_cast<int>(state.range(1));
+    Calibrator calibrator(Wam(), o);
+    calibrator.FitOffline(log);
+    holdout = calibrator.Score(test).position_rms;
+  }
+  state.counters["holdout_um"] = holdout * 1e6;
+}
 void BM_OfflineHybrid(benchmark::State& state) { RunOffline(state, ModelKind::kHybrid); }
 BENCHMARK(BM_OfflineParametric)
     ->ArgName("rows")
@@ -115,6 +155,16 @@ BENCHMARK(BM_OfflineParametric)
     ->Iterations(1)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_OfflineHybridFitRows)
+    ->ArgNames({"rows", "fit_rows"})
+    ->Args({1000, 1000})
+    ->Args({1000, 300})
+    ->Args({6477, 1000})
+    ->Args({6477, 300})
+    ->Iterations(1)
+    ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybrid)

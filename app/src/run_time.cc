@@ -56,7 +56,9 @@ RunTimeEstimate EstimateRunTime(const Scenario& s, const kinematics::RobotModel&
   const double S = std::max(1, c.residual.fit.num_starts);
   RunTimeEstimate e;
   if (gp) {
-    e.pool_seconds = kPoolRate * G * M * (N * N / 2 + 10 * N * d);
+    // float32 V halves the memory each update reads (the update is bandwidth bound).
+    const double storage = c.pool_storage == calib::PoolStorage::kFloat32 ? 0.5 : 1.0;
+    e.pool_seconds = storage * kPoolRate * G * M * (N * N / 2 + 10 * N * d);
     e.score_seconds = kScoreRate * G * T * N * N / 2;
     if (c.refit_every > 0) {
       for (double k = c.refit_every; k <= std::min<double>(N, c.refit_until); k += c.refit_every)
