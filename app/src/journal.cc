@@ -26,6 +26,12 @@ constexpr int kBusyTimeoutMs = 10000;
 
 constexpr const char* kFormat = "twincal-journal-1";
 
+// Added after the format's first journals: created when missing (Resume), read as empty when
+// absent (Inspect).
+constexpr const char* kFailedPosesTable =
+    "CREATE TABLE IF NOT EXISTS failed_poses (idx INTEGER PRIMARY KEY, after INTEGER NOT NULL, "
+    "q BLOB NOT NULL, message TEXT NOT NULL)";
+
 std::string SqliteMessage(sqlite3* db) { return db ? sqlite3_errmsg(db) : "out of memory"; }
 
 void Exec(sqlite3* db, const std::string& sql, const std::string& path) {
@@ -77,6 +83,52 @@ JournalError Refuse(const std::string& path, const std::string& why) {
   return JournalError(path + ": " + why + "; the journal is left untouched");
 }
 
+// The failed_poses rows (none when the table is absent), checked like measurement rows.
+void ReadFailedPoses(sqlite3* db, const std::string& path, JournalContents* out) {
+  auto fail = [&](const std::string& what) {
+    return Refuse(path, "corrupt or foreign journal (" + what + ")");
+  };
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db,
+                         "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
+                         "'failed_poses'",
+                         -1, &st, nullptr) != SQLITE_OK)
+    throw fail(SqliteMessage(db));
+  const bool present = sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+  sqlite3_finalize(st);
+  if (!present) return;
+  if (sqlite3_prepare_v2(db, "SELECT idx, after, q, message FROM failed_poses ORDER BY idx", -1,
+                         &st, nullptr) != SQLITE_OK)
+    throw fail("failed_poses: " + SqliteMessage(db));
+  const int n = static_cast<int>(out->measurements.size());
+  int expected = 0, rc;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    calib::FailedPose f;
+    const int idx = sqlite3_column_int(st, 0);
+    f.after = sqlite3_column_int(st, 1);
+    const int qbytes = sqlite3_column_bytes(st, 2);
+    const int q_size = n > 0 ? static_cast<int>(out->measurements[0].q.size()) : qbytes / 8;
+    const int previous = out->failed_poses.empty() ? 0 : out->failed_poses.back().after;
+    if (idx != expected || qbytes == 0 || qbytes != 8 * q_size || f.after < previous ||
+        f.after > n) {
+      sqlite3_finalize(st);
+      throw fail("bad failed pose row " + std::to_string(idx));
+    }
+    f.q.resize(q_size);
+    std::memcpy(f.q.data(), sqlite3_column_blob(st, 2), qbytes);
+    const auto* text = sqlite3_column_text(st, 3);
+    f.message = text ? reinterpret_cast<const char*>(text) : "";
+    if (!f.q.allFinite()) {
+      sqlite3_finalize(st);
+      throw fail("failed pose row " + std::to_string(idx) + ": a non-finite joint value");
+    }
+    out->failed_poses.push_back(std::move(f));
+    ++expected;
+  }
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE) throw fail(SqliteMessage(db));
+}
+
 }  // namespace
 
 std::string JournalIdentity::Key() const {
@@ -99,7 +151,8 @@ Journal::Journal(sqlite3* db, std::string path, int size)
 }
 
 Journal::Journal(Journal&& o) noexcept
-    : db_(o.db_), insert_(o.insert_), path_(std::move(o.path_)), size_(o.size_) {
+    : db_(o.db_), insert_(o.insert_), path_(std::move(o.path_)), size_(o.size_),
+      failures_(o.failures_) {
   o.db_ = nullptr;
   o.insert_ = nullptr;
 }
@@ -151,7 +204,8 @@ Journal Journal::Create(const std::string& path, const JournalIdentity& identity
          "BEGIN; CREATE TABLE header (key TEXT PRIMARY KEY, value TEXT NOT NULL);"
          "CREATE TABLE measurements (idx INTEGER PRIMARY KEY, q BLOB NOT NULL, X_meas_tool BLOB "
          "NOT NULL, position_only INTEGER NOT NULL, sigma_position REAL NOT NULL, sigma_rotation "
-         "REAL NOT NULL);",
+         "REAL NOT NULL);" +
+             std::string(kFailedPosesTable) + ";",
          path);
     FaultPoint(2);
     sqlite3_stmt* st = nullptr;
@@ -332,11 +386,13 @@ JournalContents Journal::Inspect(const std::string& path) {
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) throw fail(SqliteMessage(d.db));
   }
+  ReadFailedPoses(d.db, path, &out);
   return out;
 }
 
 Journal Journal::Resume(const std::string& path, const JournalIdentity& identity,
-                        std::vector<calib::Measurement>* recorded) {
+                        std::vector<calib::Measurement>* recorded,
+                        std::vector<calib::FailedPose>* failed) {
   // A journal that cannot be appended to is read-only, not corrupt: say so first.
   for (const std::string& p : {path, std::filesystem::path(path).parent_path().string()}) {
     if (::access(p.empty() ? "." : p.c_str(), W_OK) != 0)
@@ -361,9 +417,13 @@ Journal Journal::Resume(const std::string& path, const JournalIdentity& identity
   sqlite3_busy_timeout(db, kBusyTimeoutMs);  // a reader (status, report) may hold a lock
   Exec(db, "PRAGMA journal_mode=WAL", path);
   Exec(db, "PRAGMA synchronous=FULL", path);
+  Exec(db, kFailedPosesTable, path);  // a journal from before the table
   const int n = static_cast<int>(c.measurements.size());
+  Journal j(db, path, n);
+  j.failures_ = static_cast<int>(c.failed_poses.size());
   if (recorded) *recorded = std::move(c.measurements);
-  return Journal(db, path, n);
+  if (failed) *failed = std::move(c.failed_poses);
+  return j;
 }
 
 void Journal::Append(int index, const calib::Measurement& m) {
@@ -385,6 +445,30 @@ void Journal::Append(int index, const calib::Measurement& m) {
     throw std::runtime_error(path_ + ": journal: cannot append measurement " +
                              std::to_string(index) + ": " + SqliteMessage(db_));
   ++size_;
+}
+
+}  // namespace twincal::app
+
+namespace twincal::app {
+
+void Journal::AppendFailure(const calib::FailedPose& f) {
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_,
+                         "INSERT INTO failed_poses (idx, after, q, message) VALUES (?1, ?2, ?3, "
+                         "?4)",
+                         -1, &st, nullptr) != SQLITE_OK)
+    throw std::runtime_error(path_ + ": journal: " + SqliteMessage(db_));
+  sqlite3_bind_int(st, 1, failures_);
+  sqlite3_bind_int(st, 2, f.after);
+  sqlite3_bind_blob(st, 3, f.q.data(), static_cast<int>(f.q.size() * sizeof(double)),
+                    SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 4, f.message.c_str(), -1, SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE)
+    throw std::runtime_error(path_ + ": journal: cannot append failed pose " +
+                             std::to_string(failures_) + ": " + SqliteMessage(db_));
+  ++failures_;
 }
 
 }  // namespace twincal::app

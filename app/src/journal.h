@@ -8,7 +8,11 @@
 //     seed, budget), scenario name, twincal version, creation time, the scenario text itself;
 //   measurements(idx INTEGER PRIMARY KEY, q BLOB, X_meas_tool BLOB, position_only INTEGER,
 //     sigma_position REAL, sigma_rotation REAL): q as n native doubles, the pose as 12
-//     doubles (translation, then the rotation matrix column-major): bitwise round trips.
+//     doubles (translation, then the rotation matrix column-major): bitwise round trips;
+//   failed_poses(idx INTEGER PRIMARY KEY, after INTEGER, q BLOB, message TEXT): the poses
+//     that could not be measured (calib::FailedPose; `after` measurements had been taken),
+//     in the order they happened, so that a resumed run skips them again identically.
+//     Journals written before this table existed read as having none.
 #pragma once
 
 #include <sqlite3.h>
@@ -18,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "twincal/calib/calibrator.h"
 #include "twincal/calib/measurement.h"
 
 namespace twincal::app {
@@ -48,6 +53,7 @@ struct JournalContents {
   std::string scenario_text;
   std::string scenario_path;  ///< the scenario file the run was started from (absolute)
   std::vector<calib::Measurement> measurements;
+  std::vector<calib::FailedPose> failed_poses;  ///< in order; `after` never decreases
 };
 
 class Journal {
@@ -62,9 +68,11 @@ class Journal {
   /// Throws JournalError naming the file and the problem; never writes.
   static JournalContents Inspect(const std::string& path);
   /// Inspects (read-only), checks that it belongs to `identity`, then opens it for appending.
-  /// `recorded` receives the measurements already journaled, in order.
+  /// `recorded` receives the measurements already journaled, in order; `failed` (may be
+  /// null) the failed poses.
   static Journal Resume(const std::string& path, const JournalIdentity& identity,
-                        std::vector<calib::Measurement>* recorded);
+                        std::vector<calib::Measurement>* recorded,
+                        std::vector<calib::FailedPose>* failed = nullptr);
 
   Journal(Journal&& other) noexcept;
   Journal& operator=(Journal&&) = delete;
@@ -74,6 +82,9 @@ class Journal {
   /// Appends measurement `index` (0-based, must be the next one) and commits it durably.
   /// Throws std::runtime_error on an I/O failure.
   void Append(int index, const calib::Measurement& m);
+  /// Appends a pose that could not be measured (after the size() measurements so far) and
+  /// commits it durably. Throws std::runtime_error on an I/O failure.
+  void AppendFailure(const calib::FailedPose& f);
   int size() const { return size_; }
   /// The open database, for tables kept beside the measurements (session_journal.h), which
   /// may share a transaction with Append.
@@ -86,6 +97,7 @@ class Journal {
   sqlite3_stmt* insert_ = nullptr;
   std::string path_;
   int size_ = 0;
+  int failures_ = 0;  // failed_poses rows
 };
 
 }  // namespace twincal::app

@@ -115,7 +115,9 @@ json ResultsJson(const RunRecord& r) {
   j["test_set"] = {{"size", r.holdout->set.q.size()},
                    {"random", r.holdout->line_begin},
                    {"line_points", r.holdout->line_count},
-                   {"line_points_unsafe", r.holdout->line_skipped_unsafe}};
+                   {"line_points_unsafe", r.holdout->line_skipped_unsafe},
+                   {"truth_failed", r.holdout->truth_failed},
+                   {"truth_last_failure", r.holdout->truth_last_failure}};
   const calib::PoolRefinementOptions& refine = s.calibrator.pool.refine;
   j["pool"] = {{"size", res.pool_size},
                {"rejected_unsafe", res.pool_rejected_unsafe},
@@ -144,6 +146,8 @@ json ResultsJson(const RunRecord& r) {
                            {"skipped", steps.skipped},
                            {"failed", steps.failed},
                            {"last_failure", steps.last_failure}};
+  j["failed_poses"] = {{"failed", res.failed_poses.failed},
+                       {"last_failure", res.failed_poses.last_failure}};
   j["stop_reason"] = res.stop_reason;
   j["measurements"] = res.measurements.size();
   const auto& ph = res.phase_seconds;

@@ -117,11 +117,12 @@ int RunScenario(const RunRequest& req) {
   }
   const std::string journal_path = (fs::path(run_dir) / Journal::kFileName).string();
 
-  std::vector<calib::Measurement> recorded;
+  calib::RecordedRun recorded;
   std::optional<Journal> journal;
   if (resume) {
-    journal.emplace(Journal::Resume(journal_path, identity, &recorded));
-    CheckRecordedFitsRun(journal_path, recorded, nominal, s.calibrator.budget);
+    journal.emplace(
+        Journal::Resume(journal_path, identity, &recorded.measurements, &recorded.failures));
+    CheckRecordedFitsRun(journal_path, recorded.measurements, nominal, s.calibrator.budget);
   } else {
     journal.emplace(Journal::Create(journal_path, identity, s.name, s.text, s.path));
     kinematics::WriteFileAtomically((fs::path(run_dir) / "scenario.yaml").string(), s.text);
@@ -129,18 +130,15 @@ int RunScenario(const RunRequest& req) {
 
   Progress progress(Progress::DetectMode(stderr, req.quiet), s.calibrator.budget);
   if (resume)
-    progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.size()) +
-                  " journaled measurements");
+    progress.Note("resuming " + run_dir + ": " + std::to_string(recorded.measurements.size()) +
+                  " journaled measurements, " + std::to_string(recorded.failures.size()) +
+                  " failed poses");
   progress.Note("estimated run time: about " +
                 FormatDuration(EstimateRunTime(s, nominal).total()) + " (run_time.h)");
 
   std::unique_ptr<SimulatedSource> source = MakeSource(s, nominal);
   const HoldOutSet holdout = BuildHoldOutSet(s, nominal, *source);
-  {
-    std::vector<Eigen::VectorXd> q_done;
-    for (const auto& m : recorded) q_done.push_back(m.q);
-    source->Replay(q_done);
-  }
+  source->Replay(ReplayCommands(recorded));
 
   calib::Calibrator calibrator(nominal, s.calibrator);
   std::unique_ptr<calib::Strategy> strategy = calib::MakeStrategy(s.strategy);
@@ -150,7 +148,11 @@ int RunScenario(const RunRequest& req) {
   calib::RunResult result = calibrator.Run(
       *source, *strategy, holdout.set,
       [&](int index, const calib::Measurement& m) { journal->Append(index, m); },
-      [&](const calib::Metrics& m) { progress.Update(m); }, recorded);
+      [&](const calib::Metrics& m) { progress.Update(m); }, recorded,
+      [&](const calib::FailedPose& f) {
+        journal->AppendFailure(f);
+        progress.Note("pose not measured (skipped): " + f.message);
+      });
   progress.Finish();
   const double run_seconds = Since(t_run);
 
@@ -162,7 +164,7 @@ int RunScenario(const RunRequest& req) {
   record.nominal = &nominal;
   record.source_description = source->Describe();
   record.journal_hash = identity.Key();
-  record.replayed = static_cast<int>(recorded.size());
+  record.replayed = static_cast<int>(recorded.measurements.size());
   record.setup_seconds = setup_seconds;
   record.run_seconds = run_seconds;
   record.total_seconds = Since(t0);
@@ -177,6 +179,12 @@ int RunScenario(const RunRequest& req) {
         "mrad (%zu test poses)\n",
         result.initial.position_rms * 1e3, fin.position_rms * 1e3,
         result.initial.rotation_rms * 1e3, fin.rotation_rms * 1e3, holdout.set.q.size());
+    if (result.failed_poses.failed > 0)
+      std::printf("  %d poses not measured and skipped (last: %s)\n", result.failed_poses.failed,
+                  result.failed_poses.last_failure.c_str());
+    if (holdout.truth_failed > 0)
+      std::printf("  %d test poses left out of the score (no settled truth; last: %s)\n",
+                  holdout.truth_failed, holdout.truth_last_failure.c_str());
     std::printf("  results: %s\n", (fs::path(run_dir) / "results.json").string().c_str());
   }
   if (!req.no_plots) {

@@ -180,6 +180,10 @@ void CheckAcrossSections(YAML::Node root, Checker& c, const Scenario& s) {
     c.Error(root["simulator"], "simulator",
             "bending, backlash and payload need simulator: bullet (the kinematic simulator "
             "applies geometric errors and encoder offsets only)");
+  if (s.simulator == "kinematic" && root["simulation"])
+    c.Error(root["simulation"], "simulation",
+            "how the twin settles needs simulator: bullet (the kinematic simulator does not "
+            "settle)");
   if (s.sensor.position_only && s.calibrator.residual.outputs != calib::ResidualOutputs::kPosition)
     c.Error(root["calibrator"].IsMap() && root["calibrator"]["outputs"]
                 ? root["calibrator"]["outputs"]
@@ -271,7 +275,8 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
 
   c.CheckMap(root, "",
              {"name", "description", "robot", "simulator", "source", "distortions", "sensor",
-              "environment", "calibrator", "strategy", "budget", "test_set", "seed"});
+              "environment", "simulation", "calibrator", "strategy", "budget", "test_set",
+              "seed"});
   SectionContext ctx{c, base_dir, {}};
   BindTopLevelKeys(root, c, &s);
   BindRobotSection(root, ctx, &s);
@@ -279,6 +284,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   if (const YAML::Node d = root["distortions"]) BindDistortions(d, ctx, &s.distortions);
   if (const YAML::Node se = root["sensor"]) BindSensor(se, ctx, &s.sensor);
   if (const YAML::Node en = root["environment"]) BindEnvironment(en, ctx, &s.environment);
+  if (const YAML::Node si = root["simulation"]) BindSimulation(si, ctx, &s.simulation);
   if (const YAML::Node ca = root["calibrator"]) BindCalibrator(ca, ctx, &s.calibrator);
   if (const YAML::Node st = root["strategy"])
     BindStrategy(st, ctx, &s.strategy, &s.calibrator.batch_size);

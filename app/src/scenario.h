@@ -87,6 +87,14 @@ struct EnvironmentSpec {
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< m/s^2, base frame
 };
 
+/// How the Bullet twin settles each measurement (the twin's simulation options,
+/// docs/twin_options.md); unset fields keep the twin's defaults.
+struct SimulationSpec {
+  /// Step cap per measurement (simulation.max_steps); 0: the twin's default. A pose that does
+  /// not settle within it is not measured: the run records it and skips it.
+  int max_steps = 0;
+};
+
 /// The paper's line test set: `points` tool positions on a straight segment of `length`
 /// along `direction` (base frame, x by default), centred on the nominal tool position at
 /// `center_q`; each point's joints solved by damped least-squares IK on the nominal model,
@@ -122,6 +130,7 @@ struct Scenario {
   DistortionSpec distortions;
   SensorSpec sensor;
   EnvironmentSpec environment;
+  SimulationSpec simulation;
   calib::CalibratorOptions calibrator;
   calib::StrategyOptions strategy;
   TestSetSpec test_set;

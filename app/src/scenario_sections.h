@@ -36,10 +36,11 @@ struct SectionContext {
 // scenario.cc
 void BindTopLevel(const YAML::Node& root, SectionContext& ctx, Scenario* s);
 void BindRobot(const YAML::Node& robot, SectionContext& ctx, Scenario* s);
-// scenario_twin_sections.cc: what the twin simulates.
+// scenario_twin_sections.cc: what the twin simulates, and how.
 void BindDistortions(const YAML::Node& d, SectionContext& ctx, DistortionSpec* out);
 void BindSensor(const YAML::Node& se, SectionContext& ctx, SensorSpec* out);
 void BindEnvironment(const YAML::Node& en, SectionContext& ctx, EnvironmentSpec* out);
+void BindSimulation(const YAML::Node& si, SectionContext& ctx, SimulationSpec* out);
 // scenario_calibrator_section.cc
 void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::CalibratorOptions* out);
 // scenario_strategy_section.cc: the strategy and the test set.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The scenario sections the twin simulates: distortions, sensor, environment.
+// The scenario sections the twin simulates: distortions, sensor, environment, simulation.
 #include "scenario_sections.h"
 #include "twincal/twin/twin_options.h"
 
@@ -160,6 +160,14 @@ void BindEnvironment(const YAML::Node& en, SectionContext& ctx, EnvironmentSpec*
   c.BindNumber(en, ep, "clearance", &out->clearance, "a non-negative distance in m", kNonNegative);
   c.BindVector3(en, ep, "gravity", &out->gravity, "an acceleration in m/s^2");
   if (const YAML::Node ko = en["keep_out"]) BindKeepOut(ko, c, &out->keep_out);
+}
+
+void BindSimulation(const YAML::Node& si, SectionContext& ctx, SimulationSpec* out) {
+  const int lo = twin::SimulationOptions{}.settle_steps;
+  ctx.c.BindFields(si, "simulation",
+                   {IntegerField("max_steps", &out->max_steps,
+                                 "an integer in [" + std::to_string(lo) + ", 1000000] (steps)", lo,
+                                 1000000)});
 }
 
 }  // namespace twincal::app::scenario_internal

@@ -136,6 +136,18 @@ std::unique_ptr<SimulatedSource> MakeKinematicSource(const Scenario& scenario,
   return std::make_unique<KinematicSource>(scenario, nominal);
 }
 
+std::vector<Eigen::VectorXd> ReplayCommands(const calib::RecordedRun& recorded) {
+  std::vector<Eigen::VectorXd> q;
+  size_t f = 0;
+  const auto& failures = recorded.failures;
+  for (size_t i = 0; i <= recorded.measurements.size(); ++i) {
+    for (; f < failures.size() && failures[f].after == static_cast<int>(i); ++f)
+      q.push_back(failures[f].q);
+    if (i < recorded.measurements.size()) q.push_back(recorded.measurements[i].q);
+  }
+  return q;
+}
+
 std::unique_ptr<SimulatedSource> MakeSource(const Scenario& scenario,
                                             const kinematics::RobotModel& nominal) {
   if (scenario.simulator == "kinematic") return MakeKinematicSource(scenario, nominal);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "scenario.h"
+#include "twincal/calib/calibrator.h"
 #include "twincal/calib/measurement_source.h"
 #include "twincal/kinematics/robot_model.h"
 
@@ -17,15 +18,21 @@ namespace twincal::app {
 class SimulatedSource : public calib::MeasurementSource {
  public:
   /// Noise-free pose of the tracked marker in the measurement frame at command q: the
-  /// hold-out truth. Never handed to the calibrator.
+  /// hold-out truth. Never handed to the calibrator. Throws calib::MeasurementFailed when
+  /// the simulator has no settled pose at q.
   virtual Eigen::Isometry3d TruePose(const Eigen::VectorXd& q) = 0;
-  /// A resumed run: brings the simulator to the state it had after measuring `q_done` (the
-  /// journaled commands, in order) without reporting anything, so that the measurements that
-  /// follow equal those of an uninterrupted run (noise streams, settle history).
+  /// A resumed run: brings the simulator to the state it had after commanding `q_done` (the
+  /// journaled commands, measured and failed, in order: ReplayCommands) without reporting
+  /// anything, so that the measurements that follow equal those of an uninterrupted run
+  /// (noise streams, settle history).
   virtual void Replay(const std::vector<Eigen::VectorXd>& q_done) = 0;
   /// A one-line description (simulator, distortions), for results.json.
   virtual std::string Describe() const = 0;
 };
+
+/// The commands of a resumed run in the order they were given: the failed poses journaled
+/// after i measurements come before measurement i.
+std::vector<Eigen::VectorXd> ReplayCommands(const calib::RecordedRun& recorded);
 
 /// The kinematic simulator: FK of the nominal model with the scenario's geometric errors and
 /// encoder offsets, seen through the sensor (frames, Gaussian noise drawn per measurement

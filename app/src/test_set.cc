@@ -26,6 +26,37 @@ bool SolvePositionIk(const kinematics::RobotModel& model, const Eigen::Vector3d&
   return (p_target - model.ToolPose(*q).translation()).norm() < tolerance;
 }
 
+namespace {
+
+// The truth of every test pose; a pose without one (it does not settle) is left out of the
+// set, and out of the line's lists when it is a line point.
+void ScoreTruths(SimulatedSource& source, HoldOutSet* out) {
+  HoldOutSet kept = *out;
+  kept.set.q.clear();
+  kept.line_s.clear();
+  kept.line_target.clear();
+  for (size_t i = 0; i < out->set.q.size(); ++i) {
+    const bool line = static_cast<int>(i) >= out->line_begin;
+    try {
+      kept.set.X_meas_tool_true.push_back(source.TruePose(out->set.q[i]));
+    } catch (const calib::MeasurementFailed& e) {
+      ++kept.truth_failed;
+      kept.truth_last_failure = e.what();
+      if (!line) --kept.line_begin;
+      continue;
+    }
+    kept.set.q.push_back(out->set.q[i]);
+    if (line) {
+      kept.line_s.push_back(out->line_s[i - out->line_begin]);
+      kept.line_target.push_back(out->line_target[i - out->line_begin]);
+    }
+  }
+  kept.line_count = static_cast<int>(kept.line_s.size());
+  *out = std::move(kept);
+}
+
+}  // namespace
+
 HoldOutSet BuildHoldOutSet(const Scenario& s, const kinematics::RobotModel& nominal,
                            SimulatedSource& source) {
   HoldOutSet out;
@@ -91,7 +122,11 @@ HoldOutSet BuildHoldOutSet(const Scenario& s, const kinematics::RobotModel& nomi
                                out.line_first_unsafe + "); move test_set.line.center_q");
     }
   }
-  for (const auto& q : out.set.q) out.set.X_meas_tool_true.push_back(source.TruePose(q));
+  ScoreTruths(source, &out);
+  if (out.set.q.empty() && out.truth_failed > 0)
+    throw std::runtime_error(s.path + ": no test pose has a settled truth (" +
+                             std::to_string(out.truth_failed) +
+                             " failed, the last: " + out.truth_last_failure + ")");
   return out;
 }
 

@@ -20,12 +20,17 @@ struct HoldOutSet {
   std::vector<Eigen::Vector3d> line_target;  ///< nominal tool position asked of the IK (m)
   int line_skipped_unsafe = 0;    ///< line points left out: unsafe on the distorted arm
   std::string line_first_unsafe;  ///< which, and why, for messages
+  /// Test poses left out because the simulator had no settled truth there
+  /// (calib::MeasurementFailed: a scored pose must have a truth), and the last message.
+  int truth_failed = 0;
+  std::string truth_last_failure;
 };
 
 /// Builds the test set: test_set.size Halton configurations (seeded by TestSetSeed, inside
 /// the pool box, safe), then the line. Line points that are unsafe on the distorted arm are
-/// left out (counted); throws std::runtime_error when the line cannot be followed (IK does
-/// not converge, a point is out of the limits) or all of it is unsafe.
+/// left out (counted), as are test poses whose truth does not settle (truth_failed); throws
+/// std::runtime_error when the line cannot be followed (IK does not converge, a point is out
+/// of the limits), all of it is unsafe, or no test pose has a settled truth.
 HoldOutSet BuildHoldOutSet(const Scenario& scenario, const kinematics::RobotModel& nominal,
                            SimulatedSource& source);
 

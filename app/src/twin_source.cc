@@ -72,7 +72,17 @@ twin::TwinOptions ToTwinOptions(const Scenario& s, const kinematics::RobotModel&
     o.environment.keep_out.push_back(b);
   }
   o.simulation.gravity = s.environment.gravity;
+  if (s.simulation.max_steps > 0) o.simulation.max_steps = s.simulation.max_steps;
   return o;
+}
+
+// twin.Measure(q), a pose that does not settle reported as the calibrator's failure to measure.
+twin::Measurement Settle(twin::Twin& twin, const Eigen::VectorXd& q) {
+  try {
+    return twin.Measure(q);
+  } catch (const twin::TwinError& e) {
+    throw calib::MeasurementFailed(e.what());
+  }
 }
 
 class TwinSource : public SimulatedSource {
@@ -86,7 +96,7 @@ class TwinSource : public SimulatedSource {
         sigma_rotation_(s.sensor.position_only ? 0.0 : s.sensor.rotation_noise) {}
 
   calib::Measurement Measure(const Eigen::VectorXd& q) override {
-    const twin::Measurement t = twin_.Measure(q);
+    const twin::Measurement t = Settle(twin_, q);
     calib::Measurement m;  // the sensor's report only; the truth stays here
     m.q = q;
     m.X_meas_tool = t.X_tracker_marker_measured;
@@ -107,13 +117,19 @@ class TwinSource : public SimulatedSource {
   // the truth does not depend on the order of the test set.
   Eigen::Isometry3d TruePose(const Eigen::VectorXd& q) override {
     constexpr double kApproach = 1e-3;  // rad or m
-    truth_.Measure((q.array() - kApproach).max(lower_.array()).matrix());
-    return truth_.Measure(q).X_tracker_marker_truth;
+    Settle(truth_, (q.array() - kApproach).max(lower_.array()).matrix());
+    return Settle(truth_, q).X_tracker_marker_truth;
   }
   // The twin is deterministic in its command sequence (noise stream, settle history): measure
-  // the journaled commands again and drop the results.
+  // the journaled commands again, the failed ones included, and drop the results.
   void Replay(const std::vector<Eigen::VectorXd>& q_done) override {
-    for (const auto& q : q_done) twin_.Measure(q);
+    for (const auto& q : q_done) {
+      try {
+        twin_.Measure(q);
+      } catch (const twin::TwinError&) {
+        // failed when it was commanded, fails again: the same state follows
+      }
+    }
   }
   std::string Describe() const override {
     std::ostringstream os;

@@ -235,6 +235,8 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
     pending_.erase(it);
   }
   const CalibratorOptions& o = calibrator_.options_;
+  ++told_in_round_;
+  result_.failed_poses.consecutive = 0;
   result_.measurements.push_back(m);
   calibrator_.residual_->Add(m);
   const int n = num_measurements();
@@ -259,8 +261,25 @@ PendingPose ActiveSession::Tell(const Measurement& m, bool unplanned) {
   return answered;
 }
 
+void ActiveSession::Skip(const Eigen::VectorXd& q, const std::string& why) {
+  const auto it = FindPending(pending_, q);
+  if (it == pending_.end()) throw std::invalid_argument("Skip: q is not a pending pose");
+  pending_.erase(it);
+  RunResult::FailedPoses& f = result_.failed_poses;
+  ++f.failed;
+  ++f.consecutive;
+  f.last_failure = why;
+  if (!pending_.empty()) return;
+  if (told_in_round_ > 0) {
+    CloseRound();
+  } else {
+    round_open_ = false;  // nothing new to learn from: no update, no score
+  }
+}
+
 void ActiveSession::CloseRound() {
   round_open_ = false;
+  told_in_round_ = 0;
   const CalibratorOptions& o = calibrator_.options_;
   {
     PhaseTimer timer(&result_.phase_seconds.pool_update);

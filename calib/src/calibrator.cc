@@ -202,29 +202,56 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
                           const MeasurementCallback& on_measurement,
-                          const ProgressCallback& on_progress,
-                          const std::vector<Measurement>& replay) {
+                          const ProgressCallback& on_progress, const RecordedRun& replay,
+                          const FailureCallback& on_failure) {
   // The ask/tell session with the source answering every ask: one code path for the twin
   // and for a live arm (twincal ask/tell).
   ActiveSession session(
       *this, strategy, [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); },
       test_set, on_progress);
-  size_t replayed = 0;
+  size_t replayed = 0, refailed = 0;
+  auto mismatch = [](const char* what, size_t index) {
+    return std::runtime_error("resume: recorded " + std::string(what) + " " +
+                              std::to_string(index) +
+                              " was taken at another pose than this run chooses (the "
+                              "journal belongs to another scenario or seed)");
+  };
+  auto skip = [&](const PendingPose& p, const std::string& why) {
+    session.Skip(p.q, why);
+    const int cap = MaxConsecutiveFailures(options_.budget);
+    if (session.result().failed_poses.consecutive >= cap) {
+      throw MeasurementFailed(std::to_string(cap) +
+                              " poses in a row could not be measured, the last: " + why +
+                              "; the measurements and failures so far are journaled");
+    }
+  };
   while (!session.done()) {
     const std::vector<PendingPose> asked = session.Ask(options_.batch_size);
     if (asked.empty()) break;
     for (const PendingPose& p : asked) {
+      const int n = session.num_measurements();
+      // A journaled failure at this point of the run came before measurement n.
+      if (refailed < replay.failures.size() && replay.failures[refailed].after == n) {
+        const FailedPose& f = replay.failures[refailed];
+        if (!f.q.isApprox(p.q, 0.0)) throw mismatch("failed pose", refailed);
+        ++refailed;
+        skip(p, f.message);
+        continue;
+      }
       Measurement m;
-      if (replayed < replay.size()) {
-        if (!replay[replayed].q.isApprox(p.q, 0.0)) {
-          throw std::runtime_error("resume: recorded measurement " + std::to_string(replayed) +
-                                   " was taken at another pose than this run chooses (the "
-                                   "journal belongs to another scenario or seed)");
-        }
-        m = replay[replayed++];
+      if (replayed < replay.measurements.size()) {
+        if (!replay.measurements[replayed].q.isApprox(p.q, 0.0))
+          throw mismatch("measurement", replayed);
+        m = replay.measurements[replayed++];
       } else {
-        m = source.Measure(p.q);
-        if (on_measurement) on_measurement(session.num_measurements(), m);
+        try {
+          m = source.Measure(p.q);
+        } catch (const MeasurementFailed& e) {
+          if (on_failure) on_failure(FailedPose{n, p.q, e.what()});
+          skip(p, e.what());
+          continue;
+        }
+        if (on_measurement) on_measurement(n, m);
       }
       session.Tell(m);
     }

@@ -216,6 +216,7 @@ void ExpectResumeAfterKillMatches(const std::string& scenario, const std::string
   EXPECT_EQ(FinalMetrics(a), FinalMetrics(b))
       << "uninterrupted: " << a["final"].dump() << "\nresumed: " << b["final"].dump();
   EXPECT_EQ(a["pool"], b["pool"]);  // the same refinements, in the same rounds
+  EXPECT_EQ(a["failed_poses"], b["failed_poses"]);  // the same poses skipped
   ASSERT_EQ(a["curve"].size(), b["curve"].size());
   for (size_t i = 0; i < a["curve"].size(); ++i) {
     EXPECT_EQ(a["curve"][i]["position_rms"], b["curve"][i]["position_rms"]) << i;
@@ -233,6 +234,27 @@ TEST(RunTest, ResumeAfterKillWithPoolRefinementMatchesUninterruptedRun) {
   ExpectResumeAfterKillMatches(scenario, "-refine", &full);
   ASSERT_TRUE(full["pool"]["refine"]["enabled"].get<bool>());
   EXPECT_GT(full["pool"]["refine"]["added"].get<int>(), 0);  // the refinement did happen
+}
+
+// A twin whose bent links need 7 to 9 static sweeps, capped at 8 steps (simulation.max_steps):
+// some poses do not settle. The run records and skips them (results.json failed_poses),
+// still takes its budget, leaves the hold-out poses without a settled truth out of the score
+// (test_set.truth_failed), and a run killed and resumed skips the same poses: bit-identical.
+TEST(RunTest, UnsettledPosesAreSkippedAndResumeIdentically) {
+  const std::string scenario = PlanarScenarioWith(
+      TempDir("unsettled-scenario"), "planar2r_unsettled",
+      {{"bounds: ../urdf/planar2r.bounds.yaml",
+        "bounds: ../urdf/planar2r.bounds.yaml\n  bending: {stiffness: [2000, 2000]}"},
+       {"seed: 1", "simulation: {max_steps: 8}\nseed: 1"}});
+  nlohmann::json full;
+  ExpectResumeAfterKillMatches(scenario, "-unsettled", &full);
+  EXPECT_EQ(full["measurements"], 24);
+  EXPECT_GT(full["failed_poses"]["failed"].get<int>(), 0) << full["failed_poses"].dump();
+  EXPECT_THAT(full["failed_poses"]["last_failure"].get<std::string>(),
+              HasSubstr("did not settle within 8 steps"));
+  EXPECT_GT(full["test_set"]["truth_failed"].get<int>(), 0) << full["test_set"].dump();
+  EXPECT_EQ(full["test_set"]["size"].get<int>() + full["test_set"]["truth_failed"].get<int>(),
+            20 + 50);
 }
 
 // Hold-out scoring draws nothing from the measurement stream (issue 15 item 4): the same

@@ -355,7 +355,8 @@ TEST(CalibratorRefineTest, ReplayedRunChoosesTheSamePoses) {
       so.name = name;
       so.seed = kSeed;
       auto strategy = MakeStrategy(so);
-      return calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 30, 2), {}, {}, replay);
+      return calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 30, 2), {}, {},
+                            RecordedRun{replay, {}});
     };
     const RunResult full = run({});
     const RunResult resumed = run(
@@ -445,6 +446,95 @@ TEST(StrategyTest, BetaScheduleFollowsThePaper) {
       2 * std::log(2 * M_PI * M_PI / 0.3) + 4 * std::log(2 * 6 * std::sqrt(std::log(80.0)));
   EXPECT_NEAR(beta(1, 2, 6.0), expected, 1e-12);
   EXPECT_GT(beta(10, 2, 6.0), beta(1, 2, 6.0));
+}
+
+}  // namespace
+}  // namespace twincal::calib
+
+namespace twincal::calib {
+namespace {
+
+// The arm of PerturbedArm that gives no measurement in narrow stripes of q[0] (a twin that
+// does not settle there: about 30% of the range), or nowhere at all.
+class StripedUnmeasurableArm : public PerturbedArm {
+ public:
+  StripedUnmeasurableArm(kinematics::RobotModel truth, bool everywhere)
+      : PerturbedArm(std::move(truth)), everywhere_(everywhere) {}
+  Measurement Measure(const Eigen::VectorXd& q) override {
+    if (everywhere_ || Unmeasurable(q)) throw MeasurementFailed("did not settle at q0 = " +
+                                                         std::to_string(q[0]));
+    return PerturbedArm::Measure(q);
+  }
+  static bool Unmeasurable(const Eigen::VectorXd& q) { return std::sin(20 * q[0]) > 0.6; }
+
+ private:
+  bool everywhere_;
+};
+
+// A pose that cannot be measured is skipped (reported, counted, another candidate taken):
+// the run still takes its budget of measurements, all in the measurable half; a replay of
+// the recorded measurements and failures chooses the same poses.
+TEST(CalibratorFailedPoseTest, UnmeasurablePosesAreSkippedAndReplayedIdentically) {
+  constexpr int kBudget = 12;
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  auto run = [&](const RecordedRun& replay, RecordedRun* recorded) {
+    StripedUnmeasurableArm arm(PerturbedPlanar(nominal, kSeed), false);
+    Calibrator calibrator(nominal, SmallOptions(kBudget, kSeed));
+    StrategyOptions so;
+    so.seed = kSeed;
+    auto strategy = MakeStrategy(so);
+    return calibrator.Run(
+        arm, *strategy, MakeTestSet(arm.truth(), 30, 2),
+        [&](int, const Measurement& m) { recorded->measurements.push_back(m); }, {}, replay,
+        [&](const FailedPose& f) { recorded->failures.push_back(f); });
+  };
+  RecordedRun full;
+  const RunResult a = run({}, &full);
+  ASSERT_EQ(a.measurements.size(), static_cast<size_t>(kBudget));
+  for (const Measurement& m : a.measurements) EXPECT_FALSE(StripedUnmeasurableArm::Unmeasurable(m.q));
+  ASSERT_GT(a.failed_poses.failed, 0);
+  EXPECT_EQ(a.failed_poses.failed, static_cast<int>(full.failures.size()));
+  EXPECT_NE(a.failed_poses.last_failure.find("did not settle"), std::string::npos);
+  for (const FailedPose& f : full.failures) EXPECT_TRUE(StripedUnmeasurableArm::Unmeasurable(f.q));
+
+  // Resumed after 5 measurements: what was recorded before them is replayed, the rest live.
+  RecordedRun head;
+  head.measurements.assign(full.measurements.begin(), full.measurements.begin() + 5);
+  for (const FailedPose& f : full.failures)
+    if (f.after <= 5) head.failures.push_back(f);
+  RecordedRun tail;
+  const RunResult b = run(head, &tail);
+  EXPECT_EQ(a.failed_poses.failed, b.failed_poses.failed);
+  EXPECT_EQ(static_cast<size_t>(a.failed_poses.failed), head.failures.size() + tail.failures.size());
+  ASSERT_EQ(a.measurements.size(), b.measurements.size());
+  for (size_t i = 0; i < a.measurements.size(); ++i)
+    EXPECT_TRUE(a.measurements[i].q.isApprox(b.measurements[i].q, 0.0)) << i;
+  EXPECT_EQ(a.curve.back().position_rms, b.curve.back().position_rms);
+}
+
+// A source that never measures ends the run after MaxConsecutiveFailures(budget) failures in
+// a row (a run-time failure naming the count and the last message), each one reported.
+TEST(CalibratorFailedPoseTest, TooManyFailuresInARowEndTheRun) {
+  constexpr int kBudget = 4;
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(testing::DataPath("urdf/planar2r.dh.yaml"));
+  StripedUnmeasurableArm arm(PerturbedPlanar(nominal, kSeed), true);
+  Calibrator calibrator(nominal, SmallOptions(kBudget, kSeed));
+  auto strategy = MakeStrategy(StrategyOptions{});
+  int reported = 0;
+  try {
+    calibrator.Run(arm, *strategy, MakeTestSet(arm.truth(), 5, 1), {}, {}, {},
+                   [&](const FailedPose&) { ++reported; });
+    FAIL() << "expected MeasurementFailed";
+  } catch (const MeasurementFailed& e) {
+    EXPECT_NE(std::string(e.what()).find(std::to_string(MaxConsecutiveFailures(kBudget)) +
+                                         " poses in a row could not be measured"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("did not settle"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(reported, MaxConsecutiveFailures(kBudget));
 }
 
 }  // namespace

@@ -9,6 +9,8 @@
 //            model is updated as Calibrator::Run updates it (parametric refresh and
 //            hyperparameter refit periods). When the round's last pose is told, the pool
 //            posterior is updated and the hold-out test set scored (the learning curve).
+//   Skip(q)  a pending pose that could not be measured (the twin did not settle): dropped
+//            from the round and counted; the strategy picks another candidate next round.
 //   Finish() the last parametric identification and the batch state that
 //            SaveCorrectedModel writes; the session ends.
 //
@@ -74,6 +76,13 @@ class ActiveSession {
   /// Returns the pending pose it answered (slot -1 for an unplanned one).
   PendingPose Tell(const Measurement& m, bool unplanned = false);
 
+  /// Records that the pending pose at `q` could not be measured (`why`: the source's message)
+  /// and drops it from the round; its candidate stays taken, so the next Ask picks another.
+  /// Counted in result().failed_poses. A round whose last pending pose fails closes as if
+  /// told; a round where nothing was told closes with no model update and no score. Throws
+  /// std::invalid_argument when q is not a pending pose.
+  void Skip(const Eigen::VectorXd& q, const std::string& why);
+
   /// True when the budget is reached, the stop threshold met or the pool exhausted.
   bool done() const;
   int num_measurements() const { return static_cast<int>(result_.measurements.size()); }
@@ -107,6 +116,7 @@ class ActiveSession {
   std::vector<PendingPose> pending_;
   int t_ = 0;
   bool round_open_ = false;
+  int told_in_round_ = 0;  // measurements told since the round opened
   bool finished_ = false;
   RunResult result_;
 };

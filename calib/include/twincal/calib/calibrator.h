@@ -48,6 +48,11 @@ struct TestErrors {
   std::vector<double> rotation_error;           ///< rad
 };
 
+/// How many poses in a row may fail to be measured before Calibrator::Run gives up: as many
+/// as the budget (a source that fails that often is misconfigured, e.g. a twin step cap too
+/// small for the arm).
+inline int MaxConsecutiveFailures(int budget) { return budget; }
+
 /// Default CalibratorOptions::max_gp_rows (`twincal calibrate --max-gp-rows`).
 inline constexpr int kDefaultMaxGpRows = 10000;
 
@@ -117,25 +122,54 @@ struct RunResult {
     int run = 0, skipped = 0, failed = 0;
     std::string last_failure;
   } parametric_steps;
+  /// Poses the source could not measure (MeasurementSource::Measure threw MeasurementFailed:
+  /// the twin did not settle): recorded, skipped (their candidate stays taken, so the strategy
+  /// picks another), with the last failure's message. Replayed failures of a resumed run
+  /// included. `consecutive`: failures since the last measurement.
+  struct FailedPoses {
+    int failed = 0, consecutive = 0;
+    std::string last_failure;
+  } failed_poses;
+};
+
+/// A pose that could not be measured, as the journal keeps it: after how many measurements
+/// it was commanded, its q (rad or m) and the source's message.
+struct FailedPose {
+  int after = 0;
+  Eigen::VectorXd q;
+  std::string message;
 };
 
 /// Called after each measurement, before the model uses it (journal it durably there).
 using MeasurementCallback = std::function<void(int index, const Measurement&)>;
 /// Called after each scored iteration (progress display).
 using ProgressCallback = std::function<void(const Metrics&)>;
+/// Called when a pose could not be measured, before the loop goes on (journal it there).
+using FailureCallback = std::function<void(const FailedPose&)>;
+
+/// What a resumed run has already recorded, in the order it happened: the failures with
+/// `after` == i came before measurements[i].
+struct RecordedRun {
+  std::vector<Measurement> measurements;
+  std::vector<FailedPose> failures;  ///< ordered by `after`, then by the time they happened
+};
 
 class Calibrator {
  public:
   Calibrator(kinematics::RobotModel nominal, CalibratorOptions options);
 
-  /// Runs the loop. `replay` holds measurements already recorded (a resumed run): they are
-  /// taken in order instead of measuring, as long as their q equals the strategy's choice.
-  /// With pool refinement on, throws std::invalid_argument if the strategy has no
-  /// acquisition (Strategy::has_acquisition: random, d-optimal).
+  /// Runs the loop. `replay` holds what a resumed run already recorded: its measurements and
+  /// failed poses are taken in order instead of measuring, as long as their q equals the
+  /// strategy's choice. A pose the source cannot measure (MeasurementFailed) is passed to
+  /// on_failure, counted in RunResult::failed_poses and skipped; after
+  /// MaxConsecutiveFailures(budget) failures in a row Run throws MeasurementFailed (a
+  /// run-time failure: everything before it went through the callbacks). With pool
+  /// refinement on, throws std::invalid_argument if the strategy has no acquisition
+  /// (Strategy::has_acquisition: random, d-optimal).
   RunResult Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
                 const MeasurementCallback& on_measurement = {},
-                const ProgressCallback& on_progress = {},
-                const std::vector<Measurement>& replay = {});
+                const ProgressCallback& on_progress = {}, const RecordedRun& replay = {},
+                const FailureCallback& on_failure = {});
 
   /// Fits a model to given measurements in one go (offline calibration): the parametric
   /// identification (hybrid, parametric), then for hybrid and nonparametric one batch
