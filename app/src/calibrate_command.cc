@@ -145,7 +145,7 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
                 const std::vector<calib::Measurement>& measurements,
                 const calib::CalibratorOptions& co) {
   calib::Calibrator calibrator(robot, co);
-  calibrator.FitOffline(measurements);
+  const calib::OfflineFitSummary fit = calibrator.FitOffline(measurements);
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   if (ec) {
@@ -160,6 +160,13 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
   j["model"] = opt.model;
   j["fit_rms_position_m"] = rms_p;
   j["fit_rms_rotation_rad"] = rms_r;
+  j["fit"] = {{"rows", fit.rows},
+              {"parametric_steps", ParametricStepsJson(fit.parametric_steps)},
+              {"hyperparameter_fits",
+               {{"run", fit.hyperparameter_fits.run},
+                {"failed", fit.hyperparameter_fits.failed},
+                {"last_failure", fit.hyperparameter_fits.last_failure}}},
+              {"message", fit.message}};
   j["model_file"] = model_path;
   if (co.model != calib::ModelKind::kNonparametric) {
     const std::string urdf = (fs::path(opt.out) / "corrected.urdf").string();

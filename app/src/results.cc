@@ -52,6 +52,13 @@ std::string ShellQuote(const std::string& s) {
 
 }  // namespace
 
+json ParametricStepsJson(const calib::RunResult::ParametricSteps& steps) {
+  return {{"run", steps.run},
+          {"skipped", steps.skipped},
+          {"failed", steps.failed},
+          {"last_failure", steps.last_failure}};
+}
+
 json ParametricJson(const calib::ParametricEstimate& e) {
   json terms = json::array();
   const int P = static_cast<int>(e.parameters.size());
@@ -141,11 +148,7 @@ json ResultsJson(const RunRecord& r) {
   if (r.calibrator && s.calibrator.model != calib::ModelKind::kNonparametric) {
     j["parametric"] = ParametricJson(r.calibrator->estimate());
   }
-  const calib::RunResult::ParametricSteps& steps = res.parametric_steps;
-  j["parametric_steps"] = {{"run", steps.run},
-                           {"skipped", steps.skipped},
-                           {"failed", steps.failed},
-                           {"last_failure", steps.last_failure}};
+  j["parametric_steps"] = ParametricStepsJson(res.parametric_steps);
   j["failed_poses"] = {{"failed", res.failed_poses.failed},
                        {"last_failure", res.failed_poses.last_failure}};
   j["stop_reason"] = res.stop_reason;

@@ -36,6 +36,8 @@ void WriteResults(const std::string& dir, const RunRecord& record);
 /// The parametric estimate's outcome and its non-geometric terms (physical terms, tracker
 /// frame, marker) with their posterior standard deviations, as in results.json "parametric".
 nlohmann::json ParametricJson(const calib::ParametricEstimate& estimate);
+/// An outcome count in results.json's vocabulary: {run, skipped, failed, last_failure}.
+nlohmann::json ParametricStepsJson(const calib::RunResult::ParametricSteps& steps);
 
 /// The plotting script (scripts/plot_results.py), or "" when it cannot be found.
 std::string PlotScriptPath();

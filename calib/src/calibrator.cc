@@ -181,7 +181,7 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors,
   return m;
 }
 
-void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
+OfflineFitSummary Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   const bool gp = options_.model != ModelKind::kParametric;
   const int n = static_cast<int>(measurements.size());
   if (gp && options_.max_gp_rows > 0 && n > options_.max_gp_rows) {
@@ -190,14 +190,37 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
                                 std::to_string(options_.max_gp_rows) + " of the " +
                                 ToString(options_.model) + " model");
   }
+  OfflineFitSummary summary;
+  summary.rows = n;
   ResetParametric();
   residual_.emplace(parametric_, options_.residual);
   residual_->SetMeasurements(measurements, /*fit_gp=*/false);
-  RefreshParametric(measurements);  // the hybrid's SetBaseModel factorises once
-  if (!gp) return;
-  // One batch factorisation inside the refit (none of the N appends of the online loop); with
-  // fewer than 2 measurements there is nothing to fit and Finalize factorises.
-  if (residual_->RefitHyperparameters().fits.empty()) residual_->Finalize();
+  // The hybrid's SetBaseModel factorises once.
+  RefreshParametric(measurements, &summary.parametric_steps);
+  if (gp) {
+    // One batch factorisation inside the refit (none of the N appends of the online loop);
+    // with fewer than 2 measurements there is nothing to fit and Finalize factorises.
+    const RefitReport refit = residual_->RefitHyperparameters();
+    if (refit.fits.empty()) residual_->Finalize();
+    for (const HyperparameterFitResult& f : refit.fits) {
+      ++summary.hyperparameter_fits.run;
+      if (!f.ok) {
+        ++summary.hyperparameter_fits.failed;
+        summary.hyperparameter_fits.last_failure = f.message;
+      }
+    }
+  }
+  const RunResult::ParametricSteps& ps = summary.parametric_steps;
+  const OfflineFitSummary::HyperparameterFits& hf = summary.hyperparameter_fits;
+  summary.message = std::to_string(n) + " rows; parametric identification: " +
+                    (ps.run == 0       ? "none"
+                     : ps.failed > 0   ? "failed (" + ps.last_failure + "), nominal kept"
+                     : ps.skipped > 0  ? "skipped (too few residuals), nominal kept"
+                                       : "ok") +
+                    "; hyperparameter fits: " + std::to_string(hf.run) + " run, " +
+                    std::to_string(hf.failed) + " failed" +
+                    (hf.failed > 0 ? " (" + hf.last_failure + ")" : "");
+  return summary;
 }
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,

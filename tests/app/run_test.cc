@@ -406,6 +406,13 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   ASSERT_EQ(out.code, 0) << out.text;
   const nlohmann::json j = nlohmann::json::parse(out.text);
   EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
+  // The fit's outcome summary: every row used, the identification and the GP fits done.
+  EXPECT_EQ(j["fit"]["rows"], 40) << j["fit"].dump();
+  EXPECT_EQ(j["fit"]["parametric_steps"]["run"], 1);
+  EXPECT_EQ(j["fit"]["parametric_steps"]["failed"], 0);
+  EXPECT_GT(j["fit"]["hyperparameter_fits"]["run"].get<int>(), 0);
+  EXPECT_EQ(j["fit"]["hyperparameter_fits"]["failed"], 0);
+  EXPECT_THAT(j["fit"]["message"].get<std::string>(), HasSubstr("40 rows"));
   EXPECT_TRUE(fs::exists(dir / "cal/corrected.urdf"));
   const Output pred =
       Twincal("predict --model " + (dir / "cal/model.yaml").string() + " --q \"0.5 0.5\"");

@@ -132,6 +132,20 @@ struct RunResult {
   } failed_poses;
 };
 
+/// What Calibrator::FitOffline did, in RunResult's vocabulary (counts and the last failure's
+/// message): the rows fitted, the parametric identification (hybrid, parametric) and the
+/// hyperparameter fits, one per output group (hybrid, nonparametric; a fit fails when no start
+/// reaches a finite NLML: the kernel is kept). `message`: one line saying all of it.
+struct OfflineFitSummary {
+  int rows = 0;
+  RunResult::ParametricSteps parametric_steps;
+  struct HyperparameterFits {
+    int run = 0, failed = 0;
+    std::string last_failure;
+  } hyperparameter_fits;
+  std::string message;
+};
+
 /// A pose that could not be measured, as the journal keeps it: after how many measurements
 /// it was commanded, its q (rad or m) and the source's message.
 struct FailedPose {
@@ -176,7 +190,7 @@ class Calibrator {
   /// factorisation and the hyperparameter fit (ResidualModel::RefitHyperparameters). The
   /// parametric model only records the measurements (no GP). Throws std::invalid_argument
   /// when a GP model gets more than options().max_gp_rows measurements.
-  void FitOffline(const std::vector<Measurement>& measurements);
+  OfflineFitSummary FitOffline(const std::vector<Measurement>& measurements);
 
   /// The corrected FK of the current model.
   CorrectedPose Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const;
