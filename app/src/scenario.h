@@ -17,6 +17,7 @@
 
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::app {
@@ -84,7 +85,7 @@ struct EnvironmentSpec {
   std::optional<double> ground_height;  ///< z of a ground plane in the base frame (m)
   double clearance = 0.0;               ///< minimum distance kept from obstacles (m)
   std::vector<KeepOutBox> keep_out;
-  Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< m/s^2, base frame
+  Eigen::Vector3d gravity = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
 };
 
 /// How the Bullet twin settles each measurement (the twin's simulation options,

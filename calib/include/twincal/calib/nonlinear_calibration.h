@@ -35,6 +35,7 @@
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/physical_model.h"
+#include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/robot_model.h"
 
 namespace twincal::calib {
@@ -60,7 +61,7 @@ struct NonlinearCalibrationOptions {
   /// base frame (m/s^2).
   bool estimate_compliance = false;
   Eigen::VectorXd compliance_initial;
-  Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
+  Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();
   /// Physical terms to estimate (physical_model.h) and their starting values phi (size
   /// 4 n + 4, PhysicalLayout; empty: zeros, then compliance_initial).
   PhysicalTerms physics;
@@ -127,7 +128,7 @@ struct NonlinearCalibrationResult {
   Eigen::Vector3d p_tool_marker = Eigen::Vector3d::Zero();
   Eigen::VectorXd compliance;  ///< size n (zeros unless estimated): physics.head(n)
   Eigen::VectorXd physics;     ///< phi, size 4 n + 4 (PhysicalLayout)
-  Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
+  Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();
   /// The nominal model: which joints carry no static load is judged on it.
   kinematics::RobotModel nominal;
   /// The loads and beams come from load_model (NonlinearCalibrationOptions::load_model).

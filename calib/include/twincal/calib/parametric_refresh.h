@@ -9,6 +9,7 @@
 
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/robot_model.h"
 
 namespace twincal::calib {
@@ -45,7 +46,7 @@ struct ParametricStepOptions {
   /// A urdf/*.bounds.yaml file for the geometry priors (sigma b / sqrt(3)); read by the
   /// Calibrator into priors.bounds.
   std::string prior_bounds_file;
-  Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
+  Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
 
   /// max_load_passes >= 0, huber_delta >= 0, a payload guess of finite mass >= 0 and finite
   /// centre, finite gravity, prior sigmas > 0; else false with *why.

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "twincal/kinematics/gravity.h"
+
 namespace twincal::twin {
 
 /// Geometric errors of the twin relative to the nominal model.
@@ -123,7 +125,7 @@ struct SimulationOptions {
   enum class Settle { kStatic, kDynamic };
   Settle settle = Settle::kStatic;
   double dt = 1e-3;                                        ///< s, fixed step
-  Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  ///< m/s^2, base frame
+  Eigen::Vector3d gravity = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
   double settle_threshold = 1e-7;           ///< m per step of tool (marker origin) motion
   double settle_threshold_rotation = 1e-7;  ///< rad per step of tool rotation
   int settle_steps = 5;                     ///< consecutive steps below the thresholds
