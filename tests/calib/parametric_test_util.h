@@ -14,6 +14,7 @@
 #include "twincal/calib/geometric_parameters.h"
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/parametric_calibration.h"
+#include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/pose.h"
 #include "twincal/kinematics/robot_io.h"
 
@@ -52,7 +53,7 @@ struct SensorSetup {
   double sigma_rotation = 0;
   Eigen::VectorXd compliance;                            // empty: none
   const kinematics::RobotModel* torque_model = nullptr;  // nominal, for tau
-  Eigen::Vector3d gravity_base = Eigen::Vector3d(0, 0, -9.80665);
+  Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();  // the calibration default
 };
 
 inline std::vector<Measurement> Measure(const kinematics::RobotModel& truth,
