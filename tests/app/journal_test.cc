@@ -184,3 +184,44 @@ TEST(JournalTest, CreateLeavesNoTemporary) {
 
 }  // namespace
 }  // namespace twincal::app
+
+namespace twincal::app {
+namespace {
+
+// Failed poses round-trip bitwise with their place among the measurements; a journal written
+// before the failed_poses table existed reads as having none, and resuming it adds the table.
+TEST(JournalTest, FailedPosesRoundTripAndOldJournalsHaveNone) {
+  const fs::path path = TempDir("failed-poses") / Journal::kFileName;
+  {
+    Journal j = Journal::Create(path.string(), Id(), "t", "name: t\n");
+    j.Append(0, M(0));
+    j.AppendFailure({1, M(7).q, "the arm did not settle"});
+    j.AppendFailure({1, M(8).q, "again"});
+    j.Append(1, M(1));
+  }
+  std::vector<calib::Measurement> got;
+  std::vector<calib::FailedPose> failed;
+  {
+    Journal j = Journal::Resume(path.string(), Id(), &got, &failed);
+    ASSERT_EQ(failed.size(), 2u);
+    EXPECT_EQ(failed[0].after, 1);
+    EXPECT_EQ(failed[0].q, M(7).q);
+    EXPECT_EQ(failed[1].message, "again");
+    j.AppendFailure({2, M(9).q, "third"});
+  }
+  EXPECT_EQ(Journal::Inspect(path.string()).failed_poses.size(), 3u);
+  ExecSql(path, "DROP TABLE failed_poses");
+  EXPECT_TRUE(Journal::Inspect(path.string()).failed_poses.empty());
+  {
+    Journal j = Journal::Resume(path.string(), Id(), &got, &failed);
+    EXPECT_TRUE(failed.empty());
+    j.AppendFailure({2, M(9).q, "after the upgrade"});
+  }
+  EXPECT_EQ(Journal::Inspect(path.string()).failed_poses.size(), 1u);
+  // A failure placed after more measurements than the journal has is refused.
+  ExecSql(path, "UPDATE failed_poses SET after = 5");
+  EXPECT_THAT(InspectError(path), HasSubstr("bad failed pose row 0"));
+}
+
+}  // namespace
+}  // namespace twincal::app
