@@ -52,6 +52,13 @@ std::string ShellQuote(const std::string& s) {
 
 }  // namespace
 
+json ParametricStepsJson(const calib::RunResult::ParametricSteps& steps) {
+  return {{"run", steps.run},
+          {"skipped", steps.skipped},
+          {"failed", steps.failed},
+          {"last_failure", steps.last_failure}};
+}
+
 json ParametricJson(const calib::ParametricEstimate& e) {
   json terms = json::array();
   const int P = static_cast<int>(e.parameters.size());
@@ -115,7 +122,9 @@ json ResultsJson(const RunRecord& r) {
   j["test_set"] = {{"size", r.holdout->set.q.size()},
                    {"random", r.holdout->line_begin},
                    {"line_points", r.holdout->line_count},
-                   {"line_points_unsafe", r.holdout->line_skipped_unsafe}};
+                   {"line_points_unsafe", r.holdout->line_skipped_unsafe},
+                   {"truth_failed", r.holdout->truth_failed},
+                   {"truth_last_failure", r.holdout->truth_last_failure}};
   const calib::PoolRefinementOptions& refine = s.calibrator.pool.refine;
   j["pool"] = {{"size", res.pool_size},
                {"rejected_unsafe", res.pool_rejected_unsafe},
@@ -142,11 +151,9 @@ json ResultsJson(const RunRecord& r) {
   if (r.calibrator && s.calibrator.model != calib::ModelKind::kNonparametric) {
     j["parametric"] = ParametricJson(r.calibrator->estimate());
   }
-  const calib::RunResult::ParametricSteps& steps = res.parametric_steps;
-  j["parametric_steps"] = {{"run", steps.run},
-                           {"skipped", steps.skipped},
-                           {"failed", steps.failed},
-                           {"last_failure", steps.last_failure}};
+  j["parametric_steps"] = ParametricStepsJson(res.parametric_steps);
+  j["failed_poses"] = {{"failed", res.failed_poses.failed},
+                       {"last_failure", res.failed_poses.last_failure}};
   j["stop_reason"] = res.stop_reason;
   j["measurements"] = res.measurements.size();
   const auto& ph = res.phase_seconds;

@@ -181,7 +181,7 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors,
   return m;
 }
 
-void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
+OfflineFitSummary Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   const bool gp = options_.model != ModelKind::kParametric;
   const int n = static_cast<int>(measurements.size());
   if (gp && options_.max_gp_rows > 0 && n > options_.max_gp_rows) {
@@ -190,41 +190,91 @@ void Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
                                 std::to_string(options_.max_gp_rows) + " of the " +
                                 ToString(options_.model) + " model");
   }
+  OfflineFitSummary summary;
+  summary.rows = n;
   ResetParametric();
   residual_.emplace(parametric_, options_.residual);
   residual_->SetMeasurements(measurements, /*fit_gp=*/false);
-  RefreshParametric(measurements);  // the hybrid's SetBaseModel factorises once
-  if (!gp) return;
-  // One batch factorisation inside the refit (none of the N appends of the online loop); with
-  // fewer than 2 measurements there is nothing to fit and Finalize factorises.
-  if (residual_->RefitHyperparameters().fits.empty()) residual_->Finalize();
+  // The hybrid's SetBaseModel factorises once.
+  RefreshParametric(measurements, &summary.parametric_steps);
+  if (gp) {
+    // One batch factorisation inside the refit (none of the N appends of the online loop);
+    // with fewer than 2 measurements there is nothing to fit and Finalize factorises.
+    const RefitReport refit = residual_->RefitHyperparameters();
+    if (refit.fits.empty()) residual_->Finalize();
+    for (const HyperparameterFitResult& f : refit.fits) {
+      ++summary.hyperparameter_fits.run;
+      if (!f.ok) {
+        ++summary.hyperparameter_fits.failed;
+        summary.hyperparameter_fits.last_failure = f.message;
+      }
+    }
+  }
+  const RunResult::ParametricSteps& ps = summary.parametric_steps;
+  const OfflineFitSummary::HyperparameterFits& hf = summary.hyperparameter_fits;
+  summary.message = std::to_string(n) + " rows; parametric identification: " +
+                    (ps.run == 0       ? "none"
+                     : ps.failed > 0   ? "failed (" + ps.last_failure + "), nominal kept"
+                     : ps.skipped > 0  ? "skipped (too few residuals), nominal kept"
+                                       : "ok") +
+                    "; hyperparameter fits: " + std::to_string(hf.run) + " run, " +
+                    std::to_string(hf.failed) + " failed" +
+                    (hf.failed > 0 ? " (" + hf.last_failure + ")" : "");
+  return summary;
 }
 
 RunResult Calibrator::Run(MeasurementSource& source, Strategy& strategy, const TestSet& test_set,
                           const MeasurementCallback& on_measurement,
-                          const ProgressCallback& on_progress,
-                          const std::vector<Measurement>& replay) {
+                          const ProgressCallback& on_progress, const RecordedRun& replay,
+                          const FailureCallback& on_failure) {
   // The ask/tell session with the source answering every ask: one code path for the twin
   // and for a live arm (twincal ask/tell).
   ActiveSession session(
       *this, strategy, [&](const Eigen::VectorXd& q) { return source.IsSafe(q, nullptr); },
       test_set, on_progress);
-  size_t replayed = 0;
+  size_t replayed = 0, refailed = 0;
+  auto mismatch = [](const char* what, size_t index) {
+    return std::runtime_error("resume: recorded " + std::string(what) + " " +
+                              std::to_string(index) +
+                              " was taken at another pose than this run chooses (the "
+                              "journal belongs to another scenario or seed)");
+  };
+  auto skip = [&](const PendingPose& p, const std::string& why) {
+    session.Skip(p.q, why);
+    const int cap = MaxConsecutiveFailures(options_.budget);
+    if (session.result().failed_poses.consecutive >= cap) {
+      throw MeasurementFailed(std::to_string(cap) +
+                              " poses in a row could not be measured, the last: " + why +
+                              "; the measurements and failures so far are journaled");
+    }
+  };
   while (!session.done()) {
     const std::vector<PendingPose> asked = session.Ask(options_.batch_size);
     if (asked.empty()) break;
     for (const PendingPose& p : asked) {
+      const int n = session.num_measurements();
+      // A journaled failure at this point of the run came before measurement n.
+      if (refailed < replay.failures.size() && replay.failures[refailed].after == n) {
+        const FailedPose& f = replay.failures[refailed];
+        if (!f.q.isApprox(p.q, 0.0)) throw mismatch("failed pose", refailed);
+        ++refailed;
+        skip(p, f.message);
+        continue;
+      }
       Measurement m;
-      if (replayed < replay.size()) {
-        if (!replay[replayed].q.isApprox(p.q, 0.0)) {
-          throw std::runtime_error("resume: recorded measurement " + std::to_string(replayed) +
-                                   " was taken at another pose than this run chooses (the "
-                                   "journal belongs to another scenario or seed)");
-        }
-        m = replay[replayed++];
+      if (replayed < replay.measurements.size()) {
+        if (!replay.measurements[replayed].q.isApprox(p.q, 0.0))
+          throw mismatch("measurement", replayed);
+        m = replay.measurements[replayed++];
       } else {
-        m = source.Measure(p.q);
-        if (on_measurement) on_measurement(session.num_measurements(), m);
+        try {
+          m = source.Measure(p.q);
+        } catch (const MeasurementFailed& e) {
+          if (on_failure) on_failure(FailedPose{n, p.q, e.what()});
+          skip(p, e.what());
+          continue;
+        }
+        if (on_measurement) on_measurement(n, m);
       }
       session.Tell(m);
     }
