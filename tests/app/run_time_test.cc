@@ -45,6 +45,10 @@ TEST(RunTimeTest, PoolTermGrowsAsPoolTimesBudgetSquared) {
   EXPECT_EQ(e_budget.refit_seconds, e0.refit_seconds);
   EXPECT_EQ(e0.parametric_seconds, 0);  // nonparametric
   EXPECT_GT(e0.simulation_seconds, 0);  // the Bullet twin
+  // float32 V: half the bytes each bandwidth-bound update reads.
+  a.s.calibrator.budget /= 2;
+  a.s.calibrator.pool_storage = calib::PoolStorage::kFloat32;
+  EXPECT_NEAR(EstimateRunTime(a.s, a.nominal).pool_seconds / e0.pool_seconds, 0.5, kRelTol);
 }
 
 TEST(RunTimeTest, ParametricTermOnlyForModelsWithAParametricPart) {
