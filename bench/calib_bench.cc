@@ -36,14 +36,20 @@ Eigen::VectorXd RandomConfiguration(const kinematics::RobotModel& robot, std::mt
 }
 
 // `rows` position-only measurements of the perturbed WAM (see the file comment).
-std::vector<Measurement> SyntheticLog(int rows, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
+// The WAM with every DH parameter moved by up to +-2 mm / +-2 mrad, drawn first from rng.
+kinematics::RobotModel PerturbedWam(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::normal_distribution<double> noise(0.0, 5e-5);
   kinematics::RobotModel truth = Wam();
   Eigen::VectorXd p = truth.DhParameters();
   for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += 2e-3 * u(rng);
   truth.SetDhParameters(p);
+  return truth;
+}
+
+std::vector<Measurement> SyntheticLog(int rows, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  const kinematics::RobotModel truth = PerturbedWam(rng);
   std::vector<Measurement> log;
   for (int r = 0; r < rows; ++r) {
     Measurement m;
@@ -114,14 +120,8 @@ void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
-  kinematics::RobotModel truth = Wam();
-  {
-    std::mt19937_64 rng(kSeed);  // the same DH draw as SyntheticLog's
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    Eigen::VectorXd p = truth.DhParameters();
-    for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += 2e-3 * u(rng);
-    truth.SetDhParameters(p);
-  }
+  std::mt19937_64 dh_rng(kSeed);  // the same DH draw as SyntheticLog's
+  const kinematics::RobotModel truth = PerturbedWam(dh_rng);
   const auto encoder = [](const Eigen::VectorXd& q) -> Eigen::VectorXd {
     return q + 1e-3 * (2.0 * q.array()).sin().matrix();
   };
