@@ -113,7 +113,8 @@ void RunOffline(benchmark::State& state, ModelKind model) {
 }
 void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind::kParametric); }
 
-// The hybrid's hyperparameter fit on at most `fit_rows` strided rows
+// The hybrid's hyperparameter fit on at most `fit_rows` strided rows, with one kernel per
+// position output or (shared = 1) one for all three
 // (ResidualModelOptions::fit_max_rows), on a log whose arm also has a smooth encoder
 // nonlinearity the DH model cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP
 // has a residual to learn. Counter holdout_um: position RMS on 550 fresh poses.
@@ -140,6 +141,7 @@ void BM_OfflineHybridFitRows(benchmark::State& state) {
   for (auto _ : state) {
     CalibratorOptions o = PositionOnly(ModelKind::kHybrid);
     o.residual.fit_max_rows = static_cast<int>(state.range(1));
+    o.residual.gp.shared_kernel = state.range(2) != 0;
     Calibrator calibrator(Wam(), o);
     calibrator.FitOffline(log);
     holdout = calibrator.Score(test).position_rms;
@@ -158,11 +160,13 @@ BENCHMARK(BM_OfflineParametric)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybridFitRows)
-    ->ArgNames({"rows", "fit_rows"})
-    ->Args({1000, 1000})
-    ->Args({1000, 300})
-    ->Args({6477, 1000})
-    ->Args({6477, 300})
+    ->ArgNames({"rows", "fit_rows", "shared"})
+    ->Args({1000, 1000, 0})
+    ->Args({1000, 300, 0})
+    ->Args({6477, 1000, 0})
+    ->Args({6477, 300, 0})
+    ->Args({6477, 1000, 1})
+    ->Args({6477, 300, 1})
     ->Iterations(1)
     ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)

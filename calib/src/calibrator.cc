@@ -195,7 +195,7 @@ OfflineFitSummary Calibrator::FitOffline(const std::vector<Measurement>& measure
   ResetParametric();
   residual_.emplace(parametric_, options_.residual);
   residual_->SetMeasurements(measurements, /*fit_gp=*/false);
-  // The hybrid's SetBaseModel factorises once.
+  // The hybrid's SetBaseModel only records the base: no GP exists yet.
   RefreshParametric(measurements, &summary.parametric_steps);
   if (gp) {
     // One batch factorisation inside the refit (none of the N appends of the online loop);

@@ -233,7 +233,8 @@ FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model,
   base_model_ = std::move(base_model);
   predictor_ = std::move(predictor);
   base_version_ = NextModelVersion();
-  if (measurements_.empty()) return {};
+  // No GP yet (SetMeasurements without fit_gp): the next fit factorises, against this base.
+  if (measurements_.empty() || !gp_) return {};
   return RetargetAll();
 }
 

@@ -127,7 +127,8 @@ class ResidualModel {
   RefitReport RefitHyperparameters();
   /// Replaces the base model (hybrid refresh) and refits the GP targets to it. With a
   /// predictor, the base pose is the predictor's (base_model stays the rigid geometry that
-  /// strategies and exports read); without, base_model's FK.
+  /// strategies and exports read); without, base_model's FK. Without a GP (measurements set
+  /// with fit_gp false) nothing is factorised: the next fit does it once.
   FactorReport SetBaseModel(kinematics::RobotModel base_model, BasePredictor predictor = {});
   /// The base model's prediction of X_meas_tool at q from q_previous (BasePredictor).
   Eigen::Isometry3d BasePose(const Eigen::Ref<const Eigen::VectorXd>& q,
