@@ -139,7 +139,7 @@ void LiveSession::Build(const std::string& dir, Scenario s, bool create,
     }
     fs::rename(aside, journal_path);
   }
-  journal_.emplace(Journal::Resume(journal_path, identity, &recorded));
+  journal_.emplace(Journal::Resume(journal_path, identity, &recorded, &failures_));
   session_journal_ = std::make_unique<SessionJournal>(&*journal_);
   std::vector<AskedRound> rounds;
   std::vector<TellRow> tells;
@@ -169,15 +169,35 @@ void LiveSession::Build(const std::string& dir, Scenario s, bool create,
                            "or twincal changed since); the journal is left untouched");
     }
   };
+  // The failures with `after` == told came between those asks and measurement `told`: each
+  // drops a pending pose, which may let the next journaled round be asked.
+  size_t next_failure = 0;
+  auto replay_asks_and_failures = [&](int told) {
+    for (;;) {
+      replay_asks(told);
+      if (next_failure >= failures_.size() || failures_[next_failure].after != told) return;
+      const calib::FailedPose& f = failures_[next_failure];
+      if (!PendingAt(f.q))
+        throw JournalError(journal_path + ": replaying failed pose " +
+                           std::to_string(next_failure) +
+                           ": not a pose the session had asked for; the journal is left "
+                           "untouched");
+      session_->Skip(f.q, f.message);
+      ++next_failure;
+    }
+  };
   for (size_t i = 0; i < recorded.size(); ++i) {
-    replay_asks(static_cast<int>(i));
+    replay_asks_and_failures(static_cast<int>(i));
     const std::string why = session_->CheckTell(recorded[i], tells[i].slot < 0);
     if (!why.empty())
       throw JournalError(journal_path + ": replaying measurement " + std::to_string(i) + ": " +
                          why + "; the journal is left untouched");
     session_->Tell(recorded[i], tells[i].slot < 0);
   }
-  replay_asks(static_cast<int>(recorded.size()));
+  replay_asks_and_failures(static_cast<int>(recorded.size()));
+  if (next_failure != failures_.size())
+    throw JournalError(journal_path + ": failed pose " + std::to_string(next_failure) +
+                       " does not fit the measurements; the journal is left untouched");
   if (next_round != rounds.size())
     throw JournalError(journal_path + ": asked round " + std::to_string(rounds[next_round].round) +
                        " does not fit the measurements; the journal is left untouched");
@@ -217,6 +237,24 @@ void LiveSession::Tell(const calib::Measurement& m, bool unplanned) {
   }
   session_journal_->RecordTell(index, m, row);  // journaled before the model sees it
   session_->Tell(m, unplanned);
+}
+
+const calib::PendingPose* LiveSession::PendingAt(const Eigen::VectorXd& q) const {
+  for (const calib::PendingPose& p : session_->pending())
+    if (p.q.size() == q.size() && (p.q - q).cwiseAbs().maxCoeff() <= calib::kTellJointTolerance)
+      return &p;
+  return nullptr;
+}
+
+void LiveSession::Fail(const Eigen::VectorXd& q, const std::string& why) {
+  if (!PendingAt(q)) throw std::invalid_argument("not a pending pose");
+  calib::FailedPose f;
+  f.after = session_->num_measurements();
+  f.q = PendingAt(q)->q;  // the asked pose itself, which the replay finds
+  f.message = why;
+  journal_->AppendFailure(f);  // durable before the session drops the pose
+  failures_.push_back(f);
+  session_->Skip(f.q, why);
 }
 
 void LiveSession::WriteResults() {

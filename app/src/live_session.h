@@ -46,6 +46,10 @@ class LiveSession {
   std::vector<calib::PendingPose> Ask(int count);
   /// Journals m, then tells the session. Validate first (session().FirstRefused).
   void Tell(const calib::Measurement& m, bool unplanned);
+  /// The pending pose at q could not be measured: journaled (failed_poses), then skipped
+  /// (calib::ActiveSession::Skip), so that the next ask picks another pose. Throws
+  /// std::invalid_argument, journaling nothing, when q is not a pending pose.
+  void Fail(const Eigen::VectorXd& q, const std::string& why);
   /// Ends the session and writes the results files of `twincal run` into DIR.
   void WriteResults();
 
@@ -53,6 +57,10 @@ class LiveSession {
   const Scenario& scenario() const { return scenario_; }
   const kinematics::RobotModel& nominal() const { return *nominal_; }
   const std::vector<calib::Measurement>& measurements() const { return session_->result().measurements; }
+  /// The pending pose within calib::kTellJointTolerance of q per joint, or null.
+  const calib::PendingPose* PendingAt(const Eigen::VectorXd& q) const;
+  /// The journaled failed poses, in order.
+  const std::vector<calib::FailedPose>& failures() const { return failures_; }
   const std::string& dir() const { return dir_; }
   int replayed() const { return replayed_; }
 
@@ -70,6 +78,7 @@ class LiveSession {
   std::optional<Journal> journal_;
   std::unique_ptr<SessionJournal> session_journal_;
   std::unique_ptr<calib::ActiveSession> session_;
+  std::vector<calib::FailedPose> failures_;
   int replayed_ = 0;
   double setup_seconds_ = 0;
 };

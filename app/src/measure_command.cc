@@ -38,10 +38,18 @@ int MeasureScenario(const std::string& scenario_path, std::uint64_t seed, const 
     source->Replay(done);
   }
   return ForEachConfiguration(q_arg, nominal, "--q", [&](const Eigen::VectorXd& q) {
-    const calib::Measurement m = source->Measure(q);
-    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = m.X_meas_tool.linear();
     nlohmann::json j;
     j["q"] = std::vector<double>(q.data(), q.data() + q.size());
+    calib::Measurement m;
+    try {
+      m = source->Measure(q);
+    } catch (const calib::MeasurementFailed& e) {
+      // What a driver tells a session for a pose the arm could not measure (twincal tell).
+      j["failed"] = std::string(e.what()).substr(0, 500);
+      std::cout << j.dump() << std::endl;
+      return;
+    }
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = m.X_meas_tool.linear();
     j["position"] = std::vector<double>(m.X_meas_tool.translation().data(),
                                         m.X_meas_tool.translation().data() + 3);
     j["rotation"] = std::vector<double>(R.data(), R.data() + 9);

@@ -37,6 +37,7 @@ nlohmann::json Status(const LiveSession& live) {
   nlohmann::json pending = nlohmann::json::array();
   for (const auto& p : s.pending()) pending.push_back(PoseLine(p));
   j["pending"] = pending;
+  j["failed_poses"] = live.failures().size();
   const calib::Metrics& m = s.result().curve.empty() ? s.result().initial : s.result().curve.back();
   j["last_scored"] = {{"num_measurements", m.num_measurements},
                       {"position_rms", m.position_rms},
@@ -53,6 +54,37 @@ bool AlreadyRecorded(const LiveSession& live, const calib::Measurement& m) {
         (m.position_only || r.X_meas_tool.linear() == m.X_meas_tool.linear()))
       return true;
   return false;
+}
+
+// A failed pose already in the journal (a tell repeated after a kill): the same q, bit for
+// bit, and no longer pending.
+bool AlreadyFailed(const LiveSession& live, const Eigen::VectorXd& q) {
+  if (live.PendingAt(q)) return false;
+  for (const calib::FailedPose& f : live.failures())
+    if (f.q.size() == q.size() && f.q == q) return true;
+  return false;
+}
+
+// A failed pose must be pending now and not also measured in the same input.
+void CheckFailure(const LiveSession& live, const ToldMeasurement& t,
+                  const std::vector<ToldMeasurement>& told, const std::string& source) {
+  auto near = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return a.size() == b.size() && (a - b).cwiseAbs().maxCoeff() <= calib::kTellJointTolerance;
+  };
+  if (t.unplanned)
+    throw kinematics::ModelError(source, t.line, "failed",
+                                 "a failed pose is one the session asked for, not unplanned; "
+                                 "nothing of this input was recorded");
+  if (!live.PendingAt(t.m.q))
+    throw kinematics::ModelError(source, t.line, "q",
+                                 "not a pending pose (report a failure for a pose that ask "
+                                 "printed, within 1e-9); nothing of this input was recorded");
+  for (const ToldMeasurement& o : told)
+    if (&o != &t && near(o.m.q, t.m.q))
+      throw kinematics::ModelError(source, o.line, "q",
+                                   "this pose is also reported failed on line " +
+                                       std::to_string(t.line) +
+                                       "; nothing of this input was recorded");
 }
 
 int Tell(const std::string& dir, const std::string& file, bool unplanned, bool quiet) {
@@ -81,8 +113,19 @@ int Tell(const std::string& dir, const std::string& file, bool unplanned, bool q
   std::vector<calib::Measurement> ms;
   std::vector<bool> flags;
   std::vector<int> lines;
-  int skipped = 0;
+  std::vector<const ToldMeasurement*> todo;  // in input order: measurements and failures
+  int skipped = 0, failed = 0;
   for (const ToldMeasurement& t : told) {
+    if (!t.failed.empty()) {
+      if (AlreadyFailed(*live, t.m.q)) {
+        ++skipped;
+        continue;
+      }
+      CheckFailure(*live, t, told, source);
+      todo.push_back(&t);
+      ++failed;
+      continue;
+    }
     if (AlreadyRecorded(*live, t.m)) {
       ++skipped;
       continue;
@@ -90,20 +133,28 @@ int Tell(const std::string& dir, const std::string& file, bool unplanned, bool q
     ms.push_back(t.m);
     flags.push_back(t.unplanned);
     lines.push_back(t.line);
+    todo.push_back(&t);
   }
   std::string why;
   const int bad = live->session().FirstRefused(ms, flags, &why);
   if (bad >= 0)
     throw kinematics::ModelError(source, lines[bad], "",
                                  why + "; nothing of this input was recorded");
-  for (size_t i = 0; i < ms.size(); ++i) live->Tell(ms[i], flags[i]);
+  for (const ToldMeasurement* t : todo) {
+    if (t->failed.empty()) {
+      live->Tell(t->m, t->unplanned);
+    } else {
+      live->Fail(t->m.q, t->failed);
+    }
+  }
   const calib::ActiveSession& s = live->session();
   if (!quiet)
     std::cerr << "told " << ms.size() << " measurement(s)"
+              << (failed ? " and " + std::to_string(failed) + " failed pose(s)" : "")
               << (skipped ? " (" + std::to_string(skipped) + " already recorded, skipped)" : "")
               << "; " << s.num_measurements() << " of " << live->scenario().calibrator.budget
               << ", " << s.pending().size() << " pending\n";
-  if (s.done() && !ms.empty()) {
+  if (s.done() && !todo.empty()) {
     live->WriteResults();
     if (!quiet) std::cerr << "session done: results in " << dir << "/results.json\n";
   }
@@ -143,8 +194,8 @@ CommandRunner RegisterSession(CLI::App* app) {
   CLI::App* status = cmd->add_subcommand("status", "Print the session's state as JSON");
   status->add_option("dir", o->dir, "Session directory")->required();
   status->add_flag("--measured", o->measured,
-                   "Print the journaled measurements' joint values instead, one JSON line "
-                   "{\"q\": [...]} each, in order");
+                   "Print the joint values of every journaled command instead (measured or "
+                   "failed, in the order commanded), one JSON line {\"q\": [...]} each");
   CLI::App* report = cmd->add_subcommand(
       "report",
       "Write the results files of twincal run (results.json, curve.csv, model.yaml, "
@@ -162,9 +213,9 @@ CommandRunner RegisterSession(CLI::App* app) {
         // The journal alone (read-only, checked): no replay needed.
         const JournalContents c =
             Journal::Inspect((std::filesystem::path(o->dir) / Journal::kFileName).string());
-        for (const calib::Measurement& m : c.measurements)
-          std::cout << nlohmann::json{{"q",
-                                       std::vector<double>(m.q.data(), m.q.data() + m.q.size())}}
+        // Every commanded pose, measured or failed, in the order the arm was moved.
+        for (const Eigen::VectorXd& q : ReplayCommands({c.measurements, c.failed_poses}))
+          std::cout << nlohmann::json{{"q", std::vector<double>(q.data(), q.data() + q.size())}}
                            .dump()
                     << "\n";
       }

@@ -19,6 +19,7 @@ constexpr double kRotationOrthonormalTolerance = 1e-6;
 // Largest |value| of a number (joint values in rad or m, positions in m, sigmas): the
 // measurement CSV reader's cap (docs/calibration.md), far below where squares overflow.
 constexpr double kMaxMagnitude = 1e6;
+constexpr size_t kMaxFailureMessage = 500;  // characters of a "failed" message
 
 bool Significant(const std::string& line) {
   const auto first = line.find_first_not_of(" \t\r");
@@ -63,21 +64,34 @@ ToldMeasurement ParseJsonLine(const std::string& text, const Scenario& s, int n,
   }
   if (!j.is_object()) throw ModelError(source, line, "", "expected a JSON object per line");
   static const char* kKeys[] = {"q",        "position",       "quaternion_wxyz", "rotation",
-                                "sigma_position", "sigma_rotation", "unplanned"};
+                                "sigma_position", "sigma_rotation", "unplanned", "failed"};
   for (const auto& [key, value] : j.items()) {
     bool known = false;
     for (const char* k : kKeys) known = known || key == k;
     if (!known)
       throw ModelError(source, line, key,
                        "unknown key (expected q, position, quaternion_wxyz or rotation, "
-                       "sigma_position, sigma_rotation, unplanned)");
+                       "sigma_position, sigma_rotation, unplanned; or q and failed)");
   }
-  for (const char* k : {"q", "position"})
-    if (!j.contains(k)) throw ModelError(source, line, k, "required");
+  if (!j.contains("q")) throw ModelError(source, line, "q", "required");
   ToldMeasurement t;
   t.line = line;
   const std::vector<double> q = Numbers(j, "q", n, source, line);
   t.m.q = Eigen::Map<const Eigen::VectorXd>(q.data(), n);
+  if (j.contains("failed")) {
+    const nlohmann::json& f = j.at("failed");
+    if (!f.is_string() || f.get<std::string>().empty() ||
+        f.get<std::string>().size() > kMaxFailureMessage)
+      throw ModelError(source, line, "failed",
+                       "expected a non-empty message of at most 500 characters, got " +
+                           f.dump().substr(0, 80));
+    if (j.size() != 2)
+      throw ModelError(source, line, "failed",
+                       "a failed pose has only q and failed (no measurement, not unplanned)");
+    t.failed = f.get<std::string>();
+    return t;
+  }
+  if (!j.contains("position")) throw ModelError(source, line, "position", "required");
   const std::vector<double> p = Numbers(j, "position", 3, source, line);
   t.m.X_meas_tool = Eigen::Isometry3d::Identity();
   t.m.X_meas_tool.translation() = Eigen::Vector3d(p[0], p[1], p[2]);

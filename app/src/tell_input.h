@@ -11,6 +11,9 @@
 //                                        optional for a position-only one
 //    "sigma_position": s, "sigma_rotation": s,   optional (m, rad); default: the scenario's
 //    "unplanned": true}                  optional: a pose the session did not ask for
+// or, for a pending pose the arm could not measure (unreachable, the tracker lost the marker,
+// the arm did not settle):
+//   {"q": [q1, ..., qn], "failed": "why"}    a non-empty message of at most 500 characters
 // Every value is checked (finite numbers, sizes); errors name the source and the line.
 #pragma once
 
@@ -25,6 +28,8 @@ namespace twincal::app {
 struct ToldMeasurement {
   calib::Measurement m;
   bool unplanned = false;
+  /// Non-empty: the pose at m.q could not be measured, and why (m holds only q).
+  std::string failed;
   int line = 0;  ///< line number in the input (1-based)
 };
 

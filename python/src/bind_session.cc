@@ -126,6 +126,27 @@ void BindSession(py::module_& m) {
           py::arg("sigma_rotation") = 0.0, py::arg("unplanned") = false,
           "Tells the measured pose (4 x 4, measurement frame) at q: journaled, then learnt. "
           "When the budget is reached the results files of `twincal run` are written.")
+      .def(
+          "fail",
+          [](PySession& s, const Eigen::VectorXd& q, const std::string& why) {
+            if (s.finished)
+              throw std::invalid_argument("fail: the session is done (its budget is reached)");
+            if (why.empty() || why.size() > 500)
+              throw std::invalid_argument("fail: why: expected a non-empty message of at most "
+                                          "500 characters");
+            LiveSession& live = *s.live;
+            if (!live.PendingAt(JointVector(q, live.nominal())))
+              throw std::invalid_argument("fail: q is not a pending pose");
+            live.Fail(q, why);
+            if (live.session().done()) {
+              s.finished = live.session().result();
+              live.WriteResults();
+            }
+          },
+          py::arg("q"), py::arg("why"),
+          "Reports that the pending pose at q could not be measured (`why`: the reason): "
+          "journaled, then skipped, so that the next ask picks another pose (`twincal tell` "
+          "with a {\"q\": ..., \"failed\": ...} line).")
       .def_property_readonly(
           "done",
           [](const PySession& s) { return s.finished.has_value() || s.live->session().done(); })

@@ -44,5 +44,13 @@ add_test(NAME app_session_lander_kill_test
          COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
                  ${PROJECT_SOURCE_DIR}/scenarios/lander_tracker.yaml --budget 30 --kills 20
                  --seed 3)
+# Poses that do not settle (bent links, an 8-step cap): the robot reports them failed, the
+# session skips them as twincal run does, with 10 kills in between.
+add_test(NAME app_session_unsettled_test
+         COMMAND ${TWINCAL_TEST_PYTHON} ${session_test} $<TARGET_FILE:twincal>
+                 ${PROJECT_SOURCE_DIR}/scenarios/planar2r.yaml --kills 10
+                 --edit "bounds: ../urdf/planar2r.bounds.yaml"
+                        "bounds: ../urdf/planar2r.bounds.yaml\\n  bending: {stiffness: [2000, 2000]}"
+                 --edit "seed: 1" "simulation: {max_steps: 8}\\nseed: 1" --expect-failures)
 set_tests_properties(app_session_planar2r_test app_session_kill_test app_session_lander_test
-                     app_session_lander_kill_test PROPERTIES LABELS "app;session" TIMEOUT 1500)
+                     app_session_lander_kill_test app_session_unsettled_test PROPERTIES LABELS "app;session" TIMEOUT 1500)

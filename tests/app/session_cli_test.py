@@ -6,7 +6,12 @@ identical bit for bit (timings and journal bookkeeping aside). With --kills N, e
 is killed with SIGKILL at random moments (seeded) until N kills happened; the session must
 still end with exactly the run's results: nothing lost, nothing duplicated.
 
+With --edit OLD NEW (repeatable) the test runs a copy of SCENARIO with OLD replaced by NEW
+(its relative paths made absolute); with --expect-failures it also requires that some poses
+could not be measured, told to the session as {"q": ..., "failed": ...} lines.
+
 Usage: session_cli_test.py TWINCAL SCENARIO [--budget B] [--kills N] [--seed S]
+       [--edit OLD NEW]... [--expect-failures]
 """
 import argparse
 import csv
@@ -159,6 +164,14 @@ def check_refusals(exe, scenario, work):
         ("%s\n" % json.dumps(dict(good, q=[0.5, 0.5])), "<stdin>:1: q is not a pending pose"),
         ("%s\n%s\n" % (json.dumps(good), json.dumps(good).replace("]", ", NaN]", 1)),
          "<stdin>:2:"),
+        # A failure must name a pending pose, carry only q and its message, and not be
+        # measured in the same input.
+        ('{"q": [0.5, 0.5], "failed": "unreachable"}\n', "<stdin>:1: q: not a pending pose"),
+        ('{"q": %s, "failed": ""}\n' % json.dumps(good["q"]), "<stdin>:1: failed: expected a non-empty"),
+        ('{"q": %s, "failed": "x", "position": [0, 0, 0]}\n' % json.dumps(good["q"]),
+         "<stdin>:1: failed: a failed pose has only q and failed"),
+        ('{"q": %s, "failed": "lost the marker"}\n%s\n' % (json.dumps(good["q"]), json.dumps(good)),
+         "<stdin>:2: q: this pose is also reported failed on line 1"),
     ]
     for text, expected in cases:
         r = subprocess.run([exe, "tell", d], input=text, capture_output=True, text=True)
@@ -180,6 +193,21 @@ def check_refusals(exe, scenario, work):
     return problems
 
 
+def edited_scenario(scenario, edits, work):
+    """A copy of scenario in work with each (old, new) replaced and ../ paths made absolute."""
+    text = open(scenario).read()
+    here = os.path.dirname(os.path.abspath(scenario))
+    for old, new in edits:
+        if old not in text:
+            raise SystemExit("--edit: %r is not in %s" % (old, scenario))
+        text = text.replace(old, new.replace("\\n", "\n"))
+    text = text.replace(" ../", " " + os.path.join(os.path.dirname(here), ""))
+    path = os.path.join(work, "scenario.yaml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("twincal")
@@ -189,6 +217,8 @@ def main():
     ap.add_argument("--kills", type=int, default=0)
     ap.add_argument("--random-seed", type=int, default=20261216)
     ap.add_argument("--refusals", action="store_true", help="also check refused tells")
+    ap.add_argument("--edit", nargs=2, action="append", default=[], metavar=("OLD", "NEW"))
+    ap.add_argument("--expect-failures", action="store_true")
     args = ap.parse_args()
     overrides = []
     if args.budget:
@@ -197,6 +227,8 @@ def main():
         overrides += ["--seed", str(args.seed)]
     work = tempfile.mkdtemp(prefix="twincal-session-test-")
     try:
+        if args.edit:
+            args.scenario = edited_scenario(args.scenario, args.edit, work)
         run_dir = os.path.join(work, "run")
         t0 = time.monotonic()
         subprocess.run([args.twincal, "run", args.scenario, "--out", run_dir, "--quiet",
@@ -216,6 +248,12 @@ def main():
         if not status.get("done"):
             problems.append("the session did not finish: %r" % status)
         problems += compare(run_dir, session)
+        failed = json.load(open(os.path.join(run_dir, "results.json")))["failed_poses"]["failed"]
+        if args.expect_failures and failed == 0:
+            problems.append("expected poses that could not be measured; the run had none")
+        if status.get("failed_poses") != failed:
+            problems.append("session status failed_poses %r, the run's %d" %
+                            (status.get("failed_poses"), failed))
         if args.refusals:
             problems += check_refusals(args.twincal, args.scenario, work)
         for p in problems:

@@ -80,3 +80,25 @@ def test_session_reopens_and_refuses_bad_tells(src, tmp_path):
     assert again.num_measurements == 1
     with pytest.raises(ValueError):
         twincal.Session.start(scenario, str(tmp_path / "s"))  # a session is already there
+
+
+def test_failed_pose_is_skipped_journaled_and_replayed(src, tmp_path):
+    scenario = str(src / "scenarios/planar2r.yaml")
+    arm = twincal.SimulatedArm(scenario)
+    session = twincal.Session.start(scenario, str(tmp_path / "s"), budget=BUDGET)
+    first = session.ask()[0]
+    with pytest.raises(ValueError, match="not a pending pose"):
+        session.fail(first + 0.01, "unreachable")
+    with pytest.raises(ValueError, match="non-empty message"):
+        session.fail(first, "")
+    session.fail(first, "the tracker lost the marker")
+    assert session.num_measurements == 0
+    second = session.ask()[0]
+    assert not np.array_equal(first, second)  # the failed candidate stays taken
+    m = arm.measure(second)
+    session.tell(second, m["pose"], m["sigma_position"], m["sigma_rotation"])
+    del session
+    again = twincal.Session.open(str(tmp_path / "s"))  # replays the ask, the failure, the tell
+    assert again.num_measurements == 1
+    assert np.array_equal(again.ask()[0], session_next := again.ask()[0])
+    assert not np.array_equal(session_next, second)
