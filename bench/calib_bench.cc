@@ -113,11 +113,11 @@ void RunOffline(benchmark::State& state, ModelKind model) {
 }
 void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind::kParametric); }
 
-// The hybrid's hyperparameter fit on at most `fit_rows` strided rows, with one kernel per
-// position output or (shared = 1) one for all three
-// (ResidualModelOptions::fit_max_rows), on a log whose arm also has a smooth encoder
-// nonlinearity the DH model cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP
-// has a residual to learn. Counter holdout_um: position RMS on 550 fresh poses.
+// The hybrid's hyperparameter fit on at most `fit_rows` strided rows
+// (ResidualModelOptions::fit_max_rows), with one kernel per position output or (shared = 1)
+// one for all three, on a log whose arm also has a smooth encoder nonlinearity the DH model
+// cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP has a residual to learn.
+// Counter holdout_um: position RMS on 550 fresh poses.
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
