@@ -16,8 +16,13 @@ calibrator:
   outputs: position-rotation
   refit_every: 10
   refit_until: 300
-  # float32 V: 288 MB instead of 576 MB (6 outputs x 600 x 20000); same result to 1e-6 on
-  # seed 1 and to 6 digits on 10 WAM seeds (docs/performance.md).
+  # One kernel for the six outputs: more accurate here than one per output (10 paired seeds,
+  # docs/performance.md) and one pool posterior instead of six. The refit gate skips refits
+  # that would not move the likelihood by 1 nat: within 1-2% of the result, 2.5x faster.
+  shared_kernel: true
+  refit_gate: 1
+  # float32 V: 48 MB instead of 96 MB (600 x 20000); same result to 1e-6 on seed 1 and to 6
+  # digits on 10 WAM seeds (docs/performance.md).
   pool: {size: 20000, range_fraction: 0.8, storage: float32}
 strategy:
   name: gp-ucb

@@ -16,6 +16,11 @@ calibrator:
   outputs: position-rotation
   refit_every: 10
   refit_until: 200
+  # One kernel for the six outputs: more accurate here than one per output (10 paired seeds,
+  # docs/performance.md) and one pool posterior instead of six. The refit gate skips refits
+  # that would not move the likelihood by 1 nat: within 1-2% of the result, 2.5x faster.
+  shared_kernel: true
+  refit_gate: 1
   pool: {size: 10000, range_fraction: 0.8}
 strategy:
   name: gp-ucb
