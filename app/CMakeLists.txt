@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # twincal_app_core: scenario files, journal, simulated sources, test sets, results (also
 # linked by tests/app).
-add_library(twincal_app_core STATIC src/scenario.cc src/scenario_checker.cc
-            src/scenario_twin_sections.cc src/scenario_calibrator_section.cc
+add_library(twincal_app_core STATIC src/scenario.cc src/scenario_twin_sections.cc
+            src/scenario_calibrator_section.cc
             src/scenario_strategy_section.cc src/journal.cc src/progress.cc
             src/results.cc src/report_html.cc src/run_memory.cc src/run_time.cc src/sim_source.cc
             src/test_set.cc src/twin_source.cc src/run_options.cc src/session_journal.cc

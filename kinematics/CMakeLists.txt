@@ -11,7 +11,8 @@ twincal_add_library(kinematics
     src/urdf_export.cc
     src/dh_yaml.cc
     src/mesh_uri.cc
-    src/yaml_diagnostics.cc
+    src/yaml_reader.cc
+    src/dh_bounds.cc
     src/atomic_file.cc
   PUBLIC_DEPS Eigen3::Eigen yaml-cpp::yaml-cpp
   PRIVATE_DEPS urdfdom::urdfdom_model PkgConfig::TINYXML)

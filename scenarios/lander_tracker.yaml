@@ -11,7 +11,7 @@ distortions:
   encoder_offsets: [0.002, -0.001, 0.0015, 0.0, -0.002, 0.001]
 sensor:
   type: position
-  position_noise: 1.0e-5
+  sigma_position: 1.0e-5
   X_meas_base: {xyz: [2.0, 0.5, -0.3], rpy: [0, 0, 0.3]}
 calibrator:
   model: hybrid

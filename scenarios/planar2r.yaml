@@ -11,8 +11,8 @@ distortions:
     bounds: ../urdf/planar2r.bounds.yaml
 sensor:
   type: pose
-  position_noise: 1.0e-5
-  rotation_noise: 1.0e-5
+  sigma_position: 1.0e-5
+  sigma_rotation: 1.0e-5
 calibrator:
   model: nonparametric
   outputs: position-rotation

@@ -20,7 +20,7 @@ distortions:
   payload: {mass: 2.0, com: [0, 0, 0.1]}
 sensor:
   type: position
-  position_noise: 1.0e-5
+  sigma_position: 1.0e-5
   X_meas_base: {xyz: [1.5, -0.5, -0.2], rpy: [0, 0, 0.4]}
 calibrator:
   model: hybrid

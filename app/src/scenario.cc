@@ -12,13 +12,11 @@
 #include <sstream>
 
 #include "run_limits.h"
-#include "scenario_checker.h"
 #include "scenario_sections.h"
 #include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/seed_mixing.h"
-#include "twincal/kinematics/yaml_diagnostics.h"
 
 namespace twincal::app {
 namespace {
@@ -64,18 +62,9 @@ void Scenario::ApplySeeds() {
   strategy.seed = StrategySeed();
 }
 
-int EditDistance(const std::string& a, const std::string& b) {
-  std::vector<int> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = static_cast<int>(j);
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = static_cast<int>(i);
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const int sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+bool scenario_internal::Exists(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec) && !ec;
 }
 
 std::string HashHex(const std::string& text) {
@@ -258,25 +247,15 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
   s.path = source_name;
   YAML::Node root;
   try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(
-        {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError(
-        {source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg});
+    root = c.Parse(text);
+  } catch (const kinematics::YamlErrors& e) {
+    throw ScenarioError(e.problems());
   }
-  if (!root.IsMap()) throw ScenarioError({source_name + ": expected a mapping at the top"});
-  try {
-    kinematics::CheckNoDuplicateKeys(root, source_name);
-  } catch (const kinematics::ModelError& e) {
-    throw ScenarioError({e.what()});
-  }
-
-  c.CheckMap(root, "",
-             {"name", "description", "robot", "simulator", "source", "distortions", "sensor",
-              "environment", "simulation", "calibrator", "strategy", "budget", "test_set",
-              "seed"});
+  if (!c.CheckMap(
+          root, "",
+          {"name", "description", "robot", "simulator", "source", "distortions", "sensor",
+           "environment", "simulation", "calibrator", "strategy", "budget", "test_set", "seed"}))
+    throw ScenarioError(c.Sorted());
   SectionContext ctx{c, base_dir, {}};
   BindTopLevelKeys(root, c, &s);
   BindRobotSection(root, ctx, &s);

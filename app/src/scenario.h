@@ -19,6 +19,7 @@
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/robot_io.h"
+#include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::app {
 
@@ -67,8 +68,8 @@ struct DistortionSpec {
 
 struct SensorSpec {
   bool position_only = false;
-  double position_noise = 0.0;  ///< standard deviation per coordinate (m)
-  double rotation_noise = 0.0;  ///< standard deviation per rotation-vector component (rad)
+  double sigma_position = 0.0;  ///< standard deviation per coordinate (m)
+  double sigma_rotation = 0.0;  ///< standard deviation per rotation-vector component (rad)
   /// Pose of the robot base in the sensor frame (the tracker's registration).
   Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
   /// Pose of the tracked marker in the tool frame.
@@ -157,7 +158,7 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
                             const std::string& base_dir, bool check_robot = true);
 
 /// Levenshtein distance (for near-miss suggestions).
-int EditDistance(const std::string& a, const std::string& b);
+using kinematics::EditDistance;
 
 /// Stable 64-bit FNV-1a hash, as 16 hex digits.
 std::string HashHex(const std::string& text);

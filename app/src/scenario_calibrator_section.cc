@@ -119,11 +119,8 @@ void BindResidualAndSchedule(const YAML::Node& ca, Checker& c, calib::Calibrator
 const std::function<bool(double)> kFraction = [](double x) { return x > 0 && x <= 1; };
 
 // calibrator.pool.refine: true/false, or a mapping (enabled unless it says otherwise).
-void BindRefine(Checker& c, const YAML::Node& pool, const std::string& pp,
+void BindRefine(Checker& c, const YAML::Node& rf, const std::string& rp,
                 calib::PoolRefinementOptions* r) {
-  const YAML::Node rf = pool["refine"];
-  if (!rf) return;
-  const std::string rp = pp + ".refine";
   if (rf.IsScalar()) {
     if (auto v = c.Bool(rf, rp)) r->enabled = *v;
     return;
@@ -149,13 +146,13 @@ void BindPool(const YAML::Node& pool, Checker& c, calib::CandidatePoolOptions* o
        NumberField("range_fraction", &o->range_fraction, "a fraction in (0, 1]", kFraction),
        IntegerField("max_draws_factor", &o->max_draws_factor,
                     "a positive factor (draws per candidate wanted)", 1, 200),
-       EnumField("storage",
-                 {{"float64", calib::PoolStorage::kFloat64},
-                  {"float32", calib::PoolStorage::kFloat32}},
-                 storage),
-       {"refine", [o](Checker& checker, const YAML::Node& map, const std::string& path) {
-          BindRefine(checker, map, path, &o->refine);
-        }}});
+       EnumField(
+           "storage",
+           {{"float64", calib::PoolStorage::kFloat64}, {"float32", calib::PoolStorage::kFloat32}},
+           storage),
+       CustomField("refine", [o](Checker& checker, const YAML::Node& rf, const std::string& path) {
+         BindRefine(checker, rf, path, &o->refine);
+       })});
 }
 
 }  // namespace

@@ -10,9 +10,28 @@
 #include <vector>
 
 #include "scenario.h"
-#include "scenario_checker.h"
+#include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::app::scenario_internal {
+
+// The scenario is read by the project's one YAML reader (kinematics/yaml_reader.h).
+using Checker = kinematics::YamlReader;
+using kinematics::BoolField;
+using kinematics::CustomField;
+using kinematics::EnumField;
+using kinematics::IntegerField;
+using kinematics::kNonNegative;
+using kinematics::kPositive;
+using kinematics::NumberField;
+using kinematics::PoseField;
+using kinematics::RenamedField;
+using kinematics::Vector3Field;
+
+/// Whether a file named in the scenario exists; false (not an exception) for a name the
+/// file system cannot even look up (a component past NAME_MAX, a loop of links).
+bool Exists(const std::string& path);
+
+inline std::string Describe(const YAML::Node& n) { return Checker::Describe(n); }
 
 /// A per-joint list whose length is checked once the robot is known.
 struct JointListCheck {

@@ -151,9 +151,9 @@ void BindTestSet(const YAML::Node& ts, SectionContext& ctx, TestSetSpec* out) {
       ts, "test_set",
       {IntegerField("size", &out->random_size, "a non-negative number of poses", 0, kMaxTestSize),
        IntegerField("seed", &out->seed, "a positive integer (0: derived)", 0),
-       {"line", [&](Checker&, const YAML::Node& map, const std::string&) {
-          if (const YAML::Node ln = map["line"]) BindTestLine(ln, ctx, &out->line);
-        }}});
+       CustomField("line", [&](Checker&, const YAML::Node& ln, const std::string&) {
+         BindTestLine(ln, ctx, &out->line);
+       })});
 }
 
 }  // namespace twincal::app::scenario_internal

@@ -110,9 +110,15 @@ void BindSensor(const YAML::Node& se, SectionContext& ctx, SensorSpec* out) {
   ctx.c.BindFields(
       se, "sensor",
       {EnumField<bool>("type", {{"pose", false}, {"position", true}}, &out->position_only),
-       NumberField("position_noise", &out->position_noise, "a non-negative standard deviation in m",
+       RenamedField("position_noise",
+                    NumberField("sigma_position", &out->sigma_position,
+                                "a non-negative standard deviation in m", kNonNegative)),
+       NumberField("sigma_position", &out->sigma_position, "a non-negative standard deviation in m",
                    kNonNegative),
-       NumberField("rotation_noise", &out->rotation_noise,
+       RenamedField("rotation_noise",
+                    NumberField("sigma_rotation", &out->sigma_rotation,
+                                "a non-negative standard deviation in rad", kNonNegative)),
+       NumberField("sigma_rotation", &out->sigma_rotation,
                    "a non-negative standard deviation in rad", kNonNegative),
        PoseField("X_meas_base", &out->X_meas_base),
        PoseField("X_tool_marker", &out->X_tool_marker)});
@@ -164,10 +170,10 @@ void BindEnvironment(const YAML::Node& en, SectionContext& ctx, EnvironmentSpec*
 
 void BindSimulation(const YAML::Node& si, SectionContext& ctx, SimulationSpec* out) {
   const int lo = twin::SimulationOptions{}.settle_steps;
-  ctx.c.BindFields(si, "simulation",
-                   {IntegerField("max_steps", &out->max_steps,
-                                 "an integer in [" + std::to_string(lo) + ", 1000000] (steps)", lo,
-                                 1000000)});
+  ctx.c.BindFields(
+      si, "simulation",
+      {IntegerField("max_steps", &out->max_steps,
+                    "an integer in [" + std::to_string(lo) + ", 1000000] (steps)", lo, 1000000)});
 }
 
 }  // namespace twincal::app::scenario_internal

@@ -61,8 +61,8 @@ class KinematicSource : public SimulatedSource {
     m.q = q;
     m.X_meas_tool = AddSensorNoise(TruePose(q), sensor_, seed_, next_index_++);
     m.position_only = sensor_.position_only;
-    m.sigma_position = sensor_.position_noise;
-    m.sigma_rotation = sensor_.position_only ? 0.0 : sensor_.rotation_noise;
+    m.sigma_position = sensor_.sigma_position;
+    m.sigma_rotation = sensor_.position_only ? 0.0 : sensor_.sigma_rotation;
     return m;
   }
 
@@ -116,14 +116,14 @@ class KinematicSource : public SimulatedSource {
 
 Eigen::Isometry3d AddSensorNoise(const Eigen::Isometry3d& X, const SensorSpec& sensor,
                                  std::uint64_t seed, int index) {
-  if (sensor.position_noise == 0 && sensor.rotation_noise == 0) return X;
+  if (sensor.sigma_position == 0 && sensor.sigma_rotation == 0) return X;
   std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
                     static_cast<std::uint32_t>(index)};
   std::mt19937_64 rng(seq);
   std::normal_distribution<double> n01(0.0, 1.0);
   Eigen::Vector3d dp, dr;
-  for (int i = 0; i < 3; ++i) dp[i] = sensor.position_noise * n01(rng);
-  for (int i = 0; i < 3; ++i) dr[i] = sensor.rotation_noise * n01(rng);
+  for (int i = 0; i < 3; ++i) dp[i] = sensor.sigma_position * n01(rng);
+  for (int i = 0; i < 3; ++i) dr[i] = sensor.sigma_rotation * n01(rng);
   Eigen::Isometry3d Y = X;
   Y.translation() += dp;
   if (!sensor.position_only && dr.norm() > 0)

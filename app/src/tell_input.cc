@@ -105,10 +105,10 @@ ToldMeasurement ParseJsonLine(const std::string& text, const Scenario& s, int n,
                      "required for this scenario's pose sensor (or give rotation)");
   }
   t.m.position_only = s.sensor.position_only;
-  t.m.sigma_position = Sigma(j, "sigma_position", s.sensor.position_noise, source, line);
+  t.m.sigma_position = Sigma(j, "sigma_position", s.sensor.sigma_position, source, line);
   t.m.sigma_rotation = s.sensor.position_only
                            ? 0.0
-                           : Sigma(j, "sigma_rotation", s.sensor.rotation_noise, source, line);
+                           : Sigma(j, "sigma_rotation", s.sensor.sigma_rotation, source, line);
   if (j.contains("unplanned")) {
     if (!j.at("unplanned").is_boolean())
       throw ModelError(source, line, "unplanned", "expected true or false");
@@ -156,11 +156,11 @@ std::vector<ToldMeasurement> ParseTellInput(const std::string& text, const Scena
                              "q1..qn,x,y,z[,sigma_position]"
                            : "the scenario's sensor measures the pose: the quaternion columns "
                              "qw,qx,qy,qz are needed");
-    if (t.m.sigma_position <= 0) t.m.sigma_position = s.sensor.position_noise;
+    if (t.m.sigma_position <= 0) t.m.sigma_position = s.sensor.sigma_position;
     if (s.sensor.position_only)
       t.m.sigma_rotation = 0;
     else if (t.m.sigma_rotation <= 0)
-      t.m.sigma_rotation = s.sensor.rotation_noise;
+      t.m.sigma_rotation = s.sensor.sigma_rotation;
     out.push_back(std::move(t));
   }
   return out;

@@ -51,12 +51,12 @@ twin::TwinOptions ToTwinOptions(const Scenario& s, const kinematics::RobotModel&
     o.backlash.push_back(b);
   }
   o.payload.mass = s.distortions.payload.mass;
-  o.payload.p_tool_mass = s.distortions.payload.p_tool_com;
+  o.payload.p_tool_com = s.distortions.payload.p_tool_com;
   o.sensor.kind = s.sensor.position_only ? twin::SensorOptions::Kind::kPosition
                                          : twin::SensorOptions::Kind::kPose;
-  o.sensor.sigma_position = s.sensor.position_noise;
-  o.sensor.sigma_orientation = s.sensor.position_only ? 0.0 : s.sensor.rotation_noise;
-  o.sensor.X_tracker_base = s.sensor.X_meas_base;
+  o.sensor.sigma_position = s.sensor.sigma_position;
+  o.sensor.sigma_rotation = s.sensor.position_only ? 0.0 : s.sensor.sigma_rotation;
+  o.sensor.X_meas_base = s.sensor.X_meas_base;
   o.sensor.X_tool_marker = s.sensor.X_tool_marker;
   if (s.environment.ground_height) {
     o.environment.ground = true;
@@ -92,8 +92,8 @@ class TwinSource : public SimulatedSource {
         truth_(nominal, twin_.options(), s.DistortionSeed()),
         lower_(nominal.LowerLimits()),
         position_only_(s.sensor.position_only),
-        sigma_position_(s.sensor.position_noise),
-        sigma_rotation_(s.sensor.position_only ? 0.0 : s.sensor.rotation_noise) {}
+        sigma_position_(s.sensor.sigma_position),
+        sigma_rotation_(s.sensor.position_only ? 0.0 : s.sensor.sigma_rotation) {}
 
   calib::Measurement Measure(const Eigen::VectorXd& q) override {
     const twin::Measurement t = Settle(twin_, q);

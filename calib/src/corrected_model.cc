@@ -14,7 +14,7 @@
 #include "twincal/kinematics/atomic_file.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
-#include "twincal/kinematics/yaml_diagnostics.h"
+#include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::calib {
 namespace {
@@ -110,15 +110,16 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
 }
 
 CorrectedModel CorrectedModel::Load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw kinematics::ModelError(path, 0, "", "cannot open the file for reading");
-  std::stringstream text;
-  text << in.rdbuf();
-  return LoadString(text.str(), path);
+  return LoadString(kinematics::YamlReader::ReadFile(path), path);
 }
 
 CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::string& path) {
-  const YAML::Node root = kinematics::LoadYamlMapping(text, path);
+  kinematics::YamlReader r(path);
+  const YAML::Node root = r.Parse(text);
+  if (!root.IsMap()) {
+    r.Error(1, "", "expected a mapping at the top level, got " + r.Describe(root));
+    r.ThrowIfErrors();
+  }
   // Every yaml-cpp conversion error below (a list where a number belongs, "abc" for a bool)
   // becomes a ModelError naming the file and line.
   try {
@@ -132,6 +133,14 @@ CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::st
 namespace {
 
 using kinematics::ModelError;
+
+// Unknown keys of `map` (path: its own), all reported at once.
+void CheckKeys(const std::string& source, const YAML::Node& map, const std::string& path,
+               const std::vector<std::string>& allowed) {
+  kinematics::YamlReader r(source);
+  r.CheckMap(map, path, allowed);
+  r.ThrowIfErrors();
+}
 
 int Line(const YAML::Node& n) { return n.IsDefined() ? n.Mark().line + 1 : 0; }
 
@@ -168,7 +177,7 @@ ResidualModelOptions ParseResidualOptions(const YAML::Node& root, const std::str
   }
   const YAML::Node kernel = Need(root, "kernel", path);
   if (!kernel.IsMap()) throw ModelError(path, Line(kernel), "kernel", "expected a mapping");
-  kinematics::CheckYamlKeys(path, kernel, "kernel.", {"type", "ard", "shared"});
+  CheckKeys(path, kernel, "kernel", {"type", "ard", "shared"});
   for (const char* k : {"type", "ard", "shared"}) {
     if (!kernel[k])
       throw ModelError(path, Line(kernel), std::string("kernel.") + k, "missing required field");
@@ -207,7 +216,7 @@ std::shared_ptr<ParametricEstimate> ParsePhysics(const YAML::Node& ph, const std
     throw ModelError(path, Line(ph), "physics",
                      "expected a mapping with gravity, phi and nominal_urdf");
   }
-  kinematics::CheckYamlKeys(path, ph, "physics.", {"gravity", "phi", "nominal_urdf", "load_urdf"});
+  CheckKeys(path, ph, "physics", {"gravity", "phi", "nominal_urdf", "load_urdf"});
   pb->nominal =
       kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {}, path + " (physics.nominal_urdf)");
   pb->load_model = pb->nominal;
@@ -296,9 +305,9 @@ std::vector<Measurement> ParseMeasurements(const YAML::Node& rows, const std::st
 }  // namespace
 
 CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
-  kinematics::CheckYamlKeys(path, root, "",
-                            {"format", "version", "model", "outputs", "kernel", "kernels",
-                             "base_urdf", "physics", "parameters", "measurements"});
+  CheckKeys(path, root, "",
+            {"format", "version", "model", "outputs", "kernel", "kernels", "base_urdf", "physics",
+             "parameters", "measurements"});
   if (Need(root, "format", path).as<std::string>() != kFormat ||
       Need(root, "version", path).as<int>() != kVersion) {
     throw ModelError(path, Line(root["format"]), "format",

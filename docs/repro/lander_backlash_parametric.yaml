@@ -13,8 +13,8 @@ distortions:
     joints: [0, 0.002, 0.002, 0.001, 0, 0]
 sensor:
   type: pose
-  position_noise: 1.0e-5
-  rotation_noise: 1.0e-5
+  sigma_position: 1.0e-5
+  sigma_rotation: 1.0e-5
 calibrator:
   model: parametric
   pool: {size: 5000, range_fraction: 0.8}

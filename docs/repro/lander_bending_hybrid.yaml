@@ -14,8 +14,8 @@ distortions:
     stiffness: [0, 2.0e4, 2.0e4, 1.0e4, 0, 0]
 sensor:
   type: pose
-  position_noise: 1.0e-5
-  rotation_noise: 1.0e-5
+  sigma_position: 1.0e-5
+  sigma_rotation: 1.0e-5
 calibrator:
   model: hybrid
   pool: {size: 5000, range_fraction: 0.8}

@@ -16,8 +16,8 @@ distortions:
     com: [0.1, 0, 0]
 sensor:
   type: pose
-  position_noise: 1.0e-5
-  rotation_noise: 1.0e-5
+  sigma_position: 1.0e-5
+  sigma_rotation: 1.0e-5
 calibrator:
   model: hybrid
   physics: [link_bending, payload, backlash]

@@ -14,8 +14,8 @@ distortions:
     scale: 2.0
 sensor:
   type: pose
-  position_noise: 0.1   # variance 0.01 (paper, Fig. 3 a)
-  rotation_noise: 0.1
+  sigma_position: 0.1   # variance 0.01 (paper, Fig. 3 a)
+  sigma_rotation: 0.1
 calibrator:
   model: nonparametric
   outputs: position-rotation

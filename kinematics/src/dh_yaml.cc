@@ -1,193 +1,141 @@
 // SPDX-License-Identifier: MIT
-// The DH YAML robot format (documented in robot_io.h and docs/robot_formats.md).
+// The DH YAML robot format (documented in robot_io.h and docs/robot_formats.md), on the
+// project's YAML reader: every problem of the file is reported at once.
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/robot_io.h"
-#include "twincal/kinematics/yaml_diagnostics.h"
+#include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::kinematics {
 namespace {
 
+// A name: a non-empty string.
+Field NameField(const char* key, std::string* out) {
+  return CustomField(key, [out](YamlReader& r, const YAML::Node& v, const std::string& path) {
+    if (!v.IsScalar() || v.Scalar().empty()) {
+      r.Error(v, path, "expected a non-empty string, got " + r.Describe(v));
+      return;
+    }
+    *out = v.Scalar();
+  });
+}
+
 class DhParser {
  public:
   DhParser(std::string source, LoadOptions options)
-      : source_(std::move(source)), options_(std::move(options)) {}
+      : r_(source), source_(std::move(source)), options_(std::move(options)) {}
 
   RobotModel Parse(const std::string& text) {
-    const YAML::Node root = LoadYamlMapping(text, source_);
-    CheckKeys(
-        root, "",
-        {"name", "convention", "base_link", "tool_link", "base", "tool", "geometry", "joints"});
-    const std::string name = String(root, "name", "", true);
-    if (root["convention"]) {
-      const std::string c = String(root, "convention", "", true);
-      if (c != "standard_dh") {
-        throw Error(
-            root["convention"], "convention",
-            "expected \"standard_dh\" (T = Rz(theta) Tz(d) Tx(a) Rx(alpha)), got \"" + c + "\"");
-      }
+    const YAML::Node root = r_.Parse(text);
+    if (!root.IsMap()) {
+      r_.Error(1, "", "expected a mapping at the top level, got " + r_.Describe(root));
+      r_.ThrowIfErrors();
     }
+    std::string name, convention = "standard_dh", base_link = "base";
     DhTable table;
-    std::string base_link = root["base_link"] ? String(root, "base_link", "", true) : "base";
-    if (root["tool_link"]) table.tool_link = String(root, "tool_link", "", true);
-    if (root["base"]) table.X_base_frame0 = Transform(root["base"], "base");
-    if (root["tool"]) table.X_framen_tool = Transform(root["tool"], "tool");
-    const YAML::Node joints = root["joints"];
-    if (!joints) throw ModelError(source_, 1, "joints", "missing required field");
-    if (!joints.IsSequence() || joints.size() == 0) {
-      throw Error(joints, "joints", "expected a non-empty list of joints");
+    r_.BindFields(root, "",
+                  {Required(NameField("name", &name), ""), NameField("convention", &convention),
+                   NameField("base_link", &base_link), NameField("tool_link", &table.tool_link),
+                   PoseField("base", &table.X_base_frame0), PoseField("tool", &table.X_framen_tool),
+                   ReadElsewhere("geometry"), Required(ReadElsewhere("joints"), "")});
+    if (root["convention"] && convention != "standard_dh") {
+      r_.Error(root["convention"], "convention",
+               "expected \"standard_dh\" (T = Rz(theta) Tz(d) Tx(a) Rx(alpha)), got \"" +
+                   convention + "\"");
     }
-    std::vector<Body> bodies(joints.size() + 1);
+    const YAML::Node joints = root["joints"];
+    if (joints && (!joints.IsSequence() || joints.size() == 0))
+      r_.Error(joints, "joints", "expected a non-empty list of joints, got " + r_.Describe(joints));
+    std::vector<Body> bodies(1);
     bodies[0].name = base_link;
     std::set<std::string> names;
-    for (size_t i = 0; i < joints.size(); ++i) {
-      const YAML::Node j = joints[i];
-      const std::string path = "joints[" + std::to_string(i) + "]";
-      if (!j.IsMap()) throw Error(j, path, "expected a mapping with the joint's DH row");
-      CheckKeys(j, path + ".",
-                {"name", "type", "d", "a", "alpha", "theta", "lower", "upper", "velocity", "effort",
-                 "link", "mass", "com", "inertia", "radius"});
-      DhRow r;
-      r.name = String(j, "name", path + ".", true);
-      if (!names.insert(r.name).second) {
-        throw Error(j["name"], path + ".name", "joint name \"" + r.name + "\" used twice");
-      }
-      const std::string type = j["type"] ? String(j, "type", path + ".", true) : "revolute";
-      if (type == "revolute") {
-        r.type = JointType::kRevolute;
-      } else if (type == "prismatic") {
-        r.type = JointType::kPrismatic;
-      } else if (type == "continuous") {
-        r.type = JointType::kContinuous;
-      } else {
-        throw Error(j["type"], path + ".type",
-                    "expected revolute, prismatic or continuous, got \"" + type + "\"");
-      }
-      r.d = Number(j, "d", path + ".", true, "a length in m");
-      r.a = Number(j, "a", path + ".", true, "a length in m");
-      r.alpha = Number(j, "alpha", path + ".", true, "an angle in rad");
-      r.theta_offset = j["theta"] ? Number(j, "theta", path + ".", true, "an angle in rad") : 0.0;
-      const bool limited = r.type != JointType::kContinuous;
-      const char* unit = r.type == JointType::kPrismatic ? "a position in m" : "an angle in rad";
-      if (limited) {
-        r.lower = Number(j, "lower", path + ".", true, unit);
-        r.upper = Number(j, "upper", path + ".", true, unit);
-        if (r.lower > r.upper) {
-          std::ostringstream os;
-          os << "expected lower <= upper, got lower = " << r.lower << ", upper = " << r.upper;
-          throw Error(j["upper"], path + ".upper", os.str());
-        }
-      }
-      if (j["velocity"]) r.velocity_limit = NonNegative(j, "velocity", path + ".");
-      if (j["effort"]) r.effort_limit = NonNegative(j, "effort", path + ".");
-      Body& body = bodies[i + 1];
-      body.name = j["link"] ? String(j, "link", path + ".", true) : r.name + "_link";
-      if (j["mass"]) body.inertial.mass = NonNegative(j, "mass", path + ".");
-      if (j["com"]) body.inertial.p_body_com = Vector3(j["com"], path + ".com");
-      if (j["inertia"]) {
-        const YAML::Node in = j["inertia"];
-        if (!in.IsSequence() || in.size() != 6) {
-          throw Error(in, path + ".inertia", "expected [ixx, iyy, izz, ixy, ixz, iyz] in kg m^2");
-        }
-        double v[6];
-        for (int k = 0; k < 6; ++k) v[k] = Scalar(in[k], path + ".inertia", "a number in kg m^2");
-        Eigen::Matrix3d I;
-        I << v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2];
-        const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
-        if (!(ev.minCoeff() > 0.0)) {
-          throw Error(in, path + ".inertia", "expected a positive-definite inertia tensor");
-        }
-        body.inertial.I_com_body = I;
-      }
-      if (j["radius"]) {
-        const double radius = NonNegative(j, "radius", path + ".");
-        AddLinkCollider(r, radius, &body);
-      }
-      table.rows.push_back(r);
+    for (size_t i = 0; joints.IsSequence() && i < joints.size(); ++i) {
+      DhRow row;
+      bodies.emplace_back();
+      BindJoint(joints[i], YamlReader::Index("joints", i), &row, &bodies.back(), &names);
+      table.rows.push_back(row);
     }
+    r_.ThrowIfErrors();
     if (root["geometry"]) CopyGeometry(root["geometry"], &bodies);
     return RobotModel::FromDh(name, std::move(table), std::move(bodies));
   }
 
  private:
   ModelError Error(const YAML::Node& node, const std::string& path, const std::string& msg) const {
-    return YamlError(source_, node, path, msg);
+    return ModelError(source_, YamlReader::Line(node), path, msg);
   }
 
-  void CheckKeys(const YAML::Node& map, const std::string& prefix,
-                 const std::set<std::string>& allowed) const {
-    CheckYamlKeys(source_, map, prefix, allowed);
-  }
-
-  std::string String(const YAML::Node& map, const char* key, const std::string& prefix,
-                     bool required) const {
-    const YAML::Node n = map[key];
-    if (!n) {
-      if (!required) return {};
-      throw ModelError(source_, map.Mark().line + 1, prefix + key, "missing required field");
+  // joints[i]: the DH row and its body.
+  void BindJoint(const YAML::Node& j, const std::string& path, DhRow* r, Body* body,
+                 std::set<std::string>* names) {
+    JointType type = JointType::kRevolute;
+    std::string link;
+    double radius = -1;
+    Eigen::VectorXd inertia;
+    const char* kLength = "a length in m";
+    const char* kAngle = "an angle in rad";
+    // lower and upper: a position in m for a prismatic joint; read after the type.
+    const bool is_map = r_.BindFields(
+        j, path,
+        {Required(NameField("name", &r->name), ""),
+         EnumField<JointType>("type",
+                              {{"revolute", JointType::kRevolute},
+                               {"prismatic", JointType::kPrismatic},
+                               {"continuous", JointType::kContinuous}},
+                              &type),
+         Required(NumberField("d", &r->d, kLength), kLength),
+         Required(NumberField("a", &r->a, kLength), kLength),
+         Required(NumberField("alpha", &r->alpha, kAngle), kAngle),
+         NumberField("theta", &r->theta_offset, kAngle), ReadElsewhere("lower"),
+         ReadElsewhere("upper"),
+         NumberField("velocity", &r->velocity_limit, "a non-negative number", kNonNegative),
+         NumberField("effort", &r->effort_limit, "a non-negative number", kNonNegative),
+         NameField("link", &link),
+         NumberField("mass", &body->inertial.mass, "a non-negative number", kNonNegative),
+         Vector3Field("com", &body->inertial.p_body_com, "a position in m"),
+         VectorField("inertia", &inertia, "a moment of inertia in kg m^2", 6),
+         NumberField("radius", &radius, "a non-negative number", kNonNegative)});
+    if (!is_map) return;
+    r->type = type;
+    if (!r->name.empty() && !names->insert(r->name).second)
+      r_.Error(j["name"], path + ".name", "joint name \"" + r->name + "\" used twice");
+    if (type != JointType::kContinuous) BindLimits(j, path, r);
+    body->name = link.empty() ? r->name + "_link" : link;
+    if (inertia.size() == 6) {
+      Eigen::Matrix3d I;
+      I << inertia[0], inertia[3], inertia[4], inertia[3], inertia[1], inertia[5], inertia[4],
+          inertia[5], inertia[2];
+      const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
+      if (ev.minCoeff() > 0.0)
+        body->inertial.I_com_body = I;
+      else
+        r_.Error(j["inertia"], path + ".inertia", "expected a positive-definite inertia tensor");
     }
-    if (!n.IsScalar() || n.Scalar().empty()) {
-      throw Error(n, prefix + key, "expected a non-empty string");
-    }
-    return n.Scalar();
+    if (radius >= 0) AddLinkCollider(*r, radius, body);
   }
 
-  double Scalar(const YAML::Node& n, const std::string& path, const std::string& expected) const {
-    if (n.IsScalar()) {
-      const std::string& s = n.Scalar();
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      // At most 1e9 in magnitude (docs/robots.md): a length of 1e300 m squares to infinity.
-      if (end != s.c_str() && *end == '\0' && std::isfinite(v) && std::abs(v) <= 1e9) return v;
-    }
-    throw Error(n, path,
-                "expected " + expected + " (finite, magnitude at most 1e9), got \"" +
-                    (n.IsScalar() ? n.Scalar() : "?") + "\"");
-  }
-
-  double Number(const YAML::Node& map, const char* key, const std::string& prefix, bool required,
-                const std::string& expected) const {
-    const YAML::Node n = map[key];
-    if (!n) {
-      if (!required) return 0.0;
-      throw ModelError(source_, map.Mark().line + 1, prefix + key,
-                       "missing required field (" + expected + ")");
-    }
-    return Scalar(n, prefix + key, expected);
-  }
-
-  double NonNegative(const YAML::Node& map, const char* key, const std::string& prefix) const {
-    const double v = Number(map, key, prefix, true, "a non-negative number");
-    if (v < 0) {
+  // lower <= upper, both required for a revolute or prismatic joint.
+  void BindLimits(const YAML::Node& j, const std::string& path, DhRow* r) {
+    const char* unit = r->type == JointType::kPrismatic ? "a position in m" : "an angle in rad";
+    double lower = 0, upper = 0;
+    const size_t before = r_.num_problems();
+    r_.BindField(j, path, Required(NumberField("lower", &lower, unit), unit));
+    r_.BindField(j, path, Required(NumberField("upper", &upper, unit), unit));
+    if (r_.num_problems() != before) return;
+    r->lower = lower;
+    r->upper = upper;
+    if (lower > upper) {
       std::ostringstream os;
-      os << "expected a non-negative number, got " << v;
-      throw Error(map[key], prefix + key, os.str());
+      os << "expected lower <= upper, got lower = " << lower << ", upper = " << upper;
+      r_.Error(j["upper"], path + ".upper", os.str());
     }
-    return v;
-  }
-
-  Eigen::Vector3d Vector3(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsSequence() || n.size() != 3) throw Error(n, path, "expected a list of 3 numbers");
-    return {Scalar(n[0], path, "a number"), Scalar(n[1], path, "a number"),
-            Scalar(n[2], path, "a number")};
-  }
-
-  Eigen::Isometry3d Transform(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsMap()) throw Error(n, path, "expected {xyz: [x, y, z], rpy: [r, p, y]}");
-    CheckKeys(n, path + ".", {"xyz", "rpy"});
-    const Eigen::Vector3d xyz =
-        n["xyz"] ? Vector3(n["xyz"], path + ".xyz") : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d rpy =
-        n["rpy"] ? Vector3(n["rpy"], path + ".rpy") : Eigen::Vector3d::Zero();
-    return IsometryFromXyzRpy(xyz, rpy);
   }
 
   // A cylinder of the given radius from the body origin to the next DH frame's origin (in
@@ -249,6 +197,7 @@ class DhParser {
     }
   }
 
+  YamlReader r_;
   std::string source_;
   LoadOptions options_;
 };
@@ -274,11 +223,7 @@ RobotModel LoadDhYamlString(const std::string& yaml, const LoadOptions& options,
 }
 
 RobotModel LoadDhYamlFile(const std::string& path, const LoadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(path, 0, "", "cannot open the file for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return LoadDhYamlString(ss.str(), options, path);
+  return LoadDhYamlString(YamlReader::ReadFile(path), options, path);
 }
 
 }  // namespace twincal::kinematics

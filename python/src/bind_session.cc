@@ -40,9 +40,9 @@ calib::Measurement ToMeasurement(const LiveSession& live, const Eigen::VectorXd&
                                                  : Eigen::Matrix3d(pose.topLeftCorner<3, 3>());
   m.X_meas_tool = Isometry(pose.topRightCorner<3, 1>(), R, "pose");
   m.position_only = sensor.position_only;
-  m.sigma_position = Sigma(sigma_position, sensor.position_noise, "sigma_position");
+  m.sigma_position = Sigma(sigma_position, sensor.sigma_position, "sigma_position");
   m.sigma_rotation =
-      sensor.position_only ? 0 : Sigma(sigma_rotation, sensor.rotation_noise, "sigma_rotation");
+      sensor.position_only ? 0 : Sigma(sigma_rotation, sensor.sigma_rotation, "sigma_rotation");
   return m;
 }
 

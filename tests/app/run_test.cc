@@ -267,7 +267,7 @@ TEST(RunTest, UnsettledPosesAreSkippedAndResumeIdentically) {
 void ExpectTestSetSizeChangesNoMeasurement(const std::string& simulator) {
   constexpr int kBudget = 10;
   std::vector<std::pair<std::string, std::string>> edits = {
-      {"position_noise: 1.0e-5", "position_noise: 1.0e-4"},
+      {"sigma_position: 1.0e-5", "sigma_position: 1.0e-4"},
       {"line: {points: 50,", "line: {points: 5,"}};
   if (simulator == "bullet") {
     edits.push_back({"    bounds: ../urdf/planar2r.bounds.yaml\n",
@@ -440,7 +440,7 @@ TEST(MeasureCommandTest, TwinMeasurementsAreBitIdenticalAcrossProcesses) {
          "bending: [{link: \"*\", youngs_modulus: 7.0e10, second_moment: 2.0e-8}]\n"
          "backlash: [{joint: \"*\", width: 0.002}]\n"
          "payload: {mass: 1.0}\n"
-         "sensor: {sigma_position: 1.0e-5, sigma_orientation: 1.0e-5}\n";
+         "sensor: {sigma_position: 1.0e-5, sigma_rotation: 1.0e-5}\n";
   std::ofstream(dir / "q.txt") << "0.1 0.5 -0.2 1.2 0.3 -0.4 0.5\n0 0.3 0 1.5 0 0.2 0\n"
                                   "-0.4 0.8 0.3 0.9 -0.2 0.6 0.1\n";
   const std::string args = "measure --robot " + std::string(TWINCAL_SOURCE_DIR) +

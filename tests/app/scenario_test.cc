@@ -119,7 +119,7 @@ TEST(ScenarioTest, ReportsEveryProblemAtOnce) {
       "calibrator:\n"                          // 9
       "  model: semiparametric\n"              // 10
       "  pool: {size: 0}\n"                    // 11
-      "sensor: {position_noise: -1}\n"         // 12
+      "sensor: {sigma_position: -1}\n"         // 12
       "distortions:\n"                         // 13
       "  encoder_offsets: [0.1, 0.2, 0.3]\n";  // 14
   const auto p = Problems(text);
@@ -133,7 +133,7 @@ TEST(ScenarioTest, ReportsEveryProblemAtOnce) {
                           "parametric, got \"semiparametric\""));
   EXPECT_THAT(p, Contains("s.yaml:11: calibrator.pool.size: expected a positive number of "
                           "candidates, got \"0\""));
-  EXPECT_THAT(p, Contains("s.yaml:12: sensor.position_noise: expected a non-negative standard "
+  EXPECT_THAT(p, Contains("s.yaml:12: sensor.sigma_position: expected a non-negative standard "
                           "deviation in m, got \"-1\""));
   EXPECT_THAT(p, Contains("s.yaml:14: distortions.encoder_offsets: expected 2 values (one per "
                           "joint of planar2r), got 3"));
@@ -338,11 +338,29 @@ TEST(ScenarioTest, LineCenterOutsideLimits) {
   EXPECT_THAT(p[0], HasSubstr("s.yaml:5: test_set.line.center_q: joint 'j2'"));
 }
 
+// The sensor's noise keys were position_noise and rotation_noise: still read, with a warning.
+TEST(ScenarioTest, OldNoiseKeysAreReadWithAWarning) {
+  ::testing::internal::CaptureStderr();
+  const Scenario s = LoadScenarioString(
+      Base() + "sensor: {position_noise: 0.002, rotation_noise: 0.003}\n", "s.yaml", kUrdfDir);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(s.sensor.sigma_position, 0.002);
+  EXPECT_EQ(s.sensor.sigma_rotation, 0.003);
+  EXPECT_THAT(err, HasSubstr("s.yaml:7: sensor.position_noise: warning: deprecated key; write "
+                             "'sigma_position' instead"));
+  EXPECT_THAT(err, HasSubstr("sensor.rotation_noise: warning: deprecated key; write "
+                             "'sigma_rotation' instead"));
+  const Scenario now = LoadScenarioString(
+      Base() + "sensor: {sigma_position: 0.002, sigma_rotation: 0.003}\n", "s.yaml", kUrdfDir);
+  EXPECT_EQ(now.sensor.sigma_position, 0.002);
+  EXPECT_EQ(now.sensor.sigma_rotation, 0.003);
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   const auto p = Problems("name: [unclosed\n");
   ASSERT_EQ(p.size(), 1u);
   EXPECT_THAT(p[0], HasSubstr("s.yaml:"));
-  EXPECT_THAT(p[0], HasSubstr("not valid YAML"));
+  EXPECT_THAT(p[0], HasSubstr("malformed YAML"));
 }
 
 TEST(ScenarioTest, SeedsArePairedAndDistinct) {

@@ -219,8 +219,8 @@ def geometric_cases(s, scenario_text):
         "scale 1e300": (r"(    bounds: .*)", r"\1\n    scale: 1e300", "geometric.scale"),
         "values d 1e300": (r"    bounds: .*", "    values: [{d: 1e300}, {}]",
                            r"geometric.values\[0\].d"),
-        "position_noise 1e300": (r"position_noise: .*", "position_noise: 1e300",
-                                 "position_noise"),
+        "sigma_position 1e300": (r"sigma_position: .*", "sigma_position: 1e300",
+                                 "sigma_position"),
         "line length 1e300": (r"length: 0.4", "length: 1e300", "length"),
     }
     for name, (rx, rep, field) in cases.items():

@@ -43,7 +43,7 @@ TEST(DhBounds, ErrorsNameTheLineAndField) {
   const Case cases[] = {
       {"joints:\n  - {name: j1, d: 0.1, a: 0.2, alpha: 0.1}\n  - {name: j2, d: 0.1, a: 0.2, "
        "alpha: -0.1}\n",
-       "<string>:3: joints[1].alpha: expected a non-negative bound in rad of at most 1e9, got \"-0.1\""},
+       "<string>:3: joints[1].alpha: expected a non-negative bound in rad, got \"-0.1\""},
       {"joints:\n  - {name: j1, d: 0.1, a: 0.2, alpha: 0.1}\n  - {name: j9, d: 0.1, a: 0.2, "
        "alpha: 0.1}\n",
        "<string>:3: joints[1].name: robot \"planar2r\" has no joint \"j9\"; expected one of: j1, "
@@ -52,7 +52,7 @@ TEST(DhBounds, ErrorsNameTheLineAndField) {
        "<string>:2: joints: no bounds for joint \"j2\" of robot \"planar2r\""},
       {"joints:\n  - {name: j1, d: 0.1, a: abc, alpha: 0.1}\n  - {name: j2, d: 0.1, a: 0.2, "
        "alpha: 0.1}\n",
-       "<string>:2: joints[0].a: expected a non-negative bound in m of at most 1e9, got \"abc\""},
+       "<string>:2: joints[0].a: expected a non-negative bound in m, got \"abc\""},
       {"joints:\n  - {name: j1, d: 0.1, alpha: 0.1}\n",
        "<string>:2: joints[0].a: missing required field (a non-negative bound in m)"},
       {"robot: wam7\njoints: []\n",
@@ -60,8 +60,7 @@ TEST(DhBounds, ErrorsNameTheLineAndField) {
       {"units: {d: mm}\njoints: []\n",
        "<string>:1: units.d: expected \"m\" (SI units only), got \"mm\""},
       {"joints: []\nlimits: 3\n",
-       "<string>:2: limits: unknown field; expected one of: joints, robot, "
-       "source, units"},
+       "<string>:2: limits: unknown key 'limits'"},
       {"robot: planar2r\n", "<string>:1: joints: missing required field"},
       {"joints: [\n", "<string>:"},
   };

@@ -143,7 +143,7 @@ TEST(PhysicalRecovery, UnknownPayloadOnBendingLinksFromTheTwin) {
   twin::TwinOptions o = PositionSensor();
   AddBending(wam, &o);
   o.payload.mass = 2.0;
-  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.1);
+  o.payload.p_tool_com = Eigen::Vector3d(0, 0, 0.1);
   NonlinearCalibrationOptions nl;
   nl.physics.link_bending = true;
   nl.physics.payload = true;
@@ -172,7 +172,7 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
     o.backlash.push_back(b);
   }
   o.payload.mass = 2.0;
-  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.1);
+  o.payload.p_tool_com = Eigen::Vector3d(0, 0, 0.1);
   twin::Twin twin(wam, o, 21);
   std::mt19937_64 rng(22);
   std::vector<Measurement> ms;

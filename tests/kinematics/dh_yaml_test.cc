@@ -61,20 +61,20 @@ TEST(DhYamlTest, MissingField) {
 
 TEST(DhYamlTest, NonNumericValue) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "alpha: 1.5707963267948966", "alpha: abc")),
-              HasSubstr("two.yaml:9: joints[1].alpha: expected an angle in rad (finite, "
-                        "magnitude at most 1e9), got \"abc\""));
+              HasSubstr("two.yaml:9: joints[1].alpha: expected an angle in rad, got \"abc\""));
 }
 
 TEST(DhYamlTest, HugeFiniteValueRefused) {
   // 1e300 m is finite but squares to infinity in every distance: refused with its line.
   EXPECT_THAT(ErrorOf(Replace(kValid, "    a: 0.5\n", "    a: 1e300\n")),
-              HasSubstr("two.yaml:8: joints[1].a: expected a length in m (finite, magnitude at "
-                        "most 1e9), got \"1e300\""));
+              HasSubstr("two.yaml:8: joints[1].a: expected a length in m of magnitude at most "
+                        "1e9, got \"1e300\""));
 }
 
 TEST(DhYamlTest, UnknownKey) {
   EXPECT_THAT(ErrorOf(Replace(kValid, "    theta: 0.25", "    thetta: 0.25")),
-              HasSubstr("two.yaml:10: joints[1].thetta: unknown field"));
+              HasSubstr("two.yaml:10: joints[1].thetta: unknown key 'thetta' (did you mean "
+                        "'theta'?)"));
 }
 
 TEST(DhYamlTest, DuplicateKeyNamesBothLines) {
@@ -115,9 +115,10 @@ TEST(DhYamlTest, LimitsAndTypes) {
               HasSubstr("joints[1].upper: expected lower <= upper"));
   EXPECT_THAT(
       ErrorOf(Replace(kValid, "type: prismatic", "type: spherical")),
-      HasSubstr("joints[1].type: expected revolute, prismatic or continuous, got \"spherical\""));
+      HasSubstr("joints[1].type: expected one of revolute, prismatic, continuous, got "
+                "\"spherical\""));
   EXPECT_THAT(ErrorOf(Replace(kValid, "mass: 1.0", "mass: -1.0")),
-              HasSubstr("joints[0].mass: expected a non-negative number, got -1"));
+              HasSubstr("joints[0].mass: expected a non-negative number, got \"-1.0\""));
   EXPECT_THAT(ErrorOf(Replace(kValid, "convention: standard_dh", "convention: modified_dh")),
               HasSubstr("two.yaml:2: convention: expected \"standard_dh\""));
 }

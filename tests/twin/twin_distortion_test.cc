@@ -154,10 +154,10 @@ TwinOptions WamCombined() {
   o.bending.push_back({"*", 0, 7e10, 1.7e-7, 0});
   o.backlash.push_back({"*", kBacklashWidth, 0.05, 0.5});
   o.payload.mass = 1.0;
-  o.payload.p_tool_mass = Eigen::Vector3d(0, 0, 0.05);
+  o.payload.p_tool_com = Eigen::Vector3d(0, 0, 0.05);
   o.encoder_offsets.bound = 0.005;
   o.sensor.sigma_position = 2e-5;
-  o.sensor.sigma_orientation = 1e-5;
+  o.sensor.sigma_rotation = 1e-5;
   return o;
 }
 
@@ -268,23 +268,43 @@ TEST(ErrorTest, BadOptionValuesNameFileLineAndField) {
   EXPECT_THAT(
       message("simulation:\n  dt: abc\n"),
       ::testing::AllOf(::testing::HasSubstr("twin.yaml:2"), ::testing::HasSubstr("simulation.dt"),
-                       ::testing::HasSubstr("expected a number")));
+                       ::testing::HasSubstr("expected a time step in s, got \"abc\"")));
   EXPECT_THAT(message("payload: {mass: 1e300}\n"),  // finite, but measurements of 1e299 m
               ::testing::AllOf(::testing::HasSubstr("twin.yaml:1"),
                                ::testing::HasSubstr("payload.mass"),
                                ::testing::HasSubstr("magnitude at most 1e15")));
-  EXPECT_THAT(message("sensor:\n  kind: camera\n"), ::testing::HasSubstr("pose or position"));
+  EXPECT_THAT(message("sensor:\n  kind: camera\n"), ::testing::HasSubstr("expected one of pose, position"));
   EXPECT_THAT(
       message("payload: {mass: 1}\nbogus: 3\n"),
       ::testing::AllOf(::testing::HasSubstr("twin.yaml:2"), ::testing::HasSubstr("unknown key")));
-  EXPECT_THAT(message("backlash:\n  - {joint: j1}\n"), ::testing::HasSubstr("width"));
+  EXPECT_THAT(message("backlash:\n  - {joint: j1}\n"),
+              ::testing::HasSubstr("twin.yaml:2: backlash[0].width: missing required field (rad)"));
+  // Every problem of the file at once, in file order.
+  EXPECT_EQ(message("sensor: {sigma_position: x}\nsimulation: {dt: y, setle: static}\n"),
+            "twin.yaml:1: sensor.sigma_position: expected a standard deviation in m, got \"x\"\n"
+            "twin.yaml:2: simulation.setle: unknown key 'setle' (did you mean 'settle'?)\n"
+            "twin.yaml:2: simulation.dt: expected a time step in s, got \"y\"");
   const TwinOptions ok = LoadTwinOptionsString(
-      "sensor: {kind: position, sigma_position: 1e-5, X_tracker_base: {xyz: [1, 2, 3]}}\n"
+      "sensor: {kind: position, sigma_position: 1e-5, X_meas_base: {xyz: [1, 2, 3]}}\n"
       "environment: {ground: {height: -0.3}, keep_out: [{name: t, xyz: [1, 0, 0], size: [1, 1, "
       "1]}]}\n");
   EXPECT_EQ(ok.sensor.kind, SensorOptions::Kind::kPosition);
   EXPECT_TRUE(ok.environment.ground);
-  EXPECT_DOUBLE_EQ(ok.sensor.X_tracker_base.translation().z(), 3.0);
+  EXPECT_DOUBLE_EQ(ok.sensor.X_meas_base.translation().z(), 3.0);
+  // The earlier names of three keys are still read, each with a warning naming the new key.
+  ::testing::internal::CaptureStderr();
+  const TwinOptions old = LoadTwinOptionsString(
+      "sensor: {sigma_orientation: 0.01, X_tracker_base: {xyz: [0, 0, 2]}}\n"
+      "payload: {mass: 1, p_tool_mass: [0, 0, 0.1]}\n",
+      "twin.yaml");
+  const std::string warnings = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(old.sensor.sigma_rotation, 0.01);
+  EXPECT_EQ(old.sensor.X_meas_base.translation().z(), 2.0);
+  EXPECT_EQ(old.payload.p_tool_com.z(), 0.1);
+  EXPECT_THAT(warnings, ::testing::HasSubstr("twin.yaml:1: sensor.sigma_orientation: warning: "
+                                             "deprecated key; write 'sigma_rotation' instead"));
+  EXPECT_THAT(warnings, ::testing::HasSubstr("sensor.X_tracker_base: warning"));
+  EXPECT_THAT(warnings, ::testing::HasSubstr("twin.yaml:2: payload.p_tool_mass: warning"));
   // Robot-dependent values are checked by the twin.
   TwinOptions bad;
   bad.encoder_offsets.values = Eigen::VectorXd::Zero(3);

@@ -56,7 +56,7 @@ TwinOptions WamBendingBacklash() {
   o.payload.mass = 1.0;
   o.encoder_offsets.bound = 0.005;
   o.sensor.sigma_position = 2e-5;
-  o.sensor.sigma_orientation = 1e-5;
+  o.sensor.sigma_rotation = 1e-5;
   return o;
 }
 
@@ -177,7 +177,7 @@ TEST(DynamicSettleTest, OptionsFileSelectsTheSettleAndChecksGains) {
   EXPECT_THAT(message("payload: {mass: 1}\nsimulation:\n  settle: dynamc\n"),
               ::testing::AllOf(::testing::HasSubstr("twin.yaml:3"),
                                ::testing::HasSubstr("simulation.settle"),
-                               ::testing::HasSubstr("static or dynamic")));
+                               ::testing::HasSubstr("expected one of static, dynamic")));
   EXPECT_THAT(message("simulation:\n  motor_position_gain: 0\n"),
               ::testing::AllOf(::testing::HasSubstr("twin.yaml:2"),
                                ::testing::HasSubstr("simulation.motor_position_gain"),

@@ -58,8 +58,8 @@ TEST(TwinOptionsTest, EachPartNamesItsFieldAndValue) {
   p.mass = NAN;
   EXPECT_EQ(Why(p), "mass: expected a finite value >= 0 (kg), got nan");
   SensorOptions s;
-  s.sigma_orientation = -1e-3;
-  EXPECT_EQ(Why(s), "sigma_orientation: expected a finite value >= 0 (rad), got -0.001");
+  s.sigma_rotation = -1e-3;
+  EXPECT_EQ(Why(s), "sigma_rotation: expected a finite value >= 0 (rad), got -0.001");
   s = {};
   s.X_tool_marker.translation().x() = 2e4;
   EXPECT_EQ(Why(s), "X_tool_marker: expected a finite pose within 1e4 m, got nan");

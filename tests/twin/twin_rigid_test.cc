@@ -107,7 +107,7 @@ TEST(TwinTest, SensorFramesAndNoise) {
   TwinOptions o;
   o.sensor.kind = SensorOptions::Kind::kPosition;
   o.sensor.sigma_position = 1e-4;
-  o.sensor.X_tracker_base = kinematics::IsometryFromXyzRpy({2, 0.5, -0.3}, {0, 0, 0.7});
+  o.sensor.X_meas_base = kinematics::IsometryFromXyzRpy({2, 0.5, -0.3}, {0, 0, 0.7});
   o.sensor.X_tool_marker = kinematics::IsometryFromXyzRpy({0, 0, 0.05}, {0, 0, 0});
   Twin twin(model, o, 5);
   std::mt19937_64 rng(9);
@@ -117,7 +117,7 @@ TEST(TwinTest, SensorFramesAndNoise) {
     const Measurement m = twin.Measure(RandomConfiguration(model, &rng) * 0.9);
     EXPECT_TRUE(m.position_only);
     const Eigen::Isometry3d expected =
-        o.sensor.X_tracker_base * m.X_base_tool_truth * o.sensor.X_tool_marker;
+        o.sensor.X_meas_base * m.X_base_tool_truth * o.sensor.X_tool_marker;
     EXPECT_TRUE(PoseNear(m.X_tracker_marker_truth, expected, 1e-12, 1e-12));
     sum_sq += (m.X_tracker_marker_measured.translation() - expected.translation()).squaredNorm();
   }
@@ -130,7 +130,7 @@ TEST(TwinTest, SameSeedIsBitIdentical) {
   TwinOptions o;
   o.encoder_offsets.bound = 0.01;
   o.sensor.sigma_position = 1e-5;
-  o.sensor.sigma_orientation = 1e-5;
+  o.sensor.sigma_rotation = 1e-5;
   auto run = [&](std::uint64_t seed) {
     Twin twin(model, o, seed);
     std::mt19937_64 rng(3);

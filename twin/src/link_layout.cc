@@ -42,7 +42,7 @@ Mass OwnMass(const kinematics::RobotModel& model, int i) {
 
 /// The payload as a point mass in the last body's frame.
 Mass PayloadMass(const kinematics::RobotModel& model, const Payload& payload) {
-  return Mass{payload.mass, model.X_last_tool() * payload.p_tool_mass, Matrix3d::Zero()};
+  return Mass{payload.mass, model.X_last_tool() * payload.p_tool_com, Matrix3d::Zero()};
 }
 
 /// The rotor link of joint i's backlash, before `main` (which it becomes the parent of);

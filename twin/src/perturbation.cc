@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/twin/perturbation.h"
 
-#include <yaml-cpp/yaml.h>
-
+#include <cmath>
 #include <stdexcept>
 
-#include "twincal/kinematics/error.h"
+#include "twincal/kinematics/dh_bounds.h"
 
 namespace twincal::twin {
 namespace {
@@ -17,42 +16,6 @@ double UniformSigned(std::mt19937_64* rng) {
 }
 
 }  // namespace
-
-Eigen::VectorXd ReadDhBoundsFile(const std::string& path, int n) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw kinematics::ModelError(path, 0, "geometric.bounds_file", "cannot open the file");
-  } catch (const YAML::ParserException& e) {
-    throw kinematics::ModelError(path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
-  }
-  const YAML::Node joints = root["joints"];
-  if (!joints || !joints.IsSequence() || static_cast<int>(joints.size()) != n) {
-    throw kinematics::ModelError(path, joints ? joints.Mark().line + 1 : 0, "joints",
-                                 "expected a list of " + std::to_string(n) + " joints");
-  }
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(4 * n);
-  for (int i = 0; i < n; ++i) {
-    const char* keys[3] = {"d", "a", "alpha"};
-    for (int k = 0; k < 3; ++k) {
-      const YAML::Node v = joints[i][keys[k]];
-      try {
-        b[4 * i + k] = v.as<double>();
-      } catch (const YAML::Exception&) {
-        throw kinematics::ModelError(path, joints[i].Mark().line + 1,
-                                     "joints[" + std::to_string(i) + "]." + keys[k],
-                                     "expected a number >= 0");
-      }
-      if (!(b[4 * i + k] >= 0)) {
-        throw kinematics::ModelError(path, v.Mark().line + 1,
-                                     "joints[" + std::to_string(i) + "]." + keys[k],
-                                     "expected a number >= 0");
-      }
-    }
-  }
-  return b;
-}
 
 kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
                                        const GeometricPerturbation& p, std::mt19937_64* rng,
@@ -81,7 +44,10 @@ kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
     Eigen::VectorXd bounds = p.bounds;
     if (bounds.size() == 0 && !p.bounds_file.empty()) {
       if (!dh) throw std::invalid_argument("geometric.bounds_file: only for parameters: dh");
-      bounds = ReadDhBoundsFile(p.bounds_file, nominal.num_joints());
+      // The calibrator's bounds file, by joint name; a theta it does not give is not drawn.
+      bounds = kinematics::LoadDhHalfWidths(p.bounds_file, nominal).unaryExpr([](double b) {
+        return std::isfinite(b) ? b : 0.0;
+      });
     }
     if (bounds.size() != size) {
       throw std::invalid_argument("geometric.bounds: expected " + std::to_string(size) +

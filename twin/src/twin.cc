@@ -156,7 +156,7 @@ Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
   m.dynamic_steps = steps - static_steps;
   m.X_base_tool_truth = X_prev;
   const SensorOptions& s = options_.sensor;
-  m.X_tracker_marker_truth = s.X_tracker_base * X_prev * s.X_tool_marker;
+  m.X_tracker_marker_truth = s.X_meas_base * X_prev * s.X_tool_marker;
   m.position_only = s.kind == SensorOptions::Kind::kPosition;
   Eigen::Isometry3d X_meas = m.X_tracker_marker_truth;
   Eigen::Vector3d np, no;
@@ -166,7 +166,7 @@ Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
   if (m.position_only) {
     X_meas.linear().setIdentity();
   } else {
-    X_meas.linear() = kinematics::RotationExp(s.sigma_orientation * no) * X_meas.linear();
+    X_meas.linear() = kinematics::RotationExp(s.sigma_rotation * no) * X_meas.linear();
   }
   m.X_tracker_marker_measured = X_meas;
   return m;

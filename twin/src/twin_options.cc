@@ -92,17 +92,17 @@ bool JointBacklash::IsValid(std::string* error) const {
 
 bool Payload::IsValid(std::string* error) const {
   if (!FiniteAtLeastZero(mass)) return Fail(error, "mass", "a finite value >= 0 (kg)", mass);
-  if (!p_tool_mass.allFinite()) return Fail(error, "p_tool_mass", "finite values (m)", NAN);
+  if (!p_tool_com.allFinite()) return Fail(error, "p_tool_com", "finite values (m)", NAN);
   return true;
 }
 
 bool SensorOptions::IsValid(std::string* error) const {
   if (!FiniteAtLeastZero(sigma_position))
     return Fail(error, "sigma_position", "a finite value >= 0 (m)", sigma_position);
-  if (!FiniteAtLeastZero(sigma_orientation))
-    return Fail(error, "sigma_orientation", "a finite value >= 0 (rad)", sigma_orientation);
-  if (!PoseInRange(X_tracker_base))
-    return Fail(error, "X_tracker_base", "a finite pose within 1e4 m", NAN);
+  if (!FiniteAtLeastZero(sigma_rotation))
+    return Fail(error, "sigma_rotation", "a finite value >= 0 (rad)", sigma_rotation);
+  if (!PoseInRange(X_meas_base))
+    return Fail(error, "X_meas_base", "a finite pose within 1e4 m", NAN);
   if (!PoseInRange(X_tool_marker))
     return Fail(error, "X_tool_marker", "a finite pose within 1e4 m", NAN);
   if (kind != Kind::kPose && kind != Kind::kPosition)

@@ -28,18 +28,9 @@ struct ParameterBounds {
   bool IsValid(std::string* error) const;
 };
 
-/// Loads DH bounds for `model` (which must have a DH table; std::invalid_argument otherwise)
-/// in the DH layout [d a alpha theta] per joint. Format of urdf/<arm>.bounds.yaml:
-///
-///   robot: wam7                       # optional; must equal model.name() when given
-///   source: "Das and Burdick, Table I"  # optional, free text
-///   units: {d: m, a: m, alpha: rad}   # optional; when given, exactly these units
-///   joints:                           # one entry per joint of the model, any order
-///     - {name: j1, d: 0.01, a: 0.01, alpha: 0.2, theta: 0.05}
-///
-/// d, a (m) and alpha (rad) are required non-negative half-widths; theta (rad) is optional
-/// (unbounded when absent). Throws kinematics::ModelError "file:line: field: message" on
-/// any bad input (unknown field or joint, missing joint, negative or non-numeric bound).
+/// The DH bounds of `model` from a urdf/<arm>.bounds.yaml file (kinematics/dh_bounds.h: format,
+/// errors), symmetric, in the DH layout [d a alpha theta] per joint; a theta the file does not
+/// give is unbounded.
 ParameterBounds LoadDhBounds(const std::string& path, const kinematics::RobotModel& model);
 /// Same, from YAML text; `source_name` names it in errors.
 ParameterBounds LoadDhBoundsString(const std::string& yaml, const kinematics::RobotModel& model,

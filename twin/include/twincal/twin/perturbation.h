@@ -12,12 +12,9 @@
 
 namespace twincal::twin {
 
-/// d, a, alpha half-widths per joint from a *.bounds.yaml file, as a 4 n DH bound vector
-/// [d a alpha theta_offset] (theta_offset bound 0). Throws kinematics::ModelError with
-/// file:line: on a bad file or a joint count other than n.
-Eigen::VectorXd ReadDhBoundsFile(const std::string& path, int n);
-
-/// Applies `p` to `nominal`: the given delta, or a uniform draw within the bounds from `rng`.
+/// Applies `p` to `nominal`: the given delta, or a uniform draw within the bounds from `rng`
+/// (`bounds`, or else `bounds_file` read by kinematics::LoadDhHalfWidths, whose ModelError
+/// it passes on; a theta the file leaves unbounded is not drawn).
 /// Returns the applied delta (empty for kNone) in *applied when not null. Throws
 /// std::invalid_argument naming the field for a size mismatch, a `p` that fails IsValid, or
 /// kDh on a model without a DH table.

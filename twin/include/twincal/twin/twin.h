@@ -40,7 +40,7 @@ class TwinError : public std::runtime_error {
 struct Measurement {
   Eigen::VectorXd q_cmd;  ///< commanded joint values (rad or m), size n
   /// What the sensor reports, in the measurement (tracker) frame, with noise:
-  /// X_tracker_marker = noise * X_tracker_base * X_base_tool * X_tool_marker.
+  /// X_tracker_marker = noise * X_meas_base * X_base_tool * X_tool_marker.
   /// When position_only, only the translation is measured and the rotation is identity.
   Eigen::Isometry3d X_tracker_marker_measured = Eigen::Isometry3d::Identity();
   bool position_only = false;

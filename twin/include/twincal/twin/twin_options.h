@@ -82,19 +82,19 @@ struct JointBacklash {
 /// A point mass rigidly attached to the tool.
 struct Payload {
   double mass = 0.0;                                      ///< kg
-  Eigen::Vector3d p_tool_mass = Eigen::Vector3d::Zero();  ///< m, tool frame
+  Eigen::Vector3d p_tool_com = Eigen::Vector3d::Zero();  ///< m, tool frame
 
   bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
-/// What the sensor reports: X_tracker_marker = noise * X_tracker_base X_base_tool X_tool_marker.
+/// What the sensor reports: X_tracker_marker = noise * X_meas_base X_base_tool X_tool_marker.
 struct SensorOptions {
   enum class Kind { kPose, kPosition };
   Kind kind = Kind::kPose;
   double sigma_position = 0.0;     ///< m, per axis, Gaussian
-  double sigma_orientation = 0.0;  ///< rad, per axis of the rotation vector, Gaussian
+  double sigma_rotation = 0.0;  ///< rad, per axis of the rotation vector, Gaussian
   /// Pose of the robot base in the measurement frame (unknown to the calibrator).
-  Eigen::Isometry3d X_tracker_base = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
   /// Pose of the measured marker in the tool frame.
   Eigen::Isometry3d X_tool_marker = Eigen::Isometry3d::Identity();
 
