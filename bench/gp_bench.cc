@@ -4,7 +4,8 @@
 //   gp_bench [google benchmark flags]       the benchmarks below
 //   gp_bench --rss=float32|shared           peak RSS at N = 1500, M = 1e5, 7 outputs
 //   gp_bench --compare=DIR N M D P          times update and refit on data written by
-//                                           bench/gp_vs_sklearn (raw float64 files in DIR)
+//                                           bench/gp_vs_sklearn (raw float64 files in DIR);
+//                                           writes the fitted hyperparameters there
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
@@ -13,6 +14,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -233,7 +236,81 @@ Eigen::MatrixXd ReadMatrix(const std::string& path, int rows, int cols) {
   return A;
 }
 
-// Same work as bench/gp_vs_sklearn does with scikit-learn, on its data.
+void WriteMatrix(const std::string& path, const Eigen::MatrixXd& A) {
+  // Row-major float64, as numpy fromfile() reads it.
+  std::ofstream out(path, std::ios::binary);
+  for (Eigen::Index i = 0; i < A.rows(); ++i)
+    for (Eigen::Index j = 0; j < A.cols(); ++j)
+      out.write(reinterpret_cast<const char*>(&A(i, j)), sizeof(double));
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+// The compare data's GP: the first n observations, one kernel per output from theta.
+std::unique_ptr<MultiOutputGp> CompareGp(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
+                                         const Eigen::MatrixXd& theta, int n) {
+  const int d = static_cast<int>(X.rows()), p = static_cast<int>(Y.cols());
+  auto gp = std::make_unique<MultiOutputGp>(Kernel::SquaredExponential(d, true), p);
+  gp->Fit(X.leftCols(n), Y.topRows(n));
+  std::vector<Kernel> kernels;
+  for (int o = 0; o < p; ++o) {
+    Kernel k = Kernel::SquaredExponential(d, true);
+    k.set_log_params(theta.row(o).transpose());
+    kernels.push_back(k);
+  }
+  gp->SetKernels(kernels);
+  return gp;
+}
+
+struct UpdateTiming {
+  double rebuild_s = 0.0;
+  double update_s = 0.0;  // median of 5
+  double maxerr = 0.0;    // pool's mean and variance against GaussianProcess::Predict, relative
+};
+
+// GP Add plus pool update at N = n .. n + 4 (the first new point is the data's point n), wall
+// time, 2 threads, V in `storage`.
+UpdateTiming TimeUpdates(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
+                         const Eigen::MatrixXd& theta, const Eigen::MatrixXd& pool_x, int n,
+                         PoolStorage storage) {
+  using Clock = std::chrono::steady_clock;
+  const int d = static_cast<int>(X.rows());
+  auto gp = CompareGp(X, Y, theta, n);
+  gp->Reserve(n + 8);
+  PoolPosteriorOptions popt;
+  popt.num_threads = 2;
+  popt.capacity = n + 8;
+  popt.storage = storage;
+  PoolPosterior pool(pool_x, popt);
+  UpdateTiming out;
+  auto t0 = Clock::now();
+  pool.Rebuild(*gp);
+  out.rebuild_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::vector<double> times;
+  std::mt19937_64 rng(kSeed);
+  for (int r = 0; r < 5; ++r) {
+    const Eigen::VectorXd x = r == 0 ? Eigen::VectorXd(X.col(n)) : Uniform(d, 1, rng, 2.0).col(0);
+    const Eigen::VectorXd y = Y.row(n).transpose();
+    t0 = Clock::now();
+    gp->Add(x, y);
+    pool.Update(*gp);
+    times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  std::sort(times.begin(), times.end());
+  out.update_s = times[2];
+  // Agreement with a direct prediction on a subset, as a sanity check of what was timed.
+  const MultiOutputPrediction direct = gp->Predict(pool_x.leftCols(200));
+  const double mean_err = (direct.mean - pool.mean().topRows(200)).cwiseAbs().maxCoeff() /
+                          direct.mean.cwiseAbs().maxCoeff();
+  const double var_err = (direct.variance - pool.variance().topRows(200)).cwiseAbs().maxCoeff() /
+                         direct.variance.cwiseAbs().maxCoeff();
+  out.maxerr = std::max(mean_err, var_err);
+  return out;
+}
+
+// Same work as bench/gp_vs_sklearn does with scikit-learn, on its data: the update at N = n
+// (float64 and float32 V), and the refit of the first n observations from theta, whose
+// fitted log-hyperparameters go to DIR/theta_fit.bin (P x (D + 2)) for the script to score
+// with scikit-learn's own marginal likelihood.
 int RunCompare(const std::string& dir, int n, int m, int d, int p) {
   using Clock = std::chrono::steady_clock;
   const Eigen::MatrixXd X = ReadMatrix(dir + "/X.bin", n + 1, d).transpose();  // d x (N+1)
@@ -241,50 +318,33 @@ int RunCompare(const std::string& dir, int n, int m, int d, int p) {
   const Eigen::MatrixXd pool_x = ReadMatrix(dir + "/pool.bin", m, d).transpose();
   const Eigen::MatrixXd theta =
       ReadMatrix(dir + "/theta.bin", p, d + 2);  // log l.., log sf, log sn
-  MultiOutputGp gp(Kernel::SquaredExponential(d, true), p);
-  gp.Fit(X.leftCols(n), Y.topRows(n));
-  gp.Reserve(n + 8);
-  std::vector<Kernel> kernels;
-  for (int o = 0; o < p; ++o) {
-    Kernel k = Kernel::SquaredExponential(d, true);
-    k.set_log_params(theta.row(o).transpose());
-    kernels.push_back(k);
-  }
-  gp.SetKernels(kernels);
-  PoolPosteriorOptions popt;
-  popt.num_threads = 2;
-  popt.capacity = n + 8;
-  PoolPosterior pool(pool_x, popt);
-  auto t0 = Clock::now();
-  pool.Rebuild(gp);
-  const double rebuild = std::chrono::duration<double>(Clock::now() - t0).count();
-  // Median of 5 single updates (N = n .. n + 4; the first one is the data's point n).
-  std::vector<double> times;
-  std::mt19937_64 rng(kSeed);
-  for (int r = 0; r < 5; ++r) {
-    const Eigen::VectorXd x = r == 0 ? Eigen::VectorXd(X.col(n)) : Uniform(d, 1, rng, 2.0).col(0);
-    const Eigen::VectorXd y = Y.row(n).transpose();
-    t0 = Clock::now();
-    gp.Add(x, y);
-    pool.Update(gp);
-    times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-  }
-  std::sort(times.begin(), times.end());
-  const double update = times[2];
-  // Agreement with a direct prediction on a subset, as a sanity check of what was timed.
-  const MultiOutputPrediction direct = gp.Predict(pool_x.leftCols(200));
-  const double err = (direct.mean - pool.mean().topRows(200)).cwiseAbs().maxCoeff();
+  const UpdateTiming u64 = TimeUpdates(X, Y, theta, pool_x, n, PoolStorage::kFloat64);
+  const UpdateTiming u32 = TimeUpdates(X, Y, theta, pool_x, n, PoolStorage::kFloat32);
+  // Refit on exactly the n observations scikit-learn refits, from the same start, with
+  // scipy's L-BFGS-B stopping rules as scikit-learn calls it: projected gradient (max norm)
+  // <= 1e-5, relative decrease <= factr * eps = 1e7 * 2.2e-16.
+  auto gp = CompareGp(X, Y, theta, n);
   HyperparameterFitOptions warm;
   warm.num_starts = 1;
-  t0 = Clock::now();
-  const auto results = FitHyperparameters(gp, warm);
+  warm.gradient_tolerance = 1e-5;
+  warm.relative_decrease = 1e7 * std::numeric_limits<double>::epsilon();
+  auto t0 = Clock::now();
+  const auto results = FitHyperparameters(*gp, warm);
   const double refit = std::chrono::duration<double>(Clock::now() - t0).count();
   int evals = 0;
-  for (const auto& r : results) evals += r.evaluations;
+  double nlml = 0.0;
+  Eigen::MatrixXd fitted(p, d + 2);
+  for (int o = 0; o < p; ++o) {
+    evals += results[o].evaluations;
+    nlml += results[o].nlml;
+    fitted.row(o) = results[o].kernel.log_params().transpose();
+  }
+  WriteMatrix(dir + "/theta_fit.bin", fitted);
   std::printf(
-      "cpp_rebuild_s: %.4f\ncpp_update_s: %.6f\ncpp_update_check_maxerr: %.3g\n"
-      "cpp_refit_s: %.4f\ncpp_refit_evaluations: %d\n",
-      rebuild, update, err, refit, evals);
+      "cpp_rebuild_s: %.4f\ncpp_update_s: %.6f\ncpp_update_check_relerr: %.3g\n"
+      "cpp_update_f32_s: %.6f\ncpp_update_f32_check_relerr: %.3g\n"
+      "cpp_refit_s: %.4f\ncpp_refit_evaluations: %d\ncpp_refit_nlml_sum: %.6f\n",
+      u64.rebuild_s, u64.update_s, u64.maxerr, u32.update_s, u32.maxerr, refit, evals, nlml);
   return 0;
 }
 

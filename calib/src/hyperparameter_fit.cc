@@ -42,13 +42,14 @@ void Bounds(const Kernel& k, const HyperparameterBounds& b, Eigen::VectorXd* lo,
 class Objective {
  public:
   Objective(const Kernel& kernel, const Eigen::Ref<const Eigen::MatrixXd>& X,
-            const Eigen::Ref<const Eigen::MatrixXd>& Y, const GpOptions& gp)
-      : kernel_(kernel), X_(X), Y_(Y), gp_(gp) {}
+            const Eigen::Ref<const Eigen::MatrixXd>& Y, const GpOptions& gp,
+            NlmlWorkspace* workspace)
+      : kernel_(kernel), X_(X), Y_(Y), gp_(gp), workspace_(workspace) {}
 
   double operator()(const Eigen::VectorXd& theta, Eigen::VectorXd& grad) {
     ++evaluations_;
     kernel_.set_log_params(theta);
-    const NlmlEvaluation e = EvaluateNlml(kernel_, X_, Y_, true, gp_);
+    const NlmlEvaluation e = EvaluateNlml(kernel_, X_, Y_, true, gp_, workspace_);
     if (!e.ok || !std::isfinite(e.value) || !e.gradient.allFinite()) {
       grad.setZero(theta.size());
       return kFailedNlml;
@@ -70,6 +71,7 @@ class Objective {
   const Eigen::Ref<const Eigen::MatrixXd>& X_;
   const Eigen::Ref<const Eigen::MatrixXd>& Y_;
   GpOptions gp_;
+  NlmlWorkspace* workspace_;
   int evaluations_ = 0;
   double best_value_ = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_theta_;
@@ -79,7 +81,7 @@ class Objective {
 
 NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::MatrixXd>& X,
                             const Eigen::Ref<const Eigen::MatrixXd>& Y, bool with_gradient,
-                            const GpOptions& options) {
+                            const GpOptions& options, NlmlWorkspace* workspace) {
   if (X.rows() != kernel.input_dim() || Y.rows() != X.cols() || Y.cols() < 1) {
     throw std::invalid_argument("EvaluateNlml: expected X " + std::to_string(kernel.input_dim()) +
                                 " x N and Y N x P, got X " + Size(X.rows(), X.cols()) + " and Y " +
@@ -89,13 +91,16 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
   const Eigen::Index n = X.cols();
   const double p = static_cast<double>(Y.cols());
   const double scale = kernel.signal_variance() + kernel.noise_variance();
-  const Eigen::MatrixXd K = kernel.Gram(X);
-  Eigen::MatrixXd A;  // its lower triangle: the factor L, then A^-1, then W
+  NlmlWorkspace local;
+  NlmlWorkspace& ws = workspace != nullptr ? *workspace : local;
+  kernel.GramLowerInto(X, &ws.gram);  // lower triangle; JitteredCholesky reads no more
+  Eigen::MatrixXd& A = ws.factor;     // its lower triangle: the factor L, then A^-1, then W
   double jitter = 0.0;
   int attempts = 0;
-  if (!JitteredCholesky(K, scale, options, &A, &jitter, &attempts)) return out;
+  if (!JitteredCholesky(ws.gram, scale, options, &A, &jitter, &attempts)) return out;
   out.jitter = jitter;
-  Eigen::MatrixXd alpha = Y;
+  Eigen::MatrixXd& alpha = ws.alpha;
+  alpha = Y;
   A.triangularView<Eigen::Lower>().solveInPlace(alpha);
   A.transpose().triangularView<Eigen::Upper>().solveInPlace(alpha);
   const double log_det = 2.0 * A.diagonal().array().log().sum();
@@ -103,7 +108,8 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
               0.5 * p * static_cast<double>(n) * std::log(2.0 * std::numbers::pi);
   out.ok = std::isfinite(out.value);
   if (!with_gradient || !out.ok) return out;
-  // W = P A^-1 - alpha alpha^T, so that dNLML/dtheta_j = 1/2 sum_ij W_ij dA_ij/dtheta_j.
+  // W = P A^-1 - alpha alpha^T, so that dNLML/dtheta_j = 1/2 sum_ij W_ij dA_ij/dtheta_j; the
+  // contraction reads W's lower triangle only.
   if (!InverseFromCholeskyInPlace(A)) {
     out.ok = false;
     return out;
@@ -111,8 +117,7 @@ NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::
   Eigen::MatrixXd& W = A;
   W.triangularView<Eigen::Lower>() *= p;
   W.selfadjointView<Eigen::Lower>().rankUpdate(alpha, -1.0);
-  W.triangularView<Eigen::StrictlyUpper>() = W.transpose();
-  out.gradient = 0.5 * kernel.ContractGramGradients(X, W, &K);
+  out.gradient = 0.5 * kernel.ContractGramGradients(X, W, &ws.gram);
   return out;
 }
 
@@ -167,6 +172,7 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
   std::mt19937_64 rng(options.seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1)));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   double best = std::numeric_limits<double>::infinity();
+  NlmlWorkspace workspace;  // shared by the starts (run one after the other)
   for (int s = 0; s < options.num_starts; ++s) {
     Eigen::VectorXd theta(initial.num_params());
     if (s == 0) {
@@ -174,7 +180,7 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
     } else {
       for (int j = 0; j < theta.size(); ++j) theta(j) = lo(j) + (hi(j) - lo(j)) * unit(rng);
     }
-    Objective objective(initial, X, Y, options.gp);
+    Objective objective(initial, X, Y, options.gp, &workspace);
     double fx = 0.0;
     try {
       result.iterations += solver.minimize(objective, theta, fx, lo, hi);
@@ -187,7 +193,7 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
     if (s == 0) {
       Kernel k0 = initial;
       k0.set_log_params(initial.log_params().cwiseMax(lo).cwiseMin(hi));
-      const NlmlEvaluation e0 = EvaluateNlml(k0, X, Y, false, options.gp);
+      const NlmlEvaluation e0 = EvaluateNlml(k0, X, Y, false, options.gp, &workspace);
       result.initial_nlml = e0.ok ? e0.value : std::numeric_limits<double>::infinity();
     }
     if (objective.best_value() < best) {

@@ -25,21 +25,6 @@ Eigen::ArrayXd LengthscaleFactor(KernelType type, const Eigen::ArrayXd& r2) {
   return (5.0 / 3.0) * (1.0 + s) * (-s).exp();
 }
 
-// Profile(type, r2) and LengthscaleFactor(type, r2) with one exp per element; for the squared
-// exponential, with the profile given (known_profile), none.
-void ProfileAndFactor(KernelType type, const Eigen::ArrayXd& r2, bool known_profile,
-                      Eigen::ArrayXd* profile, Eigen::ArrayXd* factor) {
-  if (type == KernelType::kSquaredExponential) {
-    if (!known_profile) *profile = (-0.5 * r2).exp();
-    *factor = *profile;
-    return;
-  }
-  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
-  const Eigen::ArrayXd e = (-s).exp();
-  if (!known_profile) *profile = (1.0 + s + s.square() * (1.0 / 3.0)) * e;
-  *factor = (5.0 / 3.0) * (1.0 + s) * e;
-}
-
 std::string Size(Eigen::Index rows, Eigen::Index cols) {
   return std::to_string(rows) + " x " + std::to_string(cols);
 }
@@ -214,6 +199,35 @@ Eigen::MatrixXd Kernel::GramGradient(const Eigen::Ref<const Eigen::MatrixXd>& X,
   return G;
 }
 
+void Kernel::GramLowerInto(const Eigen::Ref<const Eigen::MatrixXd>& X, Eigen::MatrixXd* K) const {
+  CheckInputs(X, "GramLowerInto");
+  const Eigen::Index n = X.cols();
+  if (K->rows() != n || K->cols() != n) K->setZero(n, n);
+  // As CrossInto: scaled inputs one contiguous column per dimension, r2 summed over the
+  // dimensions in order, the profile on whole packets (r2 padded to kExpPadding).
+  const Eigen::MatrixXd XsT = X.transpose() * inv_lengthscales_.asDiagonal();
+  Eigen::ArrayXd r2((n + kExpPadding - 1) / kExpPadding * kExpPadding), prof(r2.size());
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index tail = n - j;
+    const Eigen::Index padded = (tail + kExpPadding - 1) / kExpPadding * kExpPadding;
+    auto r = r2.head(padded);
+    r.setZero();
+    for (int k = 0; k < input_dim_; ++k) {
+      const double b = inv_lengthscales_(k) * X(k, j);
+      r.head(tail) += (XsT.col(k).tail(tail).array() - b).square();
+    }
+    auto p = prof.head(padded);
+    if (type_ == KernelType::kSquaredExponential) {
+      p = (-0.5 * r).exp();
+    } else {
+      p = (5.0 * r).sqrt();
+      p = (1.0 + p + p.square() * (1.0 / 3.0)) * (-p).exp();
+    }
+    K->col(j).tail(tail) = signal_variance_ * p.head(tail).matrix();
+    (*K)(j, j) += noise_variance_;
+  }
+}
+
 Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                               const Eigen::Ref<const Eigen::MatrixXd>& W,
                                               const Eigen::MatrixXd* gram) const {
@@ -231,26 +245,58 @@ Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::Matr
   const bool reuse = gram != nullptr && type_ == KernelType::kSquaredExponential;
   const double inv_sf2 = 1.0 / signal_variance_;
   // W is symmetric: the strict lower triangle counts twice, the diagonal (r2 = 0, D = 0,
-  // profile 1) adds W_jj to the signal term only.
+  // profile 1) adds W_jj to the signal term only. One pass over the pairs (i > j) for all
+  // gradient components, on contiguous columns of the scaled inputs and buffers sized once.
   Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
-  const Eigen::MatrixXd Xs = inv_lengthscales_.asDiagonal() * X;
-  Eigen::ArrayXXd D;
-  Eigen::ArrayXd r2, profile, factor;
-  Eigen::VectorXd weight;
+  const Eigen::MatrixXd XsT = X.transpose() * inv_lengthscales_.asDiagonal();
+  Eigen::ArrayXd r2(n), profile(n), factor(n), weight(n), diff(n);
+  Eigen::ArrayXd xs(input_dim_);
   double signal_sum = 0.0;
   for (Eigen::Index j = 0; j + 1 < n; ++j) {
     const Eigen::Index tail = n - j - 1;
-    D = (Xs.rightCols(tail).colwise() - Xs.col(j)).array().square();
-    r2 = D.colwise().sum().transpose();
+    for (int k = 0; k < input_dim_; ++k) xs(k) = XsT(j, k);
+    auto r = r2.head(tail);
+    auto pr = profile.head(tail);
+    auto fa = factor.head(tail);
+    auto we = weight.head(tail);
+    auto df = diff.head(tail);
     const auto w = W.col(j).tail(tail).array();
-    if (reuse) profile = gram->col(j).tail(tail).array() * inv_sf2;
-    ProfileAndFactor(type_, r2, reuse, &profile, &factor);
-    signal_sum += 2.0 * (w * profile).sum();
-    weight = (2.0 * w * factor).matrix();
-    if (ard_) {
-      g.head(input_dim_).noalias() += D.matrix() * weight;
+    if (reuse) {
+      pr = gram->col(j).tail(tail).array() * inv_sf2;
+      we = 2.0 * w * pr;
+      if (ard_) {
+        for (int k = 0; k < input_dim_; ++k) {
+          df = XsT.col(k).tail(tail).array() - xs(k);
+          g(k) += (df.square() * we).sum();
+        }
+      } else {
+        r.setZero();
+        for (int k = 0; k < input_dim_; ++k) r += (XsT.col(k).tail(tail).array() - xs(k)).square();
+        g(0) += (r * we).sum();
+      }
+      signal_sum += (we).sum();
+      continue;
+    }
+    r.setZero();
+    for (int k = 0; k < input_dim_; ++k) r += (XsT.col(k).tail(tail).array() - xs(k)).square();
+    if (type_ == KernelType::kSquaredExponential) {
+      pr = (-0.5 * r).exp();
+      fa = pr;
     } else {
-      g(0) += r2.matrix().dot(weight);
+      df = (5.0 * r).sqrt();
+      fa = (-df).exp();
+      pr = (1.0 + df + df.square() * (1.0 / 3.0)) * fa;
+      fa = (5.0 / 3.0) * (1.0 + df) * fa;
+    }
+    signal_sum += 2.0 * (w * pr).sum();
+    we = 2.0 * w * fa;
+    if (ard_) {
+      for (int k = 0; k < input_dim_; ++k) {
+        df = XsT.col(k).tail(tail).array() - xs(k);
+        g(k) += (df.square() * we).sum();
+      }
+    } else {
+      g(0) += (r * we).sum();
     }
   }
   signal_sum += W.trace();

@@ -22,7 +22,9 @@ namespace twincal::calib {
 bool CholeskyLowerInPlace(Eigen::MatrixXd& A);
 
 /// In place: given L from CholeskyLowerInPlace in the lower triangle, the lower triangle
-/// becomes that of A^-1 = L^-T L^-1 (LAPACK dpotri). Returns false on a zero pivot.
+/// becomes that of A^-1 = L^-T L^-1: L^-1 by recursive halving into dtrmm calls (level 3;
+/// OpenBLAS's dtrtri is level 2 on blocks of ~150), then LAPACK dlauum, as dpotri does.
+/// Returns false on a zero pivot.
 bool InverseFromCholeskyInPlace(Eigen::MatrixXd& L);
 
 /// In place: B (K x N) becomes B L^-T for L (N x N) lower triangular with a nonzero diagonal

@@ -34,10 +34,20 @@ struct NlmlEvaluation {
   double jitter = 0.0;       ///< jitter that was needed (absolute)
 };
 
+/// Buffers EvaluateNlml reuses between calls with the same N: an optimiser's evaluations then
+/// allocate no N x N matrix (each fresh one cost page faults on first touch). One per thread.
+struct NlmlWorkspace {
+  Eigen::MatrixXd gram;    ///< lower triangle: K + sn^2 I
+  Eigen::MatrixXd factor;  ///< lower triangle: L, then A^-1, then W
+  Eigen::MatrixXd alpha;   ///< A^-1 Y
+};
+
 /// X: d x N (rad), Y: N x P targets. Throws std::invalid_argument on size mismatches.
+/// Cost per call at N = 600 (one output): the Gram matrix's lower triangle, dpotrf, the
+/// inverse (InverseFromCholeskyInPlace) and one pass over the pairs for the gradient.
 NlmlEvaluation EvaluateNlml(const Kernel& kernel, const Eigen::Ref<const Eigen::MatrixXd>& X,
                             const Eigen::Ref<const Eigen::MatrixXd>& Y, bool with_gradient,
-                            const GpOptions& options = {});
+                            const GpOptions& options = {}, NlmlWorkspace* workspace = nullptr);
 
 /// Box bounds in natural units: lengthscales in the input unit (rad), standard deviations in
 /// the unit the targets are given in (normalised units inside MultiOutputGp).

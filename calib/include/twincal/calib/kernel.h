@@ -83,6 +83,11 @@ class Kernel {
                  const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> out) const;
   /// K(X, X) + sn^2 I, N x N, for the training inputs X (d x N).
   Eigen::MatrixXd Gram(const Eigen::Ref<const Eigen::MatrixXd>& X) const;
+  /// The lower triangle (diagonal included) of Gram(X) written into *K, which is resized to
+  /// N x N when its size differs (its strict upper triangle is then zeroed; otherwise it is
+  /// left as it was). Every value below the diagonal equals CrossInto(X, X)'s bit for bit;
+  /// no allocation when *K already has the size (the marginal likelihood's inner loop).
+  void GramLowerInto(const Eigen::Ref<const Eigen::MatrixXd>& X, Eigen::MatrixXd* K) const;
   /// dGram/dtheta_p, N x N (0 <= p < num_params()).
   Eigen::MatrixXd GramGradient(const Eigen::Ref<const Eigen::MatrixXd>& X, int p) const;
   /// g_p = sum_ij W_ij dGram_ij/dtheta_p for every p, in O(N^2 d) without forming the
