@@ -70,6 +70,61 @@ TEST(HyperparameterFitTest, NlmlGradientMatchesFiniteDifferences) {
   }
 }
 
+// At N above the inverse's recursion leaf (32) and with several recursion levels, for the
+// ARD squared exponential the refits use: the gradient against central differences.
+TEST(HyperparameterFitTest, NlmlGradientMatchesFiniteDifferencesAtLargerN) {
+  std::mt19937_64 rng(kSeed);
+  const Eigen::MatrixXd X = UniformInputs(6, 150, rng);
+  const Eigen::MatrixXd Y = SmoothTargets(X, 1, 1e-3, rng) * 1e3;
+  Kernel k = Kernel::SquaredExponential(6, true);
+  Eigen::VectorXd theta = UniformMatrix(k.num_params(), 1, rng) * 0.4;
+  theta(k.noise_index()) = std::log(0.05);
+  k.set_log_params(theta);
+  NlmlWorkspace ws;
+  const NlmlEvaluation e = EvaluateNlml(k, X, Y, true, {}, &ws);
+  ASSERT_TRUE(e.ok);
+  const NlmlEvaluation again = EvaluateNlml(k, X, Y, true, {}, &ws);  // reused buffers
+  EXPECT_EQ(again.value, e.value);
+  EXPECT_EQ(again.gradient, e.gradient);
+  for (int p = 0; p < k.num_params(); ++p) {
+    Kernel kp = k, km = k;
+    Eigen::VectorXd tp = theta, tm = theta;
+    tp(p) += kFdStep;
+    tm(p) -= kFdStep;
+    kp.set_log_params(tp);
+    km.set_log_params(tm);
+    const double fd = (EvaluateNlml(kp, X, Y, false).value - EvaluateNlml(km, X, Y, false).value) /
+                      (2.0 * kFdStep);
+    EXPECT_NEAR(e.gradient(p), fd, kTolGradient * std::max(1.0, std::abs(fd))) << "p " << p;
+  }
+}
+
+// Inputs 100 lengthscales apart make K = (sf^2 + sn^2) I, whose NLML has the closed-form
+// minimum N/2 (log(2 pi s) + 1) at s = sf^2 + sn^2 = |y|^2 / N: the fit, from a start far
+// from it, reaches that value.
+TEST(HyperparameterFitTest, FitReachesClosedFormOptimum) {
+  constexpr double kTolOptimum = 1e-9;  // relative, on the NLML
+  constexpr int kN = 80;
+  std::mt19937_64 rng(kSeed);
+  Eigen::MatrixXd X = 100.0 * UniformMatrix(2, kN, rng);
+  for (int j = 0; j < kN; ++j) X(0, j) = 100.0 * j;  // at least 100 apart
+  std::normal_distribution<double> g(0.0, 0.7);
+  Eigen::MatrixXd Y(kN, 1);
+  for (int j = 0; j < kN; ++j) Y(j, 0) = g(rng);
+  const double s = Y.squaredNorm() / kN;
+  const double optimum = 0.5 * kN * (std::log(2.0 * std::numbers::pi * s) + 1.0);
+  HyperparameterFitOptions opt;
+  opt.num_starts = 1;
+  opt.bounds.lengthscale_max = 1.0;
+  Kernel start = Kernel::SquaredExponential(2, true);
+  start.SetSignalStd(0.05);
+  start.SetNoiseStd(0.02);
+  const HyperparameterFitResult r = FitHyperparameters(start, X, Y, opt);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NEAR(r.nlml, optimum, kTolOptimum * std::abs(optimum));
+  EXPECT_NEAR(r.kernel.signal_variance() + r.kernel.noise_variance(), s, 1e-4 * s);
+}
+
 // A GP fitted to noisy samples of a known smooth function of 6 joint angles recovers it on
 // fresh configurations, with hyperparameters from the marginal likelihood (ARD, 3 starts).
 TEST(HyperparameterFitTest, RecoversKnownSmoothFunction) {

@@ -69,6 +69,42 @@ TEST(KernelTest, GramAddsNoiseOnDiagonalOnly) {
   EXPECT_NEAR((K - K.transpose()).norm(), 0.0, kTolClosedForm);
 }
 
+// The marginal likelihood's lower-triangle Gram matrix (its own vectorised exponential) against
+// Gram and against the closed form, for both kernels; pairs beyond r2 = 1416 give ~0.
+TEST(KernelTest, GramLowerIntoMatchesGram) {
+  constexpr double kTolUlps = 8e-16;  // relative: a few ulp of the exponential
+  std::mt19937_64 rng(kSeed);
+  for (KernelType type : {KernelType::kSquaredExponential, KernelType::kMatern52}) {
+    Kernel k(type, 3, true);
+    k.set_log_params(UniformMatrix(k.num_params(), 1, rng) * 0.5);
+    Eigen::MatrixXd X = RandomInputs(3, 70, rng);  // 70: vector body and scalar tails
+    X.col(69) << 400.0, 0.0, 0.0;                  // far from every other point
+    const Eigen::MatrixXd K = k.Gram(X);
+    Eigen::MatrixXd L(2, 2);
+    L.setConstant(5.0);
+    k.GramLowerInto(X, &L);
+    ASSERT_EQ(L.rows(), 70);
+    double worst = 0.0;
+    for (int j = 0; j < 70; ++j) {
+      for (int i = j; i < 70; ++i) worst = std::max(worst, std::abs(L(i, j) - K(i, j)) / K(j, j));
+      for (int i = 0; i < j; ++i) EXPECT_EQ(L(i, j), 0.0);  // resized: upper zeroed
+    }
+    EXPECT_LE(worst, kTolUlps) << "type " << static_cast<int>(type);
+  }
+  // 1-D SE at known distances: sf^2 exp(-d^2 / 2 l^2) to a few ulp, down to exp(-700).
+  Kernel se = Kernel::SquaredExponential(1);
+  se.SetNoiseStd(1e-3);
+  Eigen::MatrixXd X(1, 60);
+  for (int j = 0; j < 60; ++j) X(0, j) = 0.63 * j;
+  Eigen::MatrixXd L;
+  se.GramLowerInto(X, &L);
+  for (int j = 1; j < 60; ++j) {
+    const double r2 = X(0, j) * X(0, j);
+    const double expected = std::exp(-0.5 * r2);
+    EXPECT_LE(std::abs(L(j, 0) - expected), kTolUlps * expected) << "r2 " << r2;
+  }
+}
+
 // Every log-hyperparameter gradient against central finite differences, for both kernels,
 // isotropic and ARD; and the contraction against the explicit matrices.
 TEST(KernelTest, GramGradientsMatchFiniteDifferences) {
