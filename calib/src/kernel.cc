@@ -314,25 +314,14 @@ Eigen::VectorXd Kernel::ContractGramGradients(const Eigen::Ref<const Eigen::Matr
     auto we = weight.head(tail);
     auto df = diff.head(tail);
     const auto w = W.col(j).tail(tail).array();
+    if (!reuse || !ard_) {
+      r.setZero();
+      for (int k = 0; k < input_dim_; ++k) r += (XsT.col(k).tail(tail).array() - xs(k)).square();
+    }
     if (reuse) {
       pr = gram->col(j).tail(tail).array() * inv_sf2;
-      we = 2.0 * w * pr;
-      if (ard_) {
-        for (int k = 0; k < input_dim_; ++k) {
-          df = XsT.col(k).tail(tail).array() - xs(k);
-          g(k) += (df.square() * we).sum();
-        }
-      } else {
-        r.setZero();
-        for (int k = 0; k < input_dim_; ++k) r += (XsT.col(k).tail(tail).array() - xs(k)).square();
-        g(0) += (r * we).sum();
-      }
-      signal_sum += (we).sum();
-      continue;
-    }
-    r.setZero();
-    for (int k = 0; k < input_dim_; ++k) r += (XsT.col(k).tail(tail).array() - xs(k)).square();
-    if (type_ == KernelType::kSquaredExponential) {
+      fa = pr;
+    } else if (type_ == KernelType::kSquaredExponential) {
       pr = (-0.5 * r).exp();
       fa = pr;
     } else {

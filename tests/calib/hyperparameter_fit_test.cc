@@ -25,6 +25,19 @@ using testing::SmoothTargets;
 using testing::UniformInputs;
 using testing::UniformMatrix;
 
+// Central difference of the NLML in log-hyperparameter p at theta.
+double CentralDifference(const Kernel& k, const Eigen::VectorXd& theta, int p,
+                         const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y) {
+  Kernel kp = k, km = k;
+  Eigen::VectorXd tp = theta, tm = theta;
+  tp(p) += kFdStep;
+  tm(p) -= kFdStep;
+  kp.set_log_params(tp);
+  km.set_log_params(tm);
+  return (EvaluateNlml(kp, X, Y, false).value - EvaluateNlml(km, X, Y, false).value) /
+         (2.0 * kFdStep);
+}
+
 TEST(HyperparameterFitTest, NlmlMatchesDenseFormula) {
   std::mt19937_64 rng(kSeed);
   const Eigen::MatrixXd X = UniformInputs(3, 30, rng);
@@ -54,15 +67,7 @@ TEST(HyperparameterFitTest, NlmlGradientMatchesFiniteDifferences) {
       const NlmlEvaluation e = EvaluateNlml(k, X, Y, true);
       ASSERT_TRUE(e.ok);
       for (int p = 0; p < k.num_params(); ++p) {
-        Kernel kp = k, km = k;
-        Eigen::VectorXd tp = theta, tm = theta;
-        tp(p) += kFdStep;
-        tm(p) -= kFdStep;
-        kp.set_log_params(tp);
-        km.set_log_params(tm);
-        const double fd =
-            (EvaluateNlml(kp, X, Y, false).value - EvaluateNlml(km, X, Y, false).value) /
-            (2.0 * kFdStep);
+        const double fd = CentralDifference(k, theta, p, X, Y);
         EXPECT_NEAR(e.gradient(p), fd, kTolGradient * std::max(1.0, std::abs(fd)))
             << "type " << static_cast<int>(type) << " ard " << ard << " p " << p;
       }
@@ -87,14 +92,7 @@ TEST(HyperparameterFitTest, NlmlGradientMatchesFiniteDifferencesAtLargerN) {
   EXPECT_EQ(again.value, e.value);
   EXPECT_EQ(again.gradient, e.gradient);
   for (int p = 0; p < k.num_params(); ++p) {
-    Kernel kp = k, km = k;
-    Eigen::VectorXd tp = theta, tm = theta;
-    tp(p) += kFdStep;
-    tm(p) -= kFdStep;
-    kp.set_log_params(tp);
-    km.set_log_params(tm);
-    const double fd = (EvaluateNlml(kp, X, Y, false).value - EvaluateNlml(km, X, Y, false).value) /
-                      (2.0 * kFdStep);
+    const double fd = CentralDifference(k, theta, p, X, Y);
     EXPECT_NEAR(e.gradient(p), fd, kTolGradient * std::max(1.0, std::abs(fd))) << "p " << p;
   }
 }
