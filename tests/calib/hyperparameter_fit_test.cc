@@ -28,12 +28,7 @@ using testing::UniformMatrix;
 // Central difference of the NLML in log-hyperparameter p at theta.
 double CentralDifference(const Kernel& k, const Eigen::VectorXd& theta, int p,
                          const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y) {
-  Kernel kp = k, km = k;
-  Eigen::VectorXd tp = theta, tm = theta;
-  tp(p) += kFdStep;
-  tm(p) -= kFdStep;
-  kp.set_log_params(tp);
-  km.set_log_params(tm);
+  const auto [kp, km] = testing::CentralStepKernels(k, theta, p, kFdStep);
   return (EvaluateNlml(kp, X, Y, false).value - EvaluateNlml(km, X, Y, false).value) /
          (2.0 * kFdStep);
 }

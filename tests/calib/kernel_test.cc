@@ -124,12 +124,7 @@ TEST(KernelTest, GramGradientsMatchFiniteDifferences) {
       EXPECT_LE((g_from_gram - g).norm(), kTolSameContraction * std::max(1.0, g.norm()))
           << "type " << static_cast<int>(type) << " ard " << ard;
       for (int p = 0; p < k.num_params(); ++p) {
-        Kernel kp = k, km = k;
-        Eigen::VectorXd tp = theta, tm = theta;
-        tp(p) += kFdStep;
-        tm(p) -= kFdStep;
-        kp.set_log_params(tp);
-        km.set_log_params(tm);
+        const auto [kp, km] = testing::CentralStepKernels(k, theta, p, kFdStep);
         const Eigen::MatrixXd fd = (kp.Gram(X) - km.Gram(X)) / (2.0 * kFdStep);
         const Eigen::MatrixXd an = k.GramGradient(X, p);
         EXPECT_LE((fd - an).norm(), kTolGradient * std::max(1.0, an.norm()))

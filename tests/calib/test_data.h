@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <utility>
+
+#include "twincal/calib/kernel.h"
 
 namespace twincal::calib::testing {
 
@@ -44,6 +47,19 @@ inline Eigen::MatrixXd SmoothTargets(const Eigen::MatrixXd& X, int P, double noi
   for (int j = 0; j < X.cols(); ++j)
     for (int o = 0; o < P; ++o) Y(j, o) = SmoothFunction(X.col(j), o) + (noise > 0 ? g(rng) : 0);
   return Y;
+}
+
+/// The kernel k at log-parameters theta with parameter p moved by +step and by -step, for a
+/// central difference in log-parameter space.
+inline std::pair<Kernel, Kernel> CentralStepKernels(const Kernel& k, const Eigen::VectorXd& theta,
+                                                    int p, double step) {
+  Kernel plus = k, minus = k;
+  Eigen::VectorXd tp = theta, tm = theta;
+  tp(p) += step;
+  tm(p) -= step;
+  plus.set_log_params(tp);
+  minus.set_log_params(tm);
+  return {plus, minus};
 }
 
 }  // namespace twincal::calib::testing
