@@ -15,10 +15,11 @@ namespace {
 Field UnitsField() {
   return CustomField("units", [](YamlReader& r, const YAML::Node& units, const std::string& path) {
     std::vector<Field> fields;
-    for (const auto& [key, unit] : std::vector<std::pair<const char*, std::string>>{
+    for (const auto& key_unit : std::vector<std::pair<const char*, std::string>>{
              {"d", "m"}, {"a", "m"}, {"alpha", "rad"}, {"theta", "rad"}}) {
+      const std::string unit = key_unit.second;
       fields.push_back(
-          CustomField(key, [unit](YamlReader& rd, const YAML::Node& v, const std::string& p) {
+          CustomField(key_unit.first, [unit](YamlReader& rd, const YAML::Node& v, const std::string& p) {
             if (!v.IsScalar() || v.Scalar() != unit)
               rd.Error(v, p, "expected \"" + unit + "\" (SI units only), got " + rd.Describe(v));
           }));
