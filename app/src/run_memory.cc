@@ -9,6 +9,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/residual_model.h"
 
 namespace twincal::app {
@@ -23,7 +24,7 @@ RunMemoryEstimate EstimateRunMemory(const Scenario& s, int num_joints) {
   const double t = static_cast<double>(s.test_set.random_size) +
                    (s.test_set.line.enabled ? s.test_set.line.points : 0);
   RunMemoryEstimate e;
-  const double v_bytes = c.pool_storage == calib::PoolStorage::kFloat32 ? 4.0 : 8.0;
+  const double v_bytes = static_cast<double>(calib::BytesPerEntry(c.pool_storage));
   e.pool_posterior_bytes = groups * n * m * v_bytes;
   e.gp_bytes = 3.0 * groups * n * n * 8.0;
   e.candidates_bytes = d * c.pool.size * 8.0 * std::max(1, c.pool.max_draws_factor);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "twincal/calib/geometric_parameters.h"
+#include "twincal/calib/pool_posterior.h"
 #include "twincal/calib/residual_model.h"
 
 namespace twincal::app {
@@ -56,8 +57,9 @@ RunTimeEstimate EstimateRunTime(const Scenario& s, const kinematics::RobotModel&
   const double S = std::max(1, c.residual.fit.num_starts);
   RunTimeEstimate e;
   if (gp) {
-    // float32 V halves the memory each update reads (the update is bandwidth bound).
-    const double storage = c.pool_storage == calib::PoolStorage::kFloat32 ? 0.5 : 1.0;
+    // The update is bandwidth bound: its time scales with the bytes of V it reads.
+    const double storage = static_cast<double>(calib::BytesPerEntry(c.pool_storage)) /
+                           static_cast<double>(calib::BytesPerEntry(calib::PoolStorage::kFloat64));
     e.pool_seconds = storage * kPoolRate * G * M * (N * N / 2 + 10 * N * d);
     e.score_seconds = kScoreRate * G * T * N * N / 2;
     if (c.refit_every > 0) {

@@ -112,7 +112,7 @@ PoolPosterior::PoolPosterior(const Eigen::Ref<const Eigen::MatrixXd>& candidates
 
 std::size_t PoolPosterior::storage_bytes() const {
   std::size_t bytes = 0;
-  const std::size_t elem = options_.storage == PoolStorage::kFloat32 ? 4 : 8;
+  const std::size_t elem = BytesPerEntry(options_.storage);
   for (const auto& g : groups_) bytes += static_cast<std::size_t>(g.capacity) * stride_ * elem;
   return bytes;
 }

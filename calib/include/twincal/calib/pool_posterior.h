@@ -42,6 +42,12 @@ namespace twincal::calib {
 
 enum class PoolStorage { kFloat64, kFloat32 };
 
+/// Bytes of one stored entry of V: 8 (float64) or 4 (float32). The update reads every entry
+/// once per step, so its time and memory scale with this.
+constexpr std::size_t BytesPerEntry(PoolStorage storage) {
+  return storage == PoolStorage::kFloat32 ? sizeof(float) : sizeof(double);
+}
+
 struct PoolPosteriorOptions {
   PoolStorage storage = PoolStorage::kFloat64;
   /// Rows of V reserved up front (0: grow by half as needed). Reserve the final N to avoid
