@@ -69,31 +69,69 @@ void CheckRecordedFitsRun(const std::string& journal_path,
 
 }  // namespace
 
-int RunScenario(const RunRequest& req) {
-  const auto t0 = Clock::now();
-  const double time_limit =
-      req.time_limit == "none" ? 0.0 : ParseDuration(req.time_limit, "--time-limit");
-  std::string run_dir;
-  const bool resume = !req.resume.empty();
+// The run's scenario: the file given, or (--resume without one) the journal's copy, with the
+// overrides applied (on resume, the journal's overrides). A resumed run's journal is checked
+// (read-only) before anything else: a corrupt or foreign one is refused untouched.
+Scenario LoadRunScenario(const RunRequest& req) {
   RunOverrides overrides = req.overrides;
   std::optional<Scenario> loaded;
-  if (resume) {
-    run_dir = req.resume;
+  if (!req.resume.empty()) {
     std::error_code ec;
-    if (!fs::is_directory(run_dir, ec))
-      throw std::invalid_argument("--resume: " + run_dir + " is not a run directory");
-    // The journal is checked (read-only) before anything else: a corrupt or foreign one is
-    // refused untouched.
-    const JournalContents c = Journal::Inspect((fs::path(run_dir) / Journal::kFileName).string());
+    if (!fs::is_directory(req.resume, ec))
+      throw std::invalid_argument("--resume: " + req.resume + " is not a run directory");
+    const std::string journal_path = (fs::path(req.resume) / Journal::kFileName).string();
+    const JournalContents c = Journal::Inspect(journal_path);
     OverridesFromJournal(c, &overrides);
-    if (req.scenario.empty())
-      loaded = ScenarioFromJournal(c, (fs::path(run_dir) / Journal::kFileName).string());
+    if (req.scenario.empty()) loaded = ScenarioFromJournal(c, journal_path);
   } else if (req.scenario.empty()) {
     throw std::invalid_argument("run: give SCENARIO or --resume RUN_DIR");
   }
   if (!loaded) loaded = LoadScenario(req.scenario);
   Scenario s = std::move(*loaded);
   ApplyOverrides(overrides, &s);
+  return s;
+}
+
+// The run's summary on stdout and (unless --no-plots) its plots and HTML report.
+void ReportRun(const RunRequest& req, const Scenario& s, const HoldOutSet& holdout,
+               const calib::RunResult& result, const std::string& run_dir) {
+  const calib::Metrics& fin = result.curve.empty() ? result.initial : result.curve.back();
+  if (!req.quiet) {
+    std::printf("%s: %s, %d measurements (%s)\n", s.name.c_str(), s.strategy.name.c_str(),
+                fin.num_measurements, result.stop_reason.c_str());
+    std::printf(
+        "  hold-out position RMS %.6g mm -> %.6g mm, rotation RMS %.6g mrad -> %.6g "
+        "mrad (%zu test poses)\n",
+        result.initial.position_rms * 1e3, fin.position_rms * 1e3,
+        result.initial.rotation_rms * 1e3, fin.rotation_rms * 1e3, holdout.set.q.size());
+    if (result.failed_poses.failed > 0)
+      std::printf("  %d poses not measured and skipped (last: %s)\n", result.failed_poses.failed,
+                  result.failed_poses.last_failure.c_str());
+    if (holdout.truth_failed > 0)
+      std::printf("  %d test poses left out of the score (no settled truth; last: %s)\n",
+                  holdout.truth_failed, holdout.truth_last_failure.c_str());
+    std::printf("  results: %s\n", (fs::path(run_dir) / "results.json").string().c_str());
+  }
+  if (!req.no_plots) {
+    std::string msg;
+    if (DrawPlots(run_dir, &msg)) {
+      if (!req.quiet) std::printf("  plots:   %s/*.png\n", run_dir.c_str());
+    } else if (!req.quiet) {
+      std::printf("  plots:   none (%s)\n", msg.c_str());
+    }
+    const bool html = TryWriteHtmlReport(run_dir, &msg);
+    if (!req.quiet) std::printf("  report:  %s%s\n", html ? "" : "none: ", msg.c_str());
+  }
+  std::fflush(stdout);
+}
+
+int RunScenario(const RunRequest& req) {
+  const auto t0 = Clock::now();
+  const double time_limit =
+      req.time_limit == "none" ? 0.0 : ParseDuration(req.time_limit, "--time-limit");
+  const bool resume = !req.resume.empty();
+  std::string run_dir = req.resume;
+  Scenario s = LoadRunScenario(req);
   if (s.external)
     throw std::invalid_argument(s.path +
                                 ": source: external: the measurements come from outside; "
@@ -170,34 +208,7 @@ int RunScenario(const RunRequest& req) {
   record.total_seconds = Since(t0);
   WriteResults(run_dir, record);
 
-  const calib::Metrics& fin = result.curve.empty() ? result.initial : result.curve.back();
-  if (!req.quiet) {
-    std::printf("%s: %s, %d measurements (%s)\n", s.name.c_str(), s.strategy.name.c_str(),
-                fin.num_measurements, result.stop_reason.c_str());
-    std::printf(
-        "  hold-out position RMS %.6g mm -> %.6g mm, rotation RMS %.6g mrad -> %.6g "
-        "mrad (%zu test poses)\n",
-        result.initial.position_rms * 1e3, fin.position_rms * 1e3,
-        result.initial.rotation_rms * 1e3, fin.rotation_rms * 1e3, holdout.set.q.size());
-    if (result.failed_poses.failed > 0)
-      std::printf("  %d poses not measured and skipped (last: %s)\n", result.failed_poses.failed,
-                  result.failed_poses.last_failure.c_str());
-    if (holdout.truth_failed > 0)
-      std::printf("  %d test poses left out of the score (no settled truth; last: %s)\n",
-                  holdout.truth_failed, holdout.truth_last_failure.c_str());
-    std::printf("  results: %s\n", (fs::path(run_dir) / "results.json").string().c_str());
-  }
-  if (!req.no_plots) {
-    std::string msg;
-    if (DrawPlots(run_dir, &msg)) {
-      if (!req.quiet) std::printf("  plots:   %s/*.png\n", run_dir.c_str());
-    } else if (!req.quiet) {
-      std::printf("  plots:   none (%s)\n", msg.c_str());
-    }
-    const bool html = TryWriteHtmlReport(run_dir, &msg);
-    if (!req.quiet) std::printf("  report:  %s%s\n", html ? "" : "none: ", msg.c_str());
-  }
-  std::fflush(stdout);
+  ReportRun(req, s, holdout, result, run_dir);
   return kExitOk;
 }
 
