@@ -43,6 +43,11 @@ function(twincal_add_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
+  # ASan + UBSan at -O1 run the numerical tests 3 to 10 times slower (calib_calibrator_test:
+  # over 600 s on 2 loaded cores): the sanitizer build gets four times the time.
+  if(TWINCAL_WITH_SANITIZERS)
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * 4")
+  endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
   if(ARG_LABELS)
     set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
