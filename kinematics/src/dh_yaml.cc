@@ -56,7 +56,8 @@ class DhParser {
     std::vector<Body> bodies(1);
     bodies[0].name = base_link;
     std::set<std::string> names;
-    for (size_t i = 0; joints.IsSequence() && i < joints.size(); ++i) {
+    // A missing key is an invalid node, on which IsSequence() throws: test it first.
+    for (size_t i = 0; joints && joints.IsSequence() && i < joints.size(); ++i) {
       DhRow row;
       bodies.emplace_back();
       BindJoint(joints[i], YamlReader::Index("joints", i), &row, &bodies.back(), &names);

@@ -91,6 +91,12 @@ TEST(DhYamlTest, ListAsAKeyIsAModelError) {
               HasSubstr("two.yaml:13: expected a plain key"));
 }
 
+// Found by fuzz_dh_yaml (tests/fuzz/regressions/dh_yaml_no_joints.yaml): a file without
+// `joints` threw yaml-cpp's InvalidNode (uncaught: an abort) instead of a ModelError.
+TEST(DhYamlTest, MissingJointsIsAModelError) {
+  EXPECT_THAT(ErrorOf("name: armless\n"), HasSubstr("two.yaml:1: joints: missing required field"));
+}
+
 TEST(DhYamlTest, BaseOrToolLinkNotInTheTableIsRejected) {
   LoadOptions o;
   o.base_link = "nowhere";
