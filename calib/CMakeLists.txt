@@ -27,6 +27,7 @@ twincal_add_library(calib
     src/candidate_refinement.cc
     src/integrated_variance.cc
     src/strategy.cc
+    src/strategy_options.cc
     src/active_session.cc
     src/calibrator.cc
     src/calibrator_options.cc

@@ -7,7 +7,6 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace twincal::calib {
@@ -332,15 +331,6 @@ class DOptimal : public Strategy {
 
 }  // namespace
 
-double BetaSchedule::operator()(int t, int d, double r_domain) const {
-  const double rr = r > 0.0 ? r : r_domain;
-  const double tt = static_cast<double>(std::max(t, 1));
-  const double b1 = 2.0 * std::log(tt * tt * 2.0 * M_PI * M_PI / (3.0 * delta));
-  const double b2 =
-      2.0 * d * std::log(tt * tt * d * a * b * rr * std::sqrt(std::log(4.0 * d / delta)));
-  return scale * std::max(b1 + b2, 0.0);
-}
-
 Eigen::VectorXd UcbScores(const SelectionContext& ctx, const BetaSchedule& beta,
                           UcbMeanTerm mean_term) {
   return UcbFromVariance(ctx, TotalVariance(ctx), beta, mean_term);
@@ -404,53 +394,6 @@ Eigen::MatrixXd IvrReferenceSet(const StrategyOptions& options, const Eigen::Mat
   Eigen::MatrixXd R(d, static_cast<Eigen::Index>(idx.size()));
   for (size_t j = 0; j < idx.size(); ++j) R.col(j) = pool.col(idx[j]);
   return R;
-}
-
-namespace {
-
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
-
-}  // namespace
-
-bool BetaSchedule::IsValid(std::string* why) const {
-  std::ostringstream os;
-  if (!(delta > 0 && delta < 1))
-    os << "delta must be in (0, 1), got " << delta;
-  else if (!(a > 0) || !(b > 0))
-    os << "a and b must be > 0, got " << a << " and " << b;
-  else if (!(r >= 0) || !std::isfinite(r))
-    os << "r must be >= 0 (0: from the pool), got " << r;
-  else if (!(scale >= 0) || !std::isfinite(scale))
-    os << "scale must be >= 0, got " << scale;
-  return os.str().empty() || Fail(why, "BetaSchedule: " + os.str());
-}
-
-bool IvrOptions::IsValid(std::string* why) const {
-  std::ostringstream os;
-  if (reference_size < 1 || reference_size > 65536)
-    os << "reference_size must be in [1, 65536], got " << reference_size;
-  else if (!reference.allFinite())
-    os << "reference configurations must be finite";
-  else if (box.size() > 0 && (box.cols() != 2 || !box.allFinite() ||
-                              !(box.col(0).array() <= box.col(1).array()).all()))
-    os << "box must be d x 2 finite [min, max] with min <= max, got " << box.rows() << " x "
-       << box.cols();
-  return os.str().empty() || Fail(why, "IvrOptions: " + os.str());
-}
-
-bool StrategyOptions::IsValid(std::string* why) const {
-  std::ostringstream os;
-  std::string sub;
-  if (!(ei_xi >= 0) || !std::isfinite(ei_xi))
-    os << "ei_xi must be >= 0, got " << ei_xi;
-  else if (d_optimal_initial < 0)
-    os << "d_optimal_initial must be >= 0, got " << d_optimal_initial;
-  else if (!beta.IsValid(&sub) || !ivr.IsValid(&sub))
-    os << sub;
-  return os.str().empty() || Fail(why, "StrategyOptions: " + os.str());
 }
 
 std::optional<Eigen::VectorXd> Strategy::Acquisition(const SelectionContext& /*ctx*/) const {
