@@ -8,7 +8,7 @@ distortions:
   geometric:
     bounds: ../urdf/oceanwaters6.bounds.yaml
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 1.0e-5
   sigma_rotation: 1.0e-5
 calibrator:

@@ -70,8 +70,8 @@ CommandRunner RegisterMeasure(CLI::App* app) {
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app->add_subcommand(
       "measure",
-      "Measure with the Bullet digital twin: JSON lines with the measured pose (tracker frame, "
-      "noisy) and the truth (noise-free settled X_base_tool)");
+      "Measure with the Bullet digital twin: JSON lines with the measured pose (measurement "
+      "frame, noisy) and the truth (noise-free settled X_base_tool)");
   AddRobotOptions(cmd, &opt->robot);
   cmd->get_option("--robot")->required(false);
   cmd->add_option("--twin", opt->twin, "Twin options YAML (docs/twin_options.md)")
@@ -118,7 +118,7 @@ CommandRunner RegisterMeasure(CLI::App* app) {
       const twin::Measurement m = tw.Measure(q);
       nlohmann::json j;
       j["q"] = std::vector<double>(q.data(), q.data() + q.size());
-      j["measured"] = PoseJson(m.X_tracker_marker_measured, !m.position_only, &prev_meas);
+      j["measured"] = PoseJson(m.X_meas_marker_measured, !m.position_only, &prev_meas);
       j["truth"] = PoseJson(m.X_base_tool_truth, true, &prev_truth);
       j["settle_steps"] = m.settle_steps;
       std::cout << j.dump() << std::endl;

@@ -174,7 +174,7 @@ json RunJson(const fs::path& dir, const std::string& label) {
   run["robot"] = RobotJson(model);
 
   const JournalContents journal = Journal::Inspect((dir / Journal::kFileName).string());
-  const Eigen::Isometry3d X_base_meas = s.sensor.X_meas_base.inverse();
+  const Eigen::Isometry3d X_base_meas = s.twin.sensor.X_meas_base.inverse();
   json q = json::array(), p = json::array();
   for (const auto& m : journal.measurements) {
     q.push_back(std::vector<double>(m.q.data(), m.q.data() + m.q.size()));
@@ -208,12 +208,14 @@ json RunJson(const fs::path& dir, const std::string& label) {
   run["line"] = {{"s", ls}, {"position_error", le}};
 
   json boxes = json::array();
-  for (const auto& b : s.environment.keep_out)
-    boxes.push_back({{"min", Vec3(b.min)}, {"max", Vec3(b.max)}});
-  run["environment"] = {
-      {"ground_height",
-       s.environment.ground_height ? json(*s.environment.ground_height) : json(nullptr)},
-      {"keep_out", boxes}};
+  // A scenario's boxes are axis-aligned (environment.keep_out: {min, max}).
+  const twin::EnvironmentOptions& env = s.twin.environment;
+  for (const twin::KeepOutBox& b : env.keep_out) {
+    const Eigen::Vector3d c = b.X_base_box.translation();
+    boxes.push_back({{"min", Vec3(c - 0.5 * b.size)}, {"max", Vec3(c + 0.5 * b.size)}});
+  }
+  run["environment"] = {{"ground_height", env.ground ? json(env.ground_height) : json(nullptr)},
+                        {"keep_out", boxes}};
   return run;
 }
 

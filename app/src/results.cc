@@ -106,7 +106,6 @@ json ResultsJson(const RunRecord& r) {
                    {"batch_size", s.calibrator.batch_size}};
   j["seeds"] = {{"seed", s.seed},
                 {"distortions", s.DistortionSeed()},
-                {"sensor", s.SensorSeed()},
                 {"pool", s.PoolSeed()},
                 {"test_set", s.TestSetSeed()},
                 {"strategy", s.StrategySeed()},

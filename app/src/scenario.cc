@@ -13,8 +13,8 @@
 
 #include "run_limits.h"
 #include "scenario_sections.h"
-#include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/strategy.h"
+#include "twincal/kinematics/dh_bounds.h"
 #include "twincal/kinematics/error.h"
 #include "twincal/kinematics/seed_mixing.h"
 
@@ -38,17 +38,7 @@ std::string JoinProblems(const std::vector<std::string>& problems) {
 ScenarioError::ScenarioError(std::vector<std::string> problems)
     : std::invalid_argument(JoinProblems(problems)), problems_(std::move(problems)) {}
 
-bool DistortionSpec::NeedsDynamics() const {
-  const bool bending_on =
-      bending.enabled && std::any_of(bending.stiffness.begin(), bending.stiffness.end(),
-                                     [](double k) { return k > 0; });
-  const bool backlash_on =
-      std::any_of(backlash.begin(), backlash.end(), [](double b) { return b > 0; });
-  return bending_on || backlash_on || payload.mass > 0;
-}
-
 std::uint64_t Scenario::DistortionSeed() const { return kinematics::MixSeed(seed ^ 0x1001); }
-std::uint64_t Scenario::SensorSeed() const { return kinematics::MixSeed(seed ^ 0x2002); }
 std::uint64_t Scenario::PoolSeed() const { return kinematics::MixSeed(seed ^ 0x3003); }
 std::uint64_t Scenario::TestSetSeed() const {
   return test_set.seed != 0 ? test_set.seed : kinematics::MixSeed(seed ^ 0x4004);
@@ -149,7 +139,8 @@ void BindRobotSection(YAML::Node root, SectionContext& ctx, Scenario* s) {
 }
 
 // Checks that involve more than one section.
-void CheckAcrossSections(YAML::Node root, Checker& c, const Scenario& s) {
+void CheckAcrossSections(YAML::Node root, const SectionContext& ctx, const Scenario& s) {
+  Checker& c = ctx.c;
   if (s.external) {
     // Measurements come from a real arm (twincal ask/tell): nothing to distort, no truth.
     if (root["distortions"])
@@ -165,7 +156,7 @@ void CheckAcrossSections(YAML::Node root, Checker& c, const Scenario& s) {
             "expected at least one test pose (size > 0 or a line)");
 
   // ---- cross-field checks
-  if (s.simulator == "kinematic" && s.distortions.NeedsDynamics())
+  if (s.simulator == "kinematic" && (ctx.needs_bullet || s.twin.payload.mass > 0))
     c.Error(root["simulator"], "simulator",
             "bending, backlash and payload need simulator: bullet (the kinematic simulator "
             "applies geometric errors and encoder offsets only)");
@@ -173,7 +164,8 @@ void CheckAcrossSections(YAML::Node root, Checker& c, const Scenario& s) {
     c.Error(root["simulation"], "simulation",
             "how the twin settles needs simulator: bullet (the kinematic simulator does not "
             "settle)");
-  if (s.sensor.position_only && s.calibrator.residual.outputs != calib::ResidualOutputs::kPosition)
+  if (s.twin.sensor.position_only() &&
+      s.calibrator.residual.outputs != calib::ResidualOutputs::kPosition)
     c.Error(root["calibrator"].IsMap() && root["calibrator"]["outputs"]
                 ? root["calibrator"]["outputs"]
                 : root["sensor"],
@@ -192,40 +184,42 @@ void CheckAcrossSections(YAML::Node root, Checker& c, const Scenario& s) {
                 s.strategy.name + " (remove the refine block or set it to false)");
 }
 
-// Per-joint list lengths, the DH bounds file and the line centre against the loaded robot.
-void CheckAgainstRobot(YAML::Node root, Checker& c, const Scenario& s,
-                       const std::vector<scenario_internal::JointListCheck>& joint_lists) {
-  if (s.robot_file.empty() || !Exists(s.robot_file)) return;
+// Per-joint list lengths, the DH distortions and the line centre against the loaded robot;
+// then the conversions that need it (ctx.robot_steps).
+void CheckAgainstRobot(YAML::Node root, const SectionContext& ctx, Scenario* s) {
+  Checker& c = ctx.c;
+  if (s->robot_file.empty() || !Exists(s->robot_file)) return;
   try {
-    const kinematics::RobotModel model = kinematics::LoadRobot(s.robot_file, s.load);
+    const kinematics::RobotModel model = kinematics::LoadRobot(s->robot_file, s->load);
     const size_t n = static_cast<size_t>(model.num_joints());
-    for (const auto& jl : joint_lists) {
+    for (const auto& jl : ctx.joint_lists) {
       if (jl.size != n)
         c.Error(jl.line, jl.path,
                 "expected " + std::to_string(n) + " values (one per joint of " + model.name() +
                     "), got " + std::to_string(jl.size));
     }
-    if (s.distortions.geometric.mode == GeometricDistortion::Mode::kRandom &&
-        Exists(s.distortions.geometric.bounds_file)) {
-      if (!model.dh()) {
-        c.Error(root["distortions"]["geometric"]["bounds"], "distortions.geometric.bounds",
-                "DH bounds need a robot with a DH table (a .dh.yaml robot file)");
-      } else {
-        try {
-          calib::LoadDhBounds(s.distortions.geometric.bounds_file, model);
-        } catch (const std::exception& e) {
-          c.Error(root["distortions"]["geometric"]["bounds"], "distortions.geometric.bounds",
-                  e.what());
-        }
+    const twin::GeometricPerturbation& g = s->twin.geometric;
+    const YAML::Node gn = root["distortions"]["geometric"];
+    if (g.parameters == twin::GeometricPerturbation::Parameters::kDh && !model.dh()) {
+      const char* key = gn["bounds"] ? "bounds" : "values";
+      c.Error(gn[key], std::string("distortions.geometric.") + key,
+              std::string("DH ") + key + " need a robot with a DH table (a .dh.yaml robot file)");
+    } else if (!g.bounds_file.empty() && Exists(g.bounds_file)) {
+      try {
+        kinematics::LoadDhHalfWidths(g.bounds_file, model);
+      } catch (const std::exception& e) {
+        c.Error(gn["bounds"], "distortions.geometric.bounds", e.what());
       }
     }
-    if (s.test_set.line.center_q.size() == n) {
+    if (s->test_set.line.center_q.size() == n) {
       const Eigen::VectorXd q =
-          Eigen::Map<const Eigen::VectorXd>(s.test_set.line.center_q.data(), n);
+          Eigen::Map<const Eigen::VectorXd>(s->test_set.line.center_q.data(), n);
       const std::string why = model.CheckLimits(q);
       if (!why.empty())
         c.Error(root["test_set"]["line"]["center_q"], "test_set.line.center_q", why);
     }
+    for (const auto& step : ctx.robot_steps) step(model);
+    s->robot_checked = true;
   } catch (const kinematics::ModelError& e) {
     c.Error(root["robot"]["file"], "robot.file", std::string("cannot load the robot: ") + e.what());
   }
@@ -256,23 +250,23 @@ Scenario LoadScenarioString(const std::string& text, const std::string& source_n
           {"name", "description", "robot", "simulator", "source", "distortions", "sensor",
            "environment", "simulation", "calibrator", "strategy", "budget", "test_set", "seed"}))
     throw ScenarioError(c.Sorted());
-  SectionContext ctx{c, base_dir, {}};
+  SectionContext ctx{c, base_dir, {}, {}, false};
   BindTopLevelKeys(root, c, &s);
   BindRobotSection(root, ctx, &s);
   using namespace scenario_internal;
-  if (const YAML::Node d = root["distortions"]) BindDistortions(d, ctx, &s.distortions);
-  if (const YAML::Node se = root["sensor"]) BindSensor(se, ctx, &s.sensor);
-  if (const YAML::Node en = root["environment"]) BindEnvironment(en, ctx, &s.environment);
-  if (const YAML::Node si = root["simulation"]) BindSimulation(si, ctx, &s.simulation);
+  if (const YAML::Node d = root["distortions"]) BindDistortions(d, ctx, &s.twin);
+  if (const YAML::Node se = root["sensor"]) BindSensor(se, ctx, &s.twin.sensor);
+  if (const YAML::Node en = root["environment"]) BindEnvironment(en, ctx, &s.twin);
+  if (const YAML::Node si = root["simulation"]) BindSimulation(si, ctx, &s.twin.simulation);
   if (const YAML::Node ca = root["calibrator"]) BindCalibrator(ca, ctx, &s.calibrator);
   if (const YAML::Node st = root["strategy"])
     BindStrategy(st, ctx, &s.strategy, &s.calibrator.batch_size);
   if (const YAML::Node ts = root["test_set"]) BindTestSet(ts, ctx, &s.test_set);
-  CheckAcrossSections(root, c, s);
-  if (check_robot) CheckAgainstRobot(root, c, s, ctx.joint_lists);
+  CheckAcrossSections(root, ctx, s);
+  if (check_robot) CheckAgainstRobot(root, ctx, &s);
 
   if (!c.empty()) throw ScenarioError(c.Sorted());
-  s.calibrator.parametric.gravity_base = s.environment.gravity;
+  s.calibrator.parametric.gravity_base = s.twin.simulation.gravity;
   s.ApplySeeds();
   return s;
 }

@@ -2,6 +2,9 @@
 // Scenario files: a YAML description of one calibration experiment (the arm, its distortions,
 // the sensor, the environment, the calibrator, the strategy, the budget and the hold-out test
 // set), parsed and validated into a plain Scenario. Field reference: docs/scenarios.md.
+// Distortions, sensor, environment and simulation are the twin's own options
+// (twin/twin_options.h), bound from the twin's field tables where the scenario's layout is
+// the twin file's, and converted to them as they are read where it is not (per-joint lists).
 //
 // Validation collects every problem before failing: each one reads
 //   "FILE:LINE: FIELD.PATH: expected ..., got ..."
@@ -20,6 +23,7 @@
 #include "twincal/kinematics/gravity.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/kinematics/yaml_reader.h"
+#include "twincal/twin/twin_options.h"
 
 namespace twincal::app {
 
@@ -31,70 +35,6 @@ class ScenarioError : public std::invalid_argument {
 
  private:
   std::vector<std::string> problems_;
-};
-
-/// Geometric errors injected into the twin: drawn uniformly inside the DH bounds (the
-/// paper's Table I, times `scale`), or given explicitly as DH deltas per joint.
-struct GeometricDistortion {
-  enum class Mode { kNone, kRandom, kValues };
-  Mode mode = Mode::kNone;
-  std::string bounds_file;  ///< absolute path (kRandom)
-  double scale = 1.0;       ///< multiplies the bounds (kRandom)
-  /// kValues: per joint [d (m), a (m), alpha (rad), theta (rad)] deltas, size n.
-  std::vector<Eigen::Vector4d> values;
-};
-
-struct BendingDistortion {
-  bool enabled = false;
-  /// Bending stiffness of each link (N m/rad), size n; 0 leaves a link rigid.
-  std::vector<double> stiffness;
-  int segments = 1;  ///< spring joints per bending axis per link (1 or 2)
-};
-
-struct PayloadDistortion {
-  double mass = 0.0;                                     ///< kg at the tool
-  Eigen::Vector3d p_tool_com = Eigen::Vector3d::Zero();  ///< m, tool frame
-};
-
-struct DistortionSpec {
-  GeometricDistortion geometric;
-  std::vector<double> encoder_offsets;  ///< rad (or m) per joint, empty: none
-  BendingDistortion bending;
-  std::vector<double> backlash;  ///< total play per joint (rad), empty: none
-  PayloadDistortion payload;
-  /// True if anything beyond geometry and encoder offsets is asked for (needs the Bullet twin).
-  bool NeedsDynamics() const;
-};
-
-struct SensorSpec {
-  bool position_only = false;
-  double sigma_position = 0.0;  ///< standard deviation per coordinate (m)
-  double sigma_rotation = 0.0;  ///< standard deviation per rotation-vector component (rad)
-  /// Pose of the robot base in the sensor frame (the tracker's registration).
-  Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
-  /// Pose of the tracked marker in the tool frame.
-  Eigen::Isometry3d X_tool_marker = Eigen::Isometry3d::Identity();
-};
-
-/// An axis-aligned box in the robot base frame that no link may enter (m).
-struct KeepOutBox {
-  Eigen::Vector3d min = Eigen::Vector3d::Zero();
-  Eigen::Vector3d max = Eigen::Vector3d::Zero();
-};
-
-struct EnvironmentSpec {
-  std::optional<double> ground_height;  ///< z of a ground plane in the base frame (m)
-  double clearance = 0.0;               ///< minimum distance kept from obstacles (m)
-  std::vector<KeepOutBox> keep_out;
-  Eigen::Vector3d gravity = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
-};
-
-/// How the Bullet twin settles each measurement (the twin's simulation options,
-/// docs/twin_options.md); unset fields keep the twin's defaults.
-struct SimulationSpec {
-  /// Step cap per measurement (simulation.max_steps); 0: the twin's default. A pose that does
-  /// not settle within it is not measured: the run records it and skips it.
-  int max_steps = 0;
 };
 
 /// The paper's line test set: `points` tool positions on a straight segment of `length`
@@ -129,18 +69,24 @@ struct Scenario {
   /// simulator only checks safety. No distortions, no simulated test set.
   bool external = false;
 
-  DistortionSpec distortions;
-  SensorSpec sensor;
-  EnvironmentSpec environment;
-  SimulationSpec simulation;
+  /// What the simulator simulates: the sections distortions (geometric, encoder_offsets,
+  /// bending, backlash, payload), sensor, environment (ground, keep_out; gravity goes to
+  /// twin.simulation.gravity) and simulation, in the twin's options. The per-joint bending
+  /// and backlash lists become twin.bending / twin.backlash entries named after the robot's
+  /// links and joints when the robot is loaded (LoadScenario's check_robot).
+  twin::TwinOptions twin;
+  /// The robot was loaded while reading (check_robot): `twin` is complete. MakeSource refuses
+  /// a scenario read without it.
+  bool robot_checked = false;
   calib::CalibratorOptions calibrator;
   calib::StrategyOptions strategy;
   TestSetSpec test_set;
   std::uint64_t seed = 1;  ///< master seed; every stream below is derived from it
 
   /// Seeds derived from `seed` (paired comparisons: same seed, same twin, pool and test set).
+  /// The simulator's seed: its drawn distortions and its sensor-noise stream (twin::Twin,
+  /// twin::DrawActualGeometry, twin::SensorNoise), in either simulator.
   std::uint64_t DistortionSeed() const;
-  std::uint64_t SensorSeed() const;
   std::uint64_t PoolSeed() const;
   std::uint64_t TestSetSeed() const;
   std::uint64_t StrategySeed() const;

@@ -31,22 +31,32 @@ void BindPriors(const YAML::Node& pr, SectionContext& ctx, calib::ParametricStep
   Checker& c = ctx.c;
   const std::string pp = kCp + ".priors";
   auto& po = o->priors;
-  const std::pair<const char*, double*> sigmas[] = {{"length", &po.length_m},
-                                                    {"angle", &po.angle_rad},
-                                                    {"encoder_offset", &po.encoder_offset_rad},
-                                                    {"tracker_position", &po.tracker_position_m},
-                                                    {"tracker_rotation", &po.tracker_rotation_rad},
-                                                    {"marker", &po.marker_m},
-                                                    {"compliance", &po.compliance},
-                                                    {"payload_mass", &po.payload_mass_kg},
-                                                    {"payload_moment", &po.payload_moment_kgm},
-                                                    {"backlash", &po.backlash_rad}};
+  const std::pair<const char*, double*> sigmas[] = {
+      {"length", &po.length_m},
+      {"angle", &po.angle_rad},
+      {"encoder_offset", &po.encoder_offset_rad},
+      {"X_meas_base_position", &po.tracker_position_m},
+      {"X_meas_base_rotation", &po.tracker_rotation_rad},
+      {"marker", &po.marker_m},
+      {"compliance", &po.compliance},
+      {"payload_mass", &po.payload_mass_kg},
+      {"payload_moment", &po.payload_moment_kgm},
+      {"backlash", &po.backlash_rad}};
+  // The measurement frame's sigmas were tracker_position and tracker_rotation.
+  const std::pair<const char*, const char*> renamed[] = {
+      {"tracker_position", "X_meas_base_position"}, {"tracker_rotation", "X_meas_base_rotation"}};
   std::vector<std::string> keys = {"enabled", "bounds"};
   for (const auto& [key, out] : sigmas) keys.push_back(key);
+  for (const auto& [old_key, key] : renamed) keys.push_back(old_key);
   if (!c.CheckMap(pr, pp, keys)) return;
   c.BindBool(pr, pp, "enabled", &o->use_priors);
-  for (const auto& [key, out] : sigmas)
-    c.BindNumber(pr, pp, key, out, "a positive standard deviation (SI units)", kPositive);
+  const std::string expected = "a positive standard deviation (SI units)";
+  for (const auto& [old_key, key] : renamed) {
+    for (const auto& [k, out] : sigmas)
+      if (std::string(k) == key)
+        c.BindField(pr, pp, RenamedField(old_key, NumberField(key, out, expected, kPositive)));
+  }
+  for (const auto& [key, out] : sigmas) c.BindNumber(pr, pp, key, out, expected, kPositive);
   if (pr["bounds"]) {
     if (auto v = c.String(pr["bounds"], pp + ".bounds", "a bounds file path")) {
       o->prior_bounds_file = ctx.Resolve(*v);
@@ -65,7 +75,10 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                      {{"nonlinear", Method::kNonlinear}, {"linearized", Method::kLinearized}},
                      &p.method);
   c.BindBool(ca, kCp, "estimate_encoder_offsets", &p.estimate_encoder_offsets);
-  c.BindBool(ca, kCp, "estimate_tracker_frame", &p.estimate_X_meas_base);
+  c.BindField(ca, kCp,
+              RenamedField("estimate_tracker_frame",
+                           BoolField("estimate_X_meas_base", &p.estimate_X_meas_base)));
+  c.BindBool(ca, kCp, "estimate_X_meas_base", &p.estimate_X_meas_base);
   c.BindBool(ca, kCp, "full_posterior", &o->select_on_full_posterior);
   c.BindBool(ca, kCp, "estimate_marker", &p.estimate_p_tool_marker);
   c.BindNumber(ca, kCp, "huber_delta", &p.huber_delta,
@@ -76,7 +89,9 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
     c.BindFields(
         pg, kCp + ".payload_guess",
         {NumberField("mass", &p.payload_guess_mass, "a non-negative mass in kg", kNonNegative),
-         Vector3Field("com", &p.payload_guess_p_tool_com, "a position in m (tool frame)")});
+         RenamedField("com", Vector3Field("p_tool_com", &p.payload_guess_p_tool_com,
+                                          "a position in m (tool frame)")),
+         Vector3Field("p_tool_com", &p.payload_guess_p_tool_com, "a position in m (tool frame)")});
   }
 }
 
@@ -178,6 +193,7 @@ void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                    "pool",
                    "estimate_encoder_offsets",
                    "estimate_tracker_frame",
+                   "estimate_X_meas_base",
                    "estimate_marker",
                    "full_posterior",
                    "huber_delta",

@@ -6,10 +6,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "scenario.h"
+#include "twincal/kinematics/robot_model.h"
 #include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::app::scenario_internal {
@@ -24,6 +26,7 @@ using kinematics::kNonNegative;
 using kinematics::kPositive;
 using kinematics::NumberField;
 using kinematics::PoseField;
+using kinematics::Field;
 using kinematics::RenamedField;
 using kinematics::Vector3Field;
 
@@ -44,6 +47,11 @@ struct SectionContext {
   Checker& c;
   std::string base_dir;  ///< relative file names are resolved against it
   std::vector<JointListCheck> joint_lists;
+  /// Conversions that need the robot (per-joint lists to named twin entries), run once it is
+  /// loaded; each skips a list whose length is wrong (a joint_lists error).
+  std::vector<std::function<void(const kinematics::RobotModel&)>> robot_steps;
+  /// A distortion only the Bullet twin simulates was asked for (bending or backlash > 0).
+  bool needs_bullet = false;
 
   /// f against base_dir, lexically normal.
   std::string Resolve(const std::string& f) const;
@@ -55,11 +63,19 @@ struct SectionContext {
 // scenario.cc
 void BindTopLevel(const YAML::Node& root, SectionContext& ctx, Scenario* s);
 void BindRobot(const YAML::Node& robot, SectionContext& ctx, Scenario* s);
-// scenario_twin_sections.cc: what the twin simulates, and how.
-void BindDistortions(const YAML::Node& d, SectionContext& ctx, DistortionSpec* out);
-void BindSensor(const YAML::Node& se, SectionContext& ctx, SensorSpec* out);
-void BindEnvironment(const YAML::Node& en, SectionContext& ctx, EnvironmentSpec* out);
-void BindSimulation(const YAML::Node& si, SectionContext& ctx, SimulationSpec* out);
+/// Records part.IsValid's problem (twin options) at its field below `section` (read at `path`).
+template <typename Part>
+void CheckPart(const Part& part, const YAML::Node& section, const std::string& path, Checker& c) {
+  std::string error;
+  if (!part.IsValid(&error)) c.ErrorBelow(section, path, error);
+}
+
+// scenario_twin_sections.cc: what the twin simulates, and how, into the twin's options.
+void BindDistortions(const YAML::Node& d, SectionContext& ctx, twin::TwinOptions* out);
+void BindSensor(const YAML::Node& se, SectionContext& ctx, twin::SensorOptions* out);
+/// environment.gravity goes to out->simulation.gravity.
+void BindEnvironment(const YAML::Node& en, SectionContext& ctx, twin::TwinOptions* out);
+void BindSimulation(const YAML::Node& si, SectionContext& ctx, twin::SimulationOptions* out);
 // scenario_calibrator_section.cc
 void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::CalibratorOptions* out);
 // scenario_strategy_section.cc: the strategy and the test set.

@@ -1,42 +1,48 @@
 // SPDX-License-Identifier: MIT
-// The scenario sections the twin simulates: distortions, sensor, environment, simulation.
+// The scenario sections the twin simulates: distortions, sensor, environment, simulation,
+// read into the twin's own options (twin/twin_options.h). Where the scenario's layout is the
+// twin options file's (payload, sensor, simulation), the twin's field tables are bound, so a
+// new twin option is readable here with no change; per-joint lists and keep-out corners keep
+// the scenario's syntax and are converted as they are read.
+#include <algorithm>
+
 #include "scenario_sections.h"
-#include "twincal/twin/twin_options.h"
+#include "twincal/twin/options_yaml.h"
 
 namespace twincal::app::scenario_internal {
 namespace {
 
-// distortions.geometric.values: a list of {d, a, alpha, theta} deltas per joint.
+// distortions.geometric.values: a list of {d, a, alpha, theta} deltas per joint, the twin's
+// DH delta (4 per joint).
 void BindGeometricValues(const YAML::Node& vals, const std::string& gp, SectionContext& ctx,
-                         GeometricDistortion* out) {
+                         twin::GeometricPerturbation* out) {
   Checker& c = ctx.c;
-  out->mode = GeometricDistortion::Mode::kValues;
+  out->parameters = twin::GeometricPerturbation::Parameters::kDh;
   if (!vals.IsSequence()) {
     c.Error(vals, gp + ".values", "expected a list of {d, a, alpha, theta}, got " + Describe(vals));
     return;
   }
   ctx.JointList(vals, gp + ".values", vals.size());
+  out->delta = Eigen::VectorXd::Zero(4 * static_cast<Eigen::Index>(vals.size()));
   for (size_t i = 0; i < vals.size(); ++i) {
     const std::string ip = c.Index(gp + ".values", i);
-    Eigen::Vector4d delta = Eigen::Vector4d::Zero();
-    if (c.CheckMap(vals[i], ip, {"d", "a", "alpha", "theta"})) {
-      const char* keys[] = {"d", "a", "alpha", "theta"};
-      const char* units[] = {"a length in m", "a length in m", "an angle in rad",
-                             "an angle in rad"};
-      for (int k = 0; k < 4; ++k) c.BindNumber(vals[i], ip, keys[k], &delta[k], units[k]);
-    }
-    out->values.push_back(delta);
+    if (!c.CheckMap(vals[i], ip, {"d", "a", "alpha", "theta"})) continue;
+    const char* keys[] = {"d", "a", "alpha", "theta"};
+    const char* units[] = {"a length in m", "a length in m", "an angle in rad", "an angle in rad"};
+    for (int k = 0; k < 4; ++k)
+      c.BindNumber(vals[i], ip, keys[k], &out->delta[4 * static_cast<Eigen::Index>(i) + k],
+                   units[k]);
   }
 }
 
-void BindGeometric(const YAML::Node& g, SectionContext& ctx, GeometricDistortion* out) {
+void BindGeometric(const YAML::Node& g, SectionContext& ctx, twin::GeometricPerturbation* out) {
   Checker& c = ctx.c;
   const std::string gp = "distortions.geometric";
   if (!c.CheckMap(g, gp, {"bounds", "scale", "values"})) return;
   if (g["bounds"] && g["values"]) {
     c.Error(g, gp, "give either bounds (random errors) or values, not both");
   } else if (g["bounds"]) {
-    out->mode = GeometricDistortion::Mode::kRandom;
+    out->parameters = twin::GeometricPerturbation::Parameters::kDh;
     if (auto v = c.String(g["bounds"], gp + ".bounds", "a bounds file")) {
       out->bounds_file = ctx.Resolve(*v);
       if (!Exists(out->bounds_file))
@@ -53,22 +59,41 @@ void BindGeometric(const YAML::Node& g, SectionContext& ctx, GeometricDistortion
   }
 }
 
-void BindBending(const YAML::Node& b, SectionContext& ctx, BendingDistortion* out) {
+bool AnyPositive(const std::vector<double>& v) {
+  return std::any_of(v.begin(), v.end(), [](double x) { return x > 0; });
+}
+
+// distortions.bending: a stiffness per joint, the twin's LinkBending of the link it moves.
+void BindBending(const YAML::Node& b, SectionContext& ctx, std::vector<twin::LinkBending>* out) {
   Checker& c = ctx.c;
   const std::string bp = "distortions.bending";
   if (!c.CheckMap(b, bp, {"stiffness", "segments"})) return;
-  out->enabled = true;
   if (!b["stiffness"]) {
     c.Error(b, bp + ".stiffness", "required (N m/rad per link)");
   } else if (auto v = c.Numbers(b["stiffness"], bp + ".stiffness",
                                 "a non-negative stiffness in N m/rad", kNonNegative)) {
-    out->stiffness = *v;
     ctx.JointList(b["stiffness"], bp + ".stiffness", v->size());
+    ctx.needs_bullet = ctx.needs_bullet || AnyPositive(*v);
+    ctx.robot_steps.push_back([stiffness = *v, out](const kinematics::RobotModel& model) {
+      if (stiffness.size() != static_cast<size_t>(model.num_joints())) return;
+      for (size_t i = 0; i < stiffness.size(); ++i) {
+        if (stiffness[i] <= 0) continue;
+        twin::LinkBending lb;
+        lb.link = model.bodies()[i + 1].name;
+        lb.stiffness = stiffness[i];
+        out->push_back(lb);
+      }
+    });
   }
-  c.BindInteger(b, bp, "segments", &out->segments, "1 or 2", 1, 2);
+  int segments = 1;
+  c.BindInteger(b, bp, "segments", &segments, "1 or 2", 1, 2);
+  if (segments != 1)
+    c.Warning(b["segments"], bp + ".segments",
+              "has no effect: the twin bends each link at one hinge (docs/twin_options.md)");
 }
 
-void BindBacklash(const YAML::Node& b, SectionContext& ctx, std::vector<double>* out) {
+// distortions.backlash.joints: a play per joint, the twin's JointBacklash of that joint.
+void BindBacklash(const YAML::Node& b, SectionContext& ctx, std::vector<twin::JointBacklash>* out) {
   Checker& c = ctx.c;
   const std::string bp = "distortions.backlash";
   if (!c.CheckMap(b, bp, {"joints"})) return;
@@ -77,56 +102,74 @@ void BindBacklash(const YAML::Node& b, SectionContext& ctx, std::vector<double>*
   } else if (auto v = c.Numbers(b["joints"], bp + ".joints",
                                 "an angle in [0, 0.5) rad (the twin's range)",
                                 [](double x) { return x >= 0 && x < twin::kMaxBacklashWidth; })) {
-    *out = *v;
     ctx.JointList(b["joints"], bp + ".joints", v->size());
+    ctx.needs_bullet = ctx.needs_bullet || AnyPositive(*v);
+    ctx.robot_steps.push_back([widths = *v, out](const kinematics::RobotModel& model) {
+      if (widths.size() != static_cast<size_t>(model.num_joints())) return;
+      for (size_t i = 0; i < widths.size(); ++i) {
+        if (widths[i] <= 0) continue;
+        twin::JointBacklash jb;
+        jb.joint = model.joints()[i].name;
+        jb.width = widths[i];
+        out->push_back(jb);
+      }
+    });
   }
+}
+
+// The twin's table with the scenario's earlier key names in front (RenamedField: read with a
+// deprecation warning; the new key wins when both are given).
+std::vector<Field> WithOldNames(std::vector<Field> table,
+                                const std::vector<std::pair<const char*, const char*>>& renames) {
+  std::vector<Field> fields;
+  for (const auto& [old_key, new_key] : renames)
+    fields.push_back(RenamedField(old_key, table, new_key));
+  fields.insert(fields.end(), table.begin(), table.end());
+  return fields;
 }
 
 }  // namespace
 
-void BindDistortions(const YAML::Node& d, SectionContext& ctx, DistortionSpec* out) {
+void BindDistortions(const YAML::Node& d, SectionContext& ctx, twin::TwinOptions* out) {
   Checker& c = ctx.c;
-  if (!c.CheckMap(d, "distortions",
-                  {"geometric", "encoder_offsets", "bending", "backlash", "payload"}))
-    return;
-  if (const YAML::Node g = d["geometric"]) BindGeometric(g, ctx, &out->geometric);
-  if (const YAML::Node e = d["encoder_offsets"]) {
-    if (auto v = c.Numbers(e, "distortions.encoder_offsets", "an angle in rad")) {
-      out->encoder_offsets = *v;
-      ctx.JointList(e, "distortions.encoder_offsets", v->size());
-    }
-  }
-  if (const YAML::Node b = d["bending"]) BindBending(b, ctx, &out->bending);
-  if (const YAML::Node b = d["backlash"]) BindBacklash(b, ctx, &out->backlash);
-  if (const YAML::Node pl = d["payload"]) {
-    c.BindFields(
-        pl, "distortions.payload",
-        {NumberField("mass", &out->payload.mass, "a non-negative mass in kg", kNonNegative),
-         Vector3Field("com", &out->payload.p_tool_com, "a position in m")});
-  }
+  c.BindFields(
+      d, "distortions",
+      {CustomField("geometric",
+                   [&](Checker&, const YAML::Node& g, const std::string&) {
+                     BindGeometric(g, ctx, &out->geometric);
+                   }),
+       CustomField("encoder_offsets",
+                   [&](Checker&, const YAML::Node& e, const std::string& path) {
+                     if (auto v = c.Numbers(e, path, "an angle in rad")) {
+                       out->encoder_offsets.values =
+                           Eigen::Map<const Eigen::VectorXd>(v->data(), v->size());
+                       ctx.JointList(e, path, v->size());
+                     }
+                   }),
+       CustomField("bending", [&](Checker&, const YAML::Node& b,
+                                  const std::string&) { BindBending(b, ctx, &out->bending); }),
+       CustomField("backlash", [&](Checker&, const YAML::Node& b,
+                                   const std::string&) { BindBacklash(b, ctx, &out->backlash); }),
+       CustomField("payload", [&](Checker&, const YAML::Node& p, const std::string& path) {
+         if (c.BindFields(
+                 p, path,
+                 WithOldNames(twin::PayloadFields(&out->payload), {{"com", "p_tool_com"}})))
+           CheckPart(out->payload, p, path, c);
+       })});
 }
 
-void BindSensor(const YAML::Node& se, SectionContext& ctx, SensorSpec* out) {
-  ctx.c.BindFields(
-      se, "sensor",
-      {EnumField<bool>("type", {{"pose", false}, {"position", true}}, &out->position_only),
-       RenamedField("position_noise",
-                    NumberField("sigma_position", &out->sigma_position,
-                                "a non-negative standard deviation in m", kNonNegative)),
-       NumberField("sigma_position", &out->sigma_position, "a non-negative standard deviation in m",
-                   kNonNegative),
-       RenamedField("rotation_noise",
-                    NumberField("sigma_rotation", &out->sigma_rotation,
-                                "a non-negative standard deviation in rad", kNonNegative)),
-       NumberField("sigma_rotation", &out->sigma_rotation,
-                   "a non-negative standard deviation in rad", kNonNegative),
-       PoseField("X_meas_base", &out->X_meas_base),
-       PoseField("X_tool_marker", &out->X_tool_marker)});
+void BindSensor(const YAML::Node& se, SectionContext& ctx, twin::SensorOptions* out) {
+  const std::vector<Field> fields =
+      WithOldNames(twin::SensorFields(out), {{"type", "kind"},
+                                             {"position_noise", "sigma_position"},
+                                             {"rotation_noise", "sigma_rotation"}});
+  if (ctx.c.BindFields(se, "sensor", fields)) CheckPart(*out, se, "sensor", ctx.c);
 }
 
 namespace {
 
-void BindKeepOut(const YAML::Node& ko, Checker& c, std::vector<KeepOutBox>* out) {
+// environment.keep_out: {min, max} corners (base frame), the twin's axis-aligned KeepOutBox.
+void BindKeepOut(const YAML::Node& ko, Checker& c, std::vector<twin::KeepOutBox>* out) {
   if (!ko.IsSequence()) {
     c.Error(ko, "environment.keep_out", "expected a list of {min, max} boxes, got " + Describe(ko));
     return;
@@ -134,46 +177,63 @@ void BindKeepOut(const YAML::Node& ko, Checker& c, std::vector<KeepOutBox>* out)
   for (size_t i = 0; i < ko.size(); ++i) {
     const std::string ip = c.Index("environment.keep_out", i);
     if (!c.CheckMap(ko[i], ip, {"min", "max"})) continue;
-    KeepOutBox box;
+    Eigen::Vector3d corner[2];
     bool ok = true;
-    for (const char* k : {"min", "max"}) {
-      if (!ko[i][k]) {
-        c.Error(ko[i], ip + "." + k, "required (corner in m, base frame)");
+    for (int k = 0; k < 2; ++k) {
+      const char* key = k == 0 ? "min" : "max";
+      if (!ko[i][key]) {
+        c.Error(ko[i], ip + "." + key, "required (corner in m, base frame)");
         ok = false;
-      } else if (auto v = c.Vector3(ko[i][k], ip + "." + k, "a position in m")) {
-        (std::string(k) == "min" ? box.min : box.max) = *v;
+      } else if (auto v = c.Vector3(ko[i][key], ip + "." + key, "a position in m")) {
+        corner[k] = *v;
       } else {
         ok = false;
       }
     }
-    if (ok && !(box.min.array() < box.max.array()).all())
+    if (!ok) continue;
+    if (!(corner[0].array() < corner[1].array()).all()) {
       c.Error(ko[i], ip, "expected min < max on every axis");
+      continue;
+    }
+    twin::KeepOutBox box;
+    box.name = "keep_out[" + std::to_string(i) + "]";
+    box.X_base_box.translation() = 0.5 * (corner[0] + corner[1]);
+    box.size = corner[1] - corner[0];
     out->push_back(box);
   }
 }
 
 }  // namespace
 
-void BindEnvironment(const YAML::Node& en, SectionContext& ctx, EnvironmentSpec* out) {
+void BindEnvironment(const YAML::Node& en, SectionContext& ctx, twin::TwinOptions* out) {
   Checker& c = ctx.c;
-  const std::string ep = "environment";
-  if (!c.CheckMap(en, ep, {"ground_height", "clearance", "keep_out", "gravity"})) return;
-  if (en["ground_height"] && !en["ground_height"].IsNull()) {
-    if (auto v = c.Number(en["ground_height"], "environment.ground_height",
-                          "a height in m (or null for no ground)"))
-      out->ground_height = *v;
-  }
-  c.BindNumber(en, ep, "clearance", &out->clearance, "a non-negative distance in m", kNonNegative);
-  c.BindVector3(en, ep, "gravity", &out->gravity, "an acceleration in m/s^2");
-  if (const YAML::Node ko = en["keep_out"]) BindKeepOut(ko, c, &out->keep_out);
+  twin::EnvironmentOptions& env = out->environment;
+  double clearance = 0.0;
+  const bool bound = c.BindFields(
+      en, "environment",
+      {CustomField("ground_height",
+                   [&](Checker&, const YAML::Node& h, const std::string& path) {
+                     if (h.IsNull()) return;
+                     if (auto v = c.Number(h, path, "a height in m (or null for no ground)")) {
+                       env.ground = true;
+                       env.ground_height = *v;
+                     }
+                   }),
+       NumberField("clearance", &clearance, "a non-negative distance in m", kNonNegative),
+       CustomField("keep_out", [&](Checker&, const YAML::Node& ko,
+                                   const std::string&) { BindKeepOut(ko, c, &env.keep_out); }),
+       Vector3Field("gravity", &out->simulation.gravity, "an acceleration in m/s^2")});
+  if (clearance > 0)
+    c.Warning(en["clearance"], "environment.clearance",
+              "has no effect: the simulators check contact, with no margin");
+  if (bound) CheckPart(env, en, "environment", c);
 }
 
-void BindSimulation(const YAML::Node& si, SectionContext& ctx, SimulationSpec* out) {
-  const int lo = twin::SimulationOptions{}.settle_steps;
-  ctx.c.BindFields(
-      si, "simulation",
-      {IntegerField("max_steps", &out->max_steps,
-                    "an integer in [" + std::to_string(lo) + ", 1000000] (steps)", lo, 1000000)});
+void BindSimulation(const YAML::Node& si, SectionContext& ctx, twin::SimulationOptions* out) {
+  // The twin's simulation table; gravity is the scenario's environment.gravity.
+  if (ctx.c.BindFields(si, "simulation",
+                       kinematics::WithoutFields(twin::SimulationFields(out), {"gravity"})))
+    CheckPart(*out, si, "simulation", ctx.c);
 }
 
 }  // namespace twincal::app::scenario_internal

@@ -34,10 +34,12 @@ class SimulatedSource : public calib::MeasurementSource {
 /// after i measurements come before measurement i.
 std::vector<Eigen::VectorXd> ReplayCommands(const calib::RecordedRun& recorded);
 
-/// The kinematic simulator: FK of the nominal model with the scenario's geometric errors and
-/// encoder offsets, seen through the sensor (frames, Gaussian noise drawn per measurement
-/// index from the sensor seed). Safety: every frame origin, and points along the segments
-/// between them, above the ground plane and outside the keep-out boxes.
+/// The kinematic simulator, the Bullet twin's rigid fast path: FK of the arm the twin draws
+/// (twin::DrawActualGeometry: the same geometric errors and encoder offsets for the same seed)
+/// seen through the twin's sensor model and noise stream (twin::SensorNoise), so that on a
+/// rigid arm it reports what the twin reports, up to Bullet's rounding. Safety: every frame
+/// origin, and points along the segments between them, above the ground plane and outside
+/// the keep-out boxes (the twin checks its collision shapes instead).
 std::unique_ptr<SimulatedSource> MakeKinematicSource(const Scenario& scenario,
                                                      const kinematics::RobotModel& nominal);
 
@@ -50,9 +52,14 @@ std::unique_ptr<SimulatedSource> MakeTwinSource(const Scenario& scenario,
 std::unique_ptr<SimulatedSource> MakeSource(const Scenario& scenario,
                                             const kinematics::RobotModel& nominal);
 
-/// Gaussian sensor noise for measurement `index`: a rotation-vector and position draw from
-/// a generator seeded by (seed, index), applied as X_noisy = Exp(dr) X with p += dp.
-Eigen::Isometry3d AddSensorNoise(const Eigen::Isometry3d& X, const SensorSpec& sensor,
-                                 std::uint64_t seed, int index);
+/// scenario.twin, for a simulator. Throws std::logic_error for a scenario read without its
+/// robot (LoadScenario with check_robot false): its per-joint distortions are not in it.
+const twin::TwinOptions& CompleteTwinOptions(const Scenario& scenario);
+
+/// What the calibrator gets of a sensor report at command q: the reported pose and the
+/// sensor's kind and sigmas (no rotation sigma for a position sensor).
+calib::Measurement SensorMeasurement(const Eigen::VectorXd& q,
+                                     const Eigen::Isometry3d& X_meas_marker_reported,
+                                     const twin::SensorOptions& sensor);
 
 }  // namespace twincal::app

@@ -114,15 +114,15 @@ ToldMeasurement ParseJsonLine(const std::string& text, const Scenario& s, int n,
       throw ModelError(source, line, "rotation",
                        "expected a rotation matrix (orthonormal within 1e-6, determinant +1)");
     t.m.X_meas_tool.linear() = R;
-  } else if (!s.sensor.position_only) {
+  } else if (!s.twin.sensor.position_only()) {
     throw ModelError(source, line, "quaternion_wxyz",
                      "required for this scenario's pose sensor (or give rotation)");
   }
-  t.m.position_only = s.sensor.position_only;
-  t.m.sigma_position = Sigma(j, "sigma_position", s.sensor.sigma_position, source, line);
-  t.m.sigma_rotation = s.sensor.position_only
+  t.m.position_only = s.twin.sensor.position_only();
+  t.m.sigma_position = Sigma(j, "sigma_position", s.twin.sensor.sigma_position, source, line);
+  t.m.sigma_rotation = s.twin.sensor.position_only()
                            ? 0.0
-                           : Sigma(j, "sigma_rotation", s.sensor.sigma_rotation, source, line);
+                           : Sigma(j, "sigma_rotation", s.twin.sensor.sigma_rotation, source, line);
   if (j.contains("unplanned")) {
     if (!j.at("unplanned").is_boolean())
       throw ModelError(source, line, "unplanned", "expected true or false");
@@ -163,18 +163,18 @@ std::vector<ToldMeasurement> ParseTellInput(const std::string& text, const Scena
     t.m = ms[k++];
     t.line = static_cast<int>(i) + 1;
     t.unplanned = all_unplanned;
-    if (t.m.position_only != s.sensor.position_only)
+    if (t.m.position_only != s.twin.sensor.position_only())
       throw ModelError(source, t.line, "",
-                       s.sensor.position_only
+                       s.twin.sensor.position_only()
                            ? "the scenario's sensor measures position only: use the columns "
                              "q1..qn,x,y,z[,sigma_position]"
                            : "the scenario's sensor measures the pose: the quaternion columns "
                              "qw,qx,qy,qz are needed");
-    if (t.m.sigma_position <= 0) t.m.sigma_position = s.sensor.sigma_position;
-    if (s.sensor.position_only)
+    if (t.m.sigma_position <= 0) t.m.sigma_position = s.twin.sensor.sigma_position;
+    if (s.twin.sensor.position_only())
       t.m.sigma_rotation = 0;
     else if (t.m.sigma_rotation <= 0)
-      t.m.sigma_rotation = s.sensor.sigma_rotation;
+      t.m.sigma_rotation = s.twin.sensor.sigma_rotation;
     out.push_back(std::move(t));
   }
   return out;

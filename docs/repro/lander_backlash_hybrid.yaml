@@ -12,7 +12,7 @@ distortions:
   backlash:
     joints: [0, 0.002, 0.002, 0.001, 0, 0]
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 1.0e-5
   sigma_rotation: 1.0e-5
 calibrator:

@@ -13,7 +13,7 @@ distortions:
   bending:
     stiffness: [0, 2.0e4, 2.0e4, 1.0e4, 0, 0]
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 1.0e-5
   sigma_rotation: 1.0e-5
 calibrator:

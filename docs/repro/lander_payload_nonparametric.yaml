@@ -13,9 +13,9 @@ distortions:
     stiffness: [0, 4.0e4, 4.0e4, 2.0e4, 0, 0]
   payload:
     mass: 2.0
-    com: [0.1, 0, 0]
+    p_tool_com: [0.1, 0, 0]
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 1.0e-5
   sigma_rotation: 1.0e-5
 calibrator:

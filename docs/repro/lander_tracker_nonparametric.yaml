@@ -12,12 +12,12 @@ distortions:
     bounds: ../../urdf/oceanwaters6.bounds.yaml
   encoder_offsets: [0.002, -0.001, 0.0015, 0.0, -0.002, 0.001]
 sensor:
-  type: position
+  kind: position
   sigma_position: 1.0e-5
   X_meas_base: {xyz: [2.0, 0.5, -0.3], rpy: [0, 0, 0.3]}
 calibrator:
   model: nonparametric
-  estimate_tracker_frame: true   # the tracker's placement is unknown
+  estimate_X_meas_base: true   # the tracker's placement is unknown
   outputs: position
   pool: {size: 10000, range_fraction: 0.8}
 strategy:

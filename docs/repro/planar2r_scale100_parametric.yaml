@@ -13,7 +13,7 @@ distortions:
     bounds: ../../urdf/planar2r.bounds.yaml
     scale: 1.0
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 0.1   # variance 0.01 (paper, Fig. 3 a)
   sigma_rotation: 0.1
 calibrator:

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -112,6 +113,36 @@ int YamlReader::Line(const YAML::Node& n) {
 
 void YamlReader::Error(int line, const std::string& path, const std::string& message) {
   problems_.push_back({line, ModelError(source_, line, path, message)});
+}
+
+namespace {
+
+// The node reached from `n` along `field` ("a.b[2].c"), stopping at the last one present.
+YAML::Node Deepest(const YAML::Node& n, const std::string& field) {
+  if (field.empty()) return n;
+  const size_t end = field.find_first_of(".[", 1);
+  if (field[0] == '[') {
+    const size_t close = field.find(']');
+    if (close == std::string::npos || !n.IsSequence()) return n;
+    const size_t i = std::strtoul(field.c_str() + 1, nullptr, 10);
+    if (i >= n.size()) return n;
+    const size_t next = close + 1 < field.size() && field[close + 1] == '.' ? close + 2 : close + 1;
+    return Deepest(n[i], field.substr(next));
+  }
+  const std::string key = field.substr(0, end);
+  if (!n.IsMap() || !n[key]) return n;
+  const size_t next = end == std::string::npos ? field.size() : end + (field[end] == '.' ? 1 : 0);
+  return Deepest(n[key], field.substr(next));
+}
+
+}  // namespace
+
+void YamlReader::ErrorBelow(const YAML::Node& section, const std::string& path,
+                            const std::string& error) {
+  const size_t colon = error.find(": ");
+  const std::string field = colon == std::string::npos ? "" : error.substr(0, colon);
+  const std::string message = colon == std::string::npos ? error : error.substr(colon + 2);
+  Error(Deepest(section, field), Join(path, field), message);
 }
 
 void YamlReader::Warning(const YAML::Node& n, const std::string& path, const std::string& message) {
@@ -322,6 +353,21 @@ Field RenamedField(const char* old_key, Field f) {
             r.Warning(v, path, "deprecated key; write '" + new_key + "' instead");
             f.bind(r, v, path);
           }};
+}
+
+Field RenamedField(const char* old_key, const std::vector<Field>& table, const char* new_key) {
+  for (const Field& f : table)
+    if (std::string(f.key) == new_key) return RenamedField(old_key, f);
+  throw std::logic_error(std::string("RenamedField: no key '") + new_key + "' in the table");
+}
+
+std::vector<Field> WithoutFields(std::vector<Field> table, const std::vector<std::string>& keys) {
+  table.erase(std::remove_if(table.begin(), table.end(),
+                             [&](const Field& f) {
+                               return std::find(keys.begin(), keys.end(), f.key) != keys.end();
+                             }),
+              table.end());
+  return table;
 }
 
 Field NumberField(const char* key, double* out, std::string expected,

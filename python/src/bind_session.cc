@@ -31,18 +31,18 @@ double Sigma(double given, double scenario_default, const char* name) {
 calib::Measurement ToMeasurement(const LiveSession& live, const Eigen::VectorXd& q,
                                  const Eigen::Matrix4d& pose, double sigma_position,
                                  double sigma_rotation) {
-  const app::SensorSpec& sensor = live.scenario().sensor;
+  const twin::SensorOptions& sensor = live.scenario().twin.sensor;
   calib::Measurement m;
   m.q = JointVector(q, live.nominal());
   if (!(pose.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).isZero(0))
     throw std::invalid_argument("pose: the last row of a 4 x 4 pose must be [0, 0, 0, 1]");
-  const Eigen::Matrix3d R = sensor.position_only ? Eigen::Matrix3d::Identity()
+  const Eigen::Matrix3d R = sensor.position_only() ? Eigen::Matrix3d::Identity()
                                                  : Eigen::Matrix3d(pose.topLeftCorner<3, 3>());
   m.X_meas_tool = Isometry(pose.topRightCorner<3, 1>(), R, "pose");
-  m.position_only = sensor.position_only;
+  m.position_only = sensor.position_only();
   m.sigma_position = Sigma(sigma_position, sensor.sigma_position, "sigma_position");
   m.sigma_rotation =
-      sensor.position_only ? 0 : Sigma(sigma_rotation, sensor.sigma_rotation, "sigma_rotation");
+      sensor.position_only() ? 0 : Sigma(sigma_rotation, sensor.sigma_rotation, "sigma_rotation");
   return m;
 }
 

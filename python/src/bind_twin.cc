@@ -77,16 +77,18 @@ void BindTwin(py::module_& m) {
             const twin::Measurement r = t.twin->Measure(JointVector(q, *t.robot));
             py::dict d;
             d["q"] = r.q_cmd;
-            d["measured"] = Matrix(r.X_tracker_marker_measured);
+            d["measured"] = Matrix(r.X_meas_marker_measured);
             d["position_only"] = r.position_only;
             d["truth"] = Matrix(r.X_base_tool_truth);
-            d["tracker_truth"] = Matrix(r.X_tracker_marker_truth);
+            d["meas_truth"] = Matrix(r.X_meas_marker_truth);
+            d["tracker_truth"] = d["meas_truth"];  // its earlier name, still given
             d["settle_steps"] = r.settle_steps;
             return d;
           },
           py::arg("q"),
-          "Moves the twin to q and measures: a dict with measured (4 x 4, tracker frame, noisy), "
-          "position_only, truth (noise-free settled X_base_tool), tracker_truth, settle_steps.");
+          "Moves the twin to q and measures: a dict with measured (4 x 4, measurement frame, "
+          "noisy), position_only, truth (noise-free settled X_base_tool), meas_truth (noise-free "
+          "X_meas_marker; also under its earlier name tracker_truth), settle_steps.");
 
   py::class_<PySimulatedArm>(m, "SimulatedArm",
                              "A scenario's simulated arm and sensor, set up as `twincal run` "

@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: MIT
 twincal_add_test(app_scenario_test SOURCES scenario_test.cc LIBS twincal_app_core LABELS app)
+twincal_add_test(app_scenario_twin_test SOURCES scenario_twin_test.cc LIBS twincal_app_core
+                 LABELS app)
 twincal_add_test(app_journal_test SOURCES journal_test.cc LIBS twincal_app_core LABELS app)
 twincal_add_test(app_run_time_test SOURCES run_time_test.cc LIBS twincal_app_core LABELS app)
 # End-to-end runs of the twincal executable: every shipped scenario with a reduced budget,
@@ -17,7 +19,7 @@ twincal_add_test(app_journal_kill_test SOURCES journal_kill_test.cc LIBS twincal
                  LABELS app TIMEOUT 1200)
 add_dependencies(app_journal_kill_test twincal)
 target_compile_definitions(app_journal_kill_test PRIVATE TWINCAL_EXE="$<TARGET_FILE:twincal>")
-foreach(t app_scenario_test app_journal_test app_run_test app_report_html_test
+foreach(t app_scenario_test app_scenario_twin_test app_journal_test app_run_test app_report_html_test
           app_journal_kill_test)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()

@@ -262,8 +262,8 @@ TEST(RunTest, UnsettledPosesAreSkippedAndResumeIdentically) {
 // measurements. With the Bullet twin, sensor noise is one sequential stream and backlash
 // makes each pose depend on the previous command, so a truth taken from the measuring twin
 // would shift both (checked: a truth taken from the measuring twin, or a hold-out set built
-// with Measure, fails every row). The kinematic simulator draws noise by measurement index
-// and has no history, so there the test pins that the test set changes no chosen command.
+// with Measure, fails every row). The kinematic simulator draws from the twin's noise stream
+// too but has no history; its truth (FK) draws nothing.
 void ExpectTestSetSizeChangesNoMeasurement(const std::string& simulator) {
   constexpr int kBudget = 10;
   std::vector<std::pair<std::string, std::string>> edits = {

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "scenario_problems.h"
 #include "test_support.h"
 
 namespace twincal::app {
@@ -10,8 +11,6 @@ namespace {
 
 using ::testing::Contains;
 using ::testing::HasSubstr;
-
-const std::string kUrdfDir = std::string(TWINCAL_SOURCE_DIR) + "/urdf";
 
 // A valid 2R scenario; tests append or replace lines.
 std::string Base() {
@@ -21,15 +20,6 @@ std::string Base() {
          "simulator: kinematic\n"               // 4
          "budget: 10\n"                         // 5
          "test_set: {size: 5, line: false}\n";  // 6
-}
-
-std::vector<std::string> Problems(const std::string& text) {
-  try {
-    LoadScenarioString(text, "s.yaml", kUrdfDir);
-  } catch (const ScenarioError& e) {
-    return e.problems();
-  }
-  return {};
 }
 
 TEST(ScenarioTest, MinimalScenarioIsValidWithDefaults) {
@@ -69,8 +59,8 @@ TEST(ScenarioTest, BadBacklashAngleNamesLineAndField) {
 // validate must refuse what run (the twin) refuses: a backlash at or past 0.5 rad.
 TEST(ScenarioTest, BacklashOutsideTheTwinsRangeIsRefused) {
   const auto p = Problems(Base() +
-                          "distortions:\n"            // 7
-                          "  backlash:\n"             // 8
+                          "distortions:\n"             // 7
+                          "  backlash:\n"              // 8
                           "    joints: [10, 0.5]\n");  // 9
   ASSERT_EQ(p.size(), 2u);
   EXPECT_THAT(p[0], ::testing::HasSubstr("s.yaml:9: distortions.backlash.joints[0]"));
@@ -133,8 +123,9 @@ TEST(ScenarioTest, ReportsEveryProblemAtOnce) {
                           "parametric, got \"semiparametric\""));
   EXPECT_THAT(p, Contains("s.yaml:11: calibrator.pool.size: expected a positive number of "
                           "candidates, got \"0\""));
-  EXPECT_THAT(p, Contains("s.yaml:12: sensor.sigma_position: expected a non-negative standard "
-                          "deviation in m, got \"-1\""));
+  // The twin's own range check (SensorOptions::IsValid), at the field's line.
+  EXPECT_THAT(p, Contains("s.yaml:12: sensor.sigma_position: expected a finite value >= 0 (m), "
+                          "got -1"));
   EXPECT_THAT(p, Contains("s.yaml:14: distortions.encoder_offsets: expected 2 values (one per "
                           "joint of planar2r), got 3"));
   EXPECT_EQ(p.size(), 7u);
@@ -191,7 +182,7 @@ TEST(ScenarioTest, ExternalSourceRefusesDistortionsAndTestSet) {
 TEST(ScenarioTest, CrossFieldChecks) {
   const auto p = Problems(Base() +
                           "distortions: {payload: {mass: 1.0}}\n"  // 7
-                          "sensor: {type: position}\n");           // 8
+                          "sensor: {kind: position}\n");           // 8
   EXPECT_THAT(p, Contains(HasSubstr("s.yaml:4: simulator: bending, backlash and payload need "
                                     "simulator: bullet")));
   EXPECT_THAT(p, Contains("s.yaml:8: calibrator.outputs: a position-only sensor needs outputs: "
@@ -281,7 +272,8 @@ TEST(ScenarioTest, IvrReferenceSetParsed) {
   EXPECT_EQ(pool.strategy.ivr.box.size(), 0);
   EXPECT_EQ(pool.strategy.ivr.reference.size(), 0);
   const Scenario box = LoadScenarioString(
-      Base() + "strategy: {name: ivr, ivr: {reference_size: 100, box: {min: [-1, 0], max: [1, 2]}}}\n",
+      Base() +
+          "strategy: {name: ivr, ivr: {reference_size: 100, box: {min: [-1, 0], max: [1, 2]}}}\n",
       "s.yaml", kUrdfDir);
   EXPECT_EQ(box.strategy.ivr.reference_size, 100);
   ASSERT_EQ(box.strategy.ivr.box.rows(), 2);
@@ -296,12 +288,12 @@ TEST(ScenarioTest, IvrReferenceSetParsed) {
 
 TEST(ScenarioTest, BadIvrReferenceSetNamesTheField) {
   auto p = Problems(Base() +
-                    "strategy:\n"                                         // 7
-                    "  name: ivr\n"                                       // 8
-                    "  ivr:\n"                                            // 9
-                    "    reference_size: 0\n"                             // 10
-                    "    box: {min: [0, 1], max: [1, 0.5]}\n"             // 11
-                    "    configurations: [[0, 1], [0, 1, 2]]\n");         // 12
+                    "strategy:\n"                                  // 7
+                    "  name: ivr\n"                                // 8
+                    "  ivr:\n"                                     // 9
+                    "    reference_size: 0\n"                      // 10
+                    "    box: {min: [0, 1], max: [1, 0.5]}\n"      // 11
+                    "    configurations: [[0, 1], [0, 1, 2]]\n");  // 12
   EXPECT_THAT(p, Contains("s.yaml:10: strategy.ivr.reference_size: expected a number of "
                           "reference configurations, got \"0\""));
   EXPECT_THAT(p, Contains("s.yaml:12: strategy.ivr.configurations: give either box or "
@@ -338,22 +330,43 @@ TEST(ScenarioTest, LineCenterOutsideLimits) {
   EXPECT_THAT(p[0], HasSubstr("s.yaml:5: test_set.line.center_q: joint 'j2'"));
 }
 
-// The sensor's noise keys were position_noise and rotation_noise: still read, with a warning.
-TEST(ScenarioTest, OldNoiseKeysAreReadWithAWarning) {
+// The sensor's noise keys were position_noise and rotation_noise, its kind was type, the
+// payload's p_tool_com was com: still read, each with a warning naming the twin's key.
+TEST(ScenarioTest, OldKeysAreReadWithAWarning) {
   ::testing::internal::CaptureStderr();
   const Scenario s = LoadScenarioString(
-      Base() + "sensor: {position_noise: 0.002, rotation_noise: 0.003}\n", "s.yaml", kUrdfDir);
+      Base() + "sensor: {position_noise: 0.002, rotation_noise: 0.003, type: position}\n" +
+          "calibrator: {outputs: position}\n",
+      "s.yaml", kUrdfDir);
   const std::string err = ::testing::internal::GetCapturedStderr();
-  EXPECT_EQ(s.sensor.sigma_position, 0.002);
-  EXPECT_EQ(s.sensor.sigma_rotation, 0.003);
+  EXPECT_EQ(s.twin.sensor.sigma_position, 0.002);
+  EXPECT_EQ(s.twin.sensor.sigma_rotation, 0.003);
+  EXPECT_TRUE(s.twin.sensor.position_only());
   EXPECT_THAT(err, HasSubstr("s.yaml:7: sensor.position_noise: warning: deprecated key; write "
                              "'sigma_position' instead"));
   EXPECT_THAT(err, HasSubstr("sensor.rotation_noise: warning: deprecated key; write "
                              "'sigma_rotation' instead"));
+  EXPECT_THAT(err, HasSubstr("s.yaml:7: sensor.type: warning: deprecated key; write 'kind'"));
   const Scenario now = LoadScenarioString(
-      Base() + "sensor: {sigma_position: 0.002, sigma_rotation: 0.003}\n", "s.yaml", kUrdfDir);
-  EXPECT_EQ(now.sensor.sigma_position, 0.002);
-  EXPECT_EQ(now.sensor.sigma_rotation, 0.003);
+      Base() + "sensor: {sigma_position: 0.002, sigma_rotation: 0.003, kind: position}\n" +
+          "calibrator: {outputs: position}\n",
+      "s.yaml", kUrdfDir);
+  EXPECT_EQ(now.twin.sensor.sigma_position, 0.002);
+  EXPECT_EQ(now.twin.sensor.sigma_rotation, 0.003);
+  EXPECT_TRUE(now.twin.sensor.position_only());
+
+  const std::string bullet = "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n";
+  ::testing::internal::CaptureStderr();
+  const Scenario old_com = LoadScenarioString(
+      bullet + "distortions: {payload: {mass: 1.5, com: [0.1, 0, 0.2]}}\n", "s.yaml", kUrdfDir);
+  EXPECT_THAT(::testing::internal::GetCapturedStderr(),
+              HasSubstr("s.yaml:4: distortions.payload.com: warning: deprecated key; write "
+                        "'p_tool_com' instead"));
+  EXPECT_EQ(old_com.twin.payload.p_tool_com, Eigen::Vector3d(0.1, 0, 0.2));
+  EXPECT_EQ(LoadScenarioString(bullet + "distortions: {payload: {p_tool_com: [0.1, 0, 0.2]}}\n",
+                               "s.yaml", kUrdfDir)
+                .twin.payload.p_tool_com,
+            Eigen::Vector3d(0.1, 0, 0.2));
 }
 
 TEST(ScenarioTest, YamlSyntaxError) {
@@ -390,10 +403,10 @@ namespace {
 // row in docs/scenarios.md.
 TEST(ScenarioTest, PoolMaxDrawsFactorIsBoundAndChecked) {
   EXPECT_EQ(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.pool.max_draws_factor, 10);
-  EXPECT_EQ(LoadScenarioString(Base() + "calibrator: {pool: {max_draws_factor: 3}}\n", "s.yaml",
-                               kUrdfDir)
-                .calibrator.pool.max_draws_factor,
-            3);
+  EXPECT_EQ(
+      LoadScenarioString(Base() + "calibrator: {pool: {max_draws_factor: 3}}\n", "s.yaml", kUrdfDir)
+          .calibrator.pool.max_draws_factor,
+      3);
   const auto p = Problems(Base() + "calibrator: {pool: {max_draws_factor: 0}}\n");
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0],
@@ -410,10 +423,10 @@ TEST(ScenarioTest, PoolMaxDrawsFactorIsBoundAndChecked) {
 TEST(ScenarioTest, PoolStorageIsBoundAndChecked) {
   EXPECT_EQ(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.pool_storage,
             calib::PoolStorage::kFloat64);
-  EXPECT_EQ(LoadScenarioString(Base() + "calibrator: {pool: {storage: float32}}\n", "s.yaml",
-                               kUrdfDir)
-                .calibrator.pool_storage,
-            calib::PoolStorage::kFloat32);
+  EXPECT_EQ(
+      LoadScenarioString(Base() + "calibrator: {pool: {storage: float32}}\n", "s.yaml", kUrdfDir)
+          .calibrator.pool_storage,
+      calib::PoolStorage::kFloat32);
   const auto p = Problems(Base() + "calibrator: {pool: {storage: float16}}\n");
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0],

@@ -46,7 +46,7 @@ Recovery Recover(const kinematics::RobotModel& wam, const twin::TwinOptions& twi
     const twin::Measurement t = twin.Measure(q);
     Measurement m;
     m.q = q;
-    m.X_meas_tool = t.X_tracker_marker_measured;
+    m.X_meas_tool = t.X_meas_marker_measured;
     m.position_only = true;
     m.sigma_position = kSensorSigma;
     ms.push_back(m);
@@ -60,7 +60,7 @@ Recovery Recover(const kinematics::RobotModel& wam, const twin::TwinOptions& twi
   double s = 0, s_rigid = 0;
   for (const Eigen::VectorXd& q : RandomConfigurations(wam, kHoldout, rng)) {
     twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
-    const Eigen::Vector3d p_true = twin.Measure(q).X_tracker_marker_truth.translation();
+    const Eigen::Vector3d p_true = twin.Measure(q).X_meas_marker_truth.translation();
     s += (r.result.PredictMeasurement(q).translation() - p_true).squaredNorm();
     s_rigid += (wam.ToolPose(q).translation() - p_true).squaredNorm();
   }
@@ -179,7 +179,7 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   for (const Eigen::VectorXd& q : RandomConfigurations(wam, 150, rng)) {
     Measurement m;
     m.q = q;
-    m.X_meas_tool = twin.Measure(q).X_tracker_marker_measured;
+    m.X_meas_tool = twin.Measure(q).X_meas_marker_measured;
     m.position_only = true;
     m.sigma_position = kSensorSigma;
     ms.push_back(m);
@@ -188,7 +188,7 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   std::vector<Eigen::Vector3d> p_true;
   for (const Eigen::VectorXd& q : holdout) {
     twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
-    p_true.push_back(twin.Measure(q).X_tracker_marker_truth.translation());
+    p_true.push_back(twin.Measure(q).X_meas_marker_truth.translation());
   }
   ParametricStepOptions step;
   step.physics.link_bending = step.physics.backlash = step.physics.payload = true;

@@ -185,7 +185,7 @@ TEST(CombinedTest, WamSettlesWithPlausibleDistortion) {
     }
     // Noise: the measurement differs from the truth by a few sigma.
     const double noise =
-        (m.X_tracker_marker_measured.translation() - m.X_tracker_marker_truth.translation()).norm();
+        (m.X_meas_marker_measured.translation() - m.X_meas_marker_truth.translation()).norm();
     EXPECT_GT(noise, 0);
     EXPECT_LT(noise, 6 * 2e-5 * std::sqrt(3.0));
   }

@@ -44,6 +44,9 @@ TEST(TwinOptionsTest, EachPartNamesItsFieldAndValue) {
   GeometricPerturbation g;
   g.bounds = Eigen::Vector2d(0.1, -0.2);
   EXPECT_EQ(Why(g), "bounds: expected finite values >= 0, got -0.2");
+  g.bounds = Eigen::Vector2d(0.1, 0.2);
+  g.scale = -1;
+  EXPECT_EQ(Why(g), "scale: expected a finite factor >= 0, got -1");
   EncoderOffsets e;
   e.bound = -1;
   EXPECT_EQ(Why(e), "bound: expected a finite value >= 0 (rad), got -1");

@@ -44,7 +44,7 @@ TEST_P(RigidArmTest, ZeroDistortionEqualsNominalFk) {
     worst_r = std::max(worst_r, e.tail<3>().norm());
     ASSERT_TRUE(PoseNear(m.X_base_tool_truth, model.ToolPose(q), kFkTolPosition, kFkTolRotation))
         << "configuration " << t << ": " << q.transpose();
-    ASSERT_TRUE(PoseNear(m.X_tracker_marker_measured, m.X_base_tool_truth, 1e-15, 1e-15));
+    ASSERT_TRUE(PoseNear(m.X_meas_marker_measured, m.X_base_tool_truth, 1e-15, 1e-15));
   }
   RecordProperty("worst_position_error_m", std::to_string(worst_p));
   std::printf("%s: worst FK difference %.3g m, %.3g rad\n", GetParam().c_str(), worst_p, worst_r);
@@ -86,6 +86,12 @@ TEST(TwinTest, DrawnGeometricErrorsMatchPerturbedFk) {
         PoseNear(m.X_base_tool_truth, twin.RigidToolPose(q), kFkTolPosition, kFkTolRotation));
     EXPECT_FALSE(PoseNear(m.X_base_tool_truth, model.ToolPose(q), 1e-4, 1.0));
   }
+  // geometric.scale multiplies the half-widths: the same draw, scaled (a power of two: exact).
+  o.geometric.scale = 0.5;
+  const ActualGeometry half =
+      DrawActualGeometry(model, o.geometric, o.encoder_offsets, /*seed=*/11);
+  EXPECT_EQ(half.geometric_delta, Eigen::VectorXd(0.5 * twin.geometric_delta()));
+  EXPECT_EQ(half.encoder_offsets, twin.encoder_offsets());
 }
 
 TEST(TwinTest, OriginPerturbationGiven) {
@@ -118,8 +124,8 @@ TEST(TwinTest, SensorFramesAndNoise) {
     EXPECT_TRUE(m.position_only);
     const Eigen::Isometry3d expected =
         o.sensor.X_meas_base * m.X_base_tool_truth * o.sensor.X_tool_marker;
-    EXPECT_TRUE(PoseNear(m.X_tracker_marker_truth, expected, 1e-12, 1e-12));
-    sum_sq += (m.X_tracker_marker_measured.translation() - expected.translation()).squaredNorm();
+    EXPECT_TRUE(PoseNear(m.X_meas_marker_truth, expected, 1e-12, 1e-12));
+    sum_sq += (m.X_meas_marker_measured.translation() - expected.translation()).squaredNorm();
   }
   const double sigma = std::sqrt(sum_sq / (3 * kTrials));
   EXPECT_NEAR(sigma, 1e-4, 1e-5);  // 3*300 samples: relative sd of the estimate ~2.4%
@@ -137,7 +143,7 @@ TEST(TwinTest, SameSeedIsBitIdentical) {
     std::vector<Eigen::Matrix4d> out;
     for (int t = 0; t < 5; ++t) {
       const Measurement m = twin.Measure(RandomConfiguration(model, &rng) * 0.8);
-      out.push_back(m.X_tracker_marker_measured.matrix());
+      out.push_back(m.X_meas_marker_measured.matrix());
       out.push_back(m.X_base_tool_truth.matrix());
     }
     return out;

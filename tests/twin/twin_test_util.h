@@ -49,7 +49,7 @@ inline void ExpectSameSeedBitIdentical(const kinematics::RobotModel& model,
     std::vector<Eigen::Matrix4d> out;
     for (const Eigen::VectorXd& q : qs) {
       const Measurement m = twin.Measure(q);
-      out.push_back(m.X_tracker_marker_measured.matrix());
+      out.push_back(m.X_meas_marker_measured.matrix());
       out.push_back(m.X_base_tool_truth.matrix());
     }
     return out;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "twincal/kinematics/dh_bounds.h"
+#include "twincal/kinematics/seed_mixing.h"
 
 namespace twincal::twin {
 namespace {
@@ -54,7 +55,7 @@ kinematics::RobotModel PerturbGeometry(const kinematics::RobotModel& nominal,
                                   " values, got " + std::to_string(bounds.size()));
     }
     delta.resize(size);
-    for (Eigen::Index i = 0; i < size; ++i) delta[i] = bounds[i] * UniformSigned(rng);
+    for (Eigen::Index i = 0; i < size; ++i) delta[i] = p.scale * bounds[i] * UniformSigned(rng);
   }
   if (dh) {
     actual.SetDhParameters(x0 + delta);
@@ -79,6 +80,36 @@ Eigen::VectorXd ResolveEncoderOffsets(int n, const EncoderOffsets& e, std::mt199
     for (int i = 0; i < n; ++i) v[i] = e.bound * UniformSigned(rng);
   }
   return v;
+}
+
+Eigen::Isometry3d ActualGeometry::ToolPose(const Eigen::VectorXd& q_cmd) const {
+  return model.ToolPose(q_cmd + encoder_offsets);
+}
+
+ActualGeometry DrawActualGeometry(const kinematics::RobotModel& nominal,
+                                  const GeometricPerturbation& geometric,
+                                  const EncoderOffsets& encoder_offsets, std::uint64_t seed) {
+  std::mt19937_64 rng(kinematics::MixSeed(seed));
+  ActualGeometry a;
+  a.model = PerturbGeometry(nominal, geometric, &rng, &a.geometric_delta);
+  a.encoder_offsets = ResolveEncoderOffsets(nominal.num_joints(), encoder_offsets, &rng);
+  return a;
+}
+
+SensorNoise::SensorNoise(std::uint64_t seed) : rng_(kinematics::MixSeed(seed ^ 0x5e5e5e5eULL)) {}
+
+double SensorNoise::Gaussian() {
+  const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
+  const double u2 = static_cast<double>(rng_() >> 11) * 0x1.0p-53;          // [0, 1)
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+Eigen::Isometry3d SensorNoise::Report(const SensorOptions& sensor,
+                                      const Eigen::Isometry3d& X_meas_marker) {
+  Eigen::Vector3d n_position, n_rotation;
+  for (int k = 0; k < 3; ++k) n_position[k] = Gaussian();
+  for (int k = 0; k < 3; ++k) n_rotation[k] = Gaussian();
+  return sensor.Report(X_meas_marker, n_position, n_rotation);
 }
 
 }  // namespace twincal::twin

@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "twincal/kinematics/pose.h"
-#include "twincal/kinematics/seed_mixing.h"
 #include "twincal/twin/collision_shapes.h"
 #include "twincal/twin/multibody_builder.h"
 #include "twincal/twin/perturbation.h"
@@ -65,12 +64,13 @@ BuildSpec MakeSpec(const kinematics::RobotModel& model, const TwinOptions& o,
 }  // namespace
 
 Twin::Twin(const kinematics::RobotModel& nominal, const TwinOptions& options, std::uint64_t seed)
-    : nominal_(nominal), options_(options), noise_rng_(kinematics::MixSeed(seed ^ 0x5e5e5e5eULL)) {
+    : nominal_(nominal), options_(options), noise_(seed) {
   CheckValid(options, "");
-  std::mt19937_64 draw_rng(kinematics::MixSeed(seed));
-  actual_ = PerturbGeometry(nominal_, options.geometric, &draw_rng, &geometric_delta_);
-  encoder_offsets_ =
-      ResolveEncoderOffsets(nominal_.num_joints(), options.encoder_offsets, &draw_rng);
+  ActualGeometry a =
+      DrawActualGeometry(nominal_, options.geometric, options.encoder_offsets, seed);
+  actual_ = std::move(a.model);
+  geometric_delta_ = std::move(a.geometric_delta);
+  encoder_offsets_ = std::move(a.encoder_offsets);
   const int n = nominal_.num_joints();
   joint_offsets_.resize(n);
   for (int j = 0; j < n; ++j) joint_offsets_[j] = actual_.joints()[j].offset;
@@ -80,13 +80,6 @@ Twin::Twin(const kinematics::RobotModel& nominal, const TwinOptions& options, st
 }
 
 Twin::~Twin() = default;
-
-double Twin::Gaussian() {
-  // Box-Muller on the raw 64-bit stream: identical in every process and standard library.
-  const double u1 = (static_cast<double>(noise_rng_() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
-  const double u2 = static_cast<double>(noise_rng_() >> 11) * 0x1.0p-53;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
 
 Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
   const int n = nominal_.num_joints();
@@ -156,19 +149,9 @@ Measurement Twin::Measure(const Eigen::VectorXd& q_cmd) {
   m.dynamic_steps = steps - static_steps;
   m.X_base_tool_truth = X_prev;
   const SensorOptions& s = options_.sensor;
-  m.X_tracker_marker_truth = s.X_meas_base * X_prev * s.X_tool_marker;
-  m.position_only = s.kind == SensorOptions::Kind::kPosition;
-  Eigen::Isometry3d X_meas = m.X_tracker_marker_truth;
-  Eigen::Vector3d np, no;
-  for (int k = 0; k < 3; ++k) np[k] = Gaussian();
-  for (int k = 0; k < 3; ++k) no[k] = Gaussian();
-  X_meas.translation() += s.sigma_position * np;
-  if (m.position_only) {
-    X_meas.linear().setIdentity();
-  } else {
-    X_meas.linear() = kinematics::RotationExp(s.sigma_rotation * no) * X_meas.linear();
-  }
-  m.X_tracker_marker_measured = X_meas;
+  m.X_meas_marker_truth = s.X_meas_base * X_prev * s.X_tool_marker;
+  m.position_only = s.position_only();
+  m.X_meas_marker_measured = noise_.Report(s, m.X_meas_marker_truth);
   return m;
 }
 

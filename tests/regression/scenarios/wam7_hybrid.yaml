@@ -11,7 +11,7 @@ distortions:
   geometric:
     bounds: ../../../urdf/wam7.bounds.yaml
 sensor:
-  type: pose
+  kind: pose
   sigma_position: 1.0e-5
   sigma_rotation: 1.0e-5
 calibrator:

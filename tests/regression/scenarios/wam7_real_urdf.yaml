@@ -15,18 +15,18 @@ distortions:
     stiffness: [0, 0, 3.0e4, 2.0e4, 1.0e4, 0, 5.0e3]
   backlash:
     joints: [0.001, 0.001, 0.001, 0.001, 0, 0, 0]
-  payload: {mass: 2.0, com: [0, 0, 0.1]}
+  payload: {mass: 2.0, p_tool_com: [0, 0, 0.1]}
 sensor:
-  type: position
+  kind: position
   sigma_position: 1.0e-5
   X_meas_base: {xyz: [1.5, -0.5, -0.2], rpy: [0, 0, 0.4]}
 calibrator:
   model: hybrid
   outputs: position
-  estimate_tracker_frame: true
+  estimate_X_meas_base: true
   physics: [link_bending, payload, backlash]
   priors: {enabled: true}
-  payload_guess: {mass: 1.5, com: [0, 0, 0.08]}
+  payload_guess: {mass: 1.5, p_tool_com: [0, 0, 0.08]}
   parametric_every: 5
   refit_every: 10
   pool: {size: 5000, range_fraction: 0.8}

@@ -93,6 +93,10 @@ class YamlReader {
   void Error(const YAML::Node& n, const std::string& path, const std::string& message) {
     Error(Line(n), path, message);
   }
+  /// A problem an options struct's IsValid found in what was bound from `section` (read at
+  /// `path`): `error` reads "FIELD: message", FIELD relative to the struct ("keep_out[1].size").
+  /// Recorded as PATH.FIELD at the line of the deepest node along FIELD in `section`.
+  void ErrorBelow(const YAML::Node& section, const std::string& path, const std::string& error);
   /// Prints "SOURCE:LINE: PATH: warning: MESSAGE" to stderr now (and keeps it in warnings()).
   void Warning(const YAML::Node& n, const std::string& path, const std::string& message);
   const std::vector<std::string>& warnings() const { return warnings_; }
@@ -183,6 +187,11 @@ inline Field ReadElsewhere(const char* key) {
 /// `old_key`, an earlier name of f's key, still read into f's target with a warning naming
 /// the new key. List it before f: when both are given, the new key wins.
 Field RenamedField(const char* old_key, Field f);
+/// RenamedField of the entry `new_key` of `table` (a table another module exports). Throws
+/// std::logic_error when the table has no such key.
+Field RenamedField(const char* old_key, const std::vector<Field>& table, const char* new_key);
+/// `table` without its entries named in `keys` (a section that reads those keys elsewhere).
+std::vector<Field> WithoutFields(std::vector<Field> table, const std::vector<std::string>& keys);
 /// A field bound by `bind(reader, value, path)`.
 inline Field CustomField(
     const char* key,

@@ -23,7 +23,8 @@ TwinOptions LoadTwinOptionsString(const std::string& yaml,
                                   const std::string& base_dir = "");
 
 // The field tables of the file's sections (kinematics::YamlReader::BindFields), bound into
-// the given part; a new option is its struct member and one line in its table.
+// the given part; scenarios (app/) bind them too. Defined in twin_options.cc next to each
+// part's IsValid: a new option is its struct member and one line in its table.
 /// `base_dir` resolves a relative bounds_file (may be empty).
 std::vector<kinematics::Field> GeometricFields(GeometricPerturbation* g,
                                                const std::string& base_dir);

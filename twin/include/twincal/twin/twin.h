@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "twincal/kinematics/robot_model.h"
+#include "twincal/twin/perturbation.h"
 #include "twincal/twin/safety_checker.h"
 #include "twincal/twin/twin_options.h"
 
@@ -39,15 +40,15 @@ class TwinError : public std::runtime_error {
 
 struct Measurement {
   Eigen::VectorXd q_cmd;  ///< commanded joint values (rad or m), size n
-  /// What the sensor reports, in the measurement (tracker) frame, with noise:
-  /// X_tracker_marker = noise * X_meas_base * X_base_tool * X_tool_marker.
+  /// What the sensor reports, in the measurement frame, with noise (SensorOptions::Report):
+  /// X_meas_marker = noise * X_meas_base * X_base_tool * X_tool_marker.
   /// When position_only, only the translation is measured and the rotation is identity.
-  Eigen::Isometry3d X_tracker_marker_measured = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_meas_marker_measured = Eigen::Isometry3d::Identity();
   bool position_only = false;
   /// Truth, for scoring only: the noise-free settled pose of the tool in the base frame.
   Eigen::Isometry3d X_base_tool_truth = Eigen::Isometry3d::Identity();
-  /// Truth of what the sensor sees (noise-free X_tracker_marker).
-  Eigen::Isometry3d X_tracker_marker_truth = Eigen::Isometry3d::Identity();
+  /// Truth of what the sensor sees (noise-free X_meas_marker).
+  Eigen::Isometry3d X_meas_marker_truth = Eigen::Isometry3d::Identity();
   int settle_steps = 0;   ///< simulation steps taken to settle (sweeps plus dynamic steps)
   int dynamic_steps = 0;  ///< of which Bullet dynamic steps (simulation.settle dynamic)
 };
@@ -84,7 +85,7 @@ class Twin {
   const TwinOptions& options() const { return options_; }
 
   /// Truth: rigid-body tool pose of the actual geometry (no bending, backlash, payload sag)
-  /// at q_cmd: actual_model().ToolPose(q_cmd + encoder_offsets()).
+  /// at q_cmd: actual_model().ToolPose(q_cmd + encoder_offsets()) (ActualGeometry::ToolPose).
   Eigen::Isometry3d RigidToolPose(const Eigen::VectorXd& q_cmd) const;
   /// Truth: settled free-play angle of joint i after the last Measure (rad).
   double BacklashAngle(int joint) const;
@@ -94,15 +95,13 @@ class Twin {
   int num_bullet_links() const;
 
  private:
-  double Gaussian();
-
   kinematics::RobotModel nominal_;
   TwinOptions options_;
   kinematics::RobotModel actual_;
   Eigen::VectorXd encoder_offsets_;
   Eigen::VectorXd geometric_delta_;
   Eigen::VectorXd joint_offsets_;  // joint.offset of the actual model (added by the twin)
-  std::mt19937_64 noise_rng_;
+  SensorNoise noise_;
   std::unique_ptr<BodyShapes> shapes_;
   std::unique_ptr<SimulatedArm> arm_;
   std::unique_ptr<SafetyChecker> safety_;

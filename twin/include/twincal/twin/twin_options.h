@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: MIT
 // Plain options of the digital twin: which distortions are on and how large they are, the
-// sensor, the environment and the simulation settings. docs/twin_options.md documents the
-// YAML form (options_yaml.h) field by field.
+// sensor, the environment and the simulation settings: the one description of them, read
+// from the twin options file and embedded by scenarios (app/src/scenario.h). Each part's
+// range checks (IsValid) and YAML field table (options_yaml.h) are in twin_options.cc, so a
+// new option is its member here and its line there. docs/twin_options.md documents the YAML
+// form field by field.
 //
 // Frames: "base" is the robot's base link frame, which is also the simulation world frame
 // (gravity and the ground plane are given in it); "tool" is the model's tool frame;
-// "tracker" is the measurement frame of the sensor; "marker" is the point/frame the sensor
+// "meas" is the measurement frame of the sensor; "marker" is the point/frame the sensor
 // sees, rigidly attached to the tool.
 #pragma once
 
@@ -31,6 +34,8 @@ struct GeometricPerturbation {
   Eigen::VectorXd delta;
   /// Half-widths of the uniform draw, same size as delta would have (m, rad).
   Eigen::VectorXd bounds;
+  /// Multiplies the half-widths (`bounds` or those of `bounds_file`), >= 0.
+  double scale = 1.0;
   /// kDh only, used when `bounds` is empty: a *.bounds.yaml file (urdf/README.md) with d, a,
   /// alpha half-widths per joint (theta_offset bound 0).
   std::string bounds_file;
@@ -81,23 +86,30 @@ struct JointBacklash {
 
 /// A point mass rigidly attached to the tool.
 struct Payload {
-  double mass = 0.0;                                      ///< kg
+  double mass = 0.0;                                     ///< kg
   Eigen::Vector3d p_tool_com = Eigen::Vector3d::Zero();  ///< m, tool frame
 
   bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
-/// What the sensor reports: X_tracker_marker = noise * X_meas_base X_base_tool X_tool_marker.
+/// What the sensor reports: X_meas_marker = noise * X_meas_base X_base_tool X_tool_marker.
 struct SensorOptions {
   enum class Kind { kPose, kPosition };
   Kind kind = Kind::kPose;
-  double sigma_position = 0.0;     ///< m, per axis, Gaussian
+  double sigma_position = 0.0;  ///< m, per axis, Gaussian
   double sigma_rotation = 0.0;  ///< rad, per axis of the rotation vector, Gaussian
   /// Pose of the robot base in the measurement frame (unknown to the calibrator).
   Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
   /// Pose of the measured marker in the tool frame.
   Eigen::Isometry3d X_tool_marker = Eigen::Isometry3d::Identity();
 
+  bool position_only() const { return kind == Kind::kPosition; }
+  /// The report for the noise-free X_meas_marker (measurement frame) given standard normal
+  /// draws n_position and n_rotation: position p + sigma_position n_position; rotation
+  /// Exp(sigma_rotation n_rotation) R, or identity for a position sensor.
+  Eigen::Isometry3d Report(const Eigen::Isometry3d& X_meas_marker,
+                           const Eigen::Vector3d& n_position,
+                           const Eigen::Vector3d& n_rotation) const;
   bool IsValid(std::string* error) const;  ///< as GeometricPerturbation::IsValid
 };
 
@@ -124,7 +136,7 @@ struct SimulationOptions {
   /// torques, free play held at its rest side) stepped until the settle criterion holds.
   enum class Settle { kStatic, kDynamic };
   Settle settle = Settle::kStatic;
-  double dt = 1e-3;                                        ///< s, fixed step
+  double dt = 1e-3;                                            ///< s, fixed step
   Eigen::Vector3d gravity = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
   double settle_threshold = 1e-7;           ///< m per step of tool (marker origin) motion
   double settle_threshold_rotation = 1e-7;  ///< rad per step of tool rotation

@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: MIT
+// The scenario embeds the twin's options (issue 15 item 1) and the kinematic simulator draws
+// through the twin's code (item 2): what both simulators make of one scenario.
+#include <cmath>
+#include <filesystem>
+
+#include "scenario.h"
+#include "scenario_problems.h"
+#include "sim_source.h"
+#include "test_support.h"
+#include "twincal/kinematics/robot_io.h"
+
+namespace twincal::app {
+namespace {
+
+using ::testing::Contains;
+using ::testing::HasSubstr;
+
+// The scenario's distortions, sensor, environment and simulation are the twin's options:
+// the per-joint lists become named twin entries, and every twin simulation option is read.
+TEST(ScenarioTwinTest, SectionsReadIntoTheTwinsOptions) {
+  const Scenario s = LoadScenarioString(
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+      "distortions:\n"
+      "  geometric: {bounds: planar2r.bounds.yaml, scale: 0.5}\n"
+      "  encoder_offsets: [0.01, -0.02]\n"
+      "  bending: {stiffness: [0, 3000]}\n"
+      "  backlash: {joints: [0.002, 0]}\n"
+      "environment:\n"
+      "  ground_height: -0.3\n"
+      "  keep_out: [{min: [1, 2, 3], max: [2, 4, 6]}]\n"
+      "  gravity: [0, -9.81, 0]\n"
+      "simulation: {settle: dynamic, dt: 0.002, max_steps: 500}\n",
+      "s.yaml", kUrdfDir);
+  ASSERT_TRUE(s.robot_checked);
+  const twin::TwinOptions& o = s.twin;
+  EXPECT_EQ(o.geometric.parameters, twin::GeometricPerturbation::Parameters::kDh);
+  EXPECT_EQ(o.geometric.scale, 0.5);
+  EXPECT_THAT(o.geometric.bounds_file, HasSubstr("planar2r.bounds.yaml"));
+  EXPECT_EQ(o.encoder_offsets.values, Eigen::Vector2d(0.01, -0.02));
+  ASSERT_EQ(o.bending.size(), 1u);  // the rigid link gets no entry
+  EXPECT_EQ(o.bending[0].stiffness, 3000);
+  ASSERT_EQ(o.backlash.size(), 1u);
+  EXPECT_EQ(o.backlash[0].width, 0.002);
+  EXPECT_TRUE(o.environment.ground);
+  EXPECT_EQ(o.environment.ground_height, -0.3);
+  ASSERT_EQ(o.environment.keep_out.size(), 1u);
+  EXPECT_EQ(o.environment.keep_out[0].X_base_box.translation(), Eigen::Vector3d(1.5, 3, 4.5));
+  EXPECT_EQ(o.environment.keep_out[0].size, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(o.simulation.gravity, Eigen::Vector3d(0, -9.81, 0));
+  EXPECT_EQ(s.calibrator.parametric.gravity_base, o.simulation.gravity);
+  EXPECT_EQ(o.simulation.settle, twin::SimulationOptions::Settle::kDynamic);
+  EXPECT_EQ(o.simulation.dt, 0.002);
+  EXPECT_EQ(o.simulation.max_steps, 500);
+  // The twin's own range checks, at the line of the field.
+  const auto p = Problems(
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+      "simulation:\n  dt: 0.5\n"
+      "sensor:\n  kind: pose\n  sigma_rotation: -1\n");
+  EXPECT_THAT(p, Contains("s.yaml:5: simulation.dt: expected a value in (0, 0.1] s, got 0.5"));
+  EXPECT_THAT(p, Contains("s.yaml:8: sensor.sigma_rotation: expected a finite value >= 0 (rad), "
+                          "got -1"));
+  // gravity is the environment's: the simulation section does not take it too.
+  EXPECT_THAT(Problems("name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+                       "simulation: {gravity: [0, 0, -1]}\n"),
+              Contains(HasSubstr("s.yaml:4: simulation.gravity: unknown key")));
+}
+
+// On a rigid arm the kinematic simulator is the Bullet twin's fast path: the same drawn DH
+// errors and encoder offsets, the same noise stream, so the same reports up to Bullet's
+// rounding (the twin composes its link transforms in Bullet, the simulator by FK).
+TEST(ScenarioTwinTest, KinematicSimulatorReportsWhatTheRigidTwinReports) {
+  constexpr double kRoundingTol = 1e-9;  // m and rad: two FK paths, 2 links
+  const std::string text =
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+      "distortions:\n"
+      "  geometric: {bounds: planar2r.bounds.yaml}\n"
+      "  encoder_offsets: [0.01, -0.02]\n"
+      "sensor: {sigma_position: 1.0e-3, sigma_rotation: 2.0e-3, X_meas_base: {xyz: [1, 0, 0]}}\n";
+  Scenario s = LoadScenarioString(text, "s.yaml", kUrdfDir);
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  const auto kinematic = MakeKinematicSource(s, nominal);
+  const auto bullet = MakeTwinSource(s, nominal);
+  double largest_noise = 0;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector2d q(0.3 * k - 0.8, 1.1 - 0.25 * k);
+    const calib::Measurement a = kinematic->Measure(q), b = bullet->Measure(q);
+    EXPECT_LT((a.X_meas_tool.translation() - b.X_meas_tool.translation()).norm(), kRoundingTol)
+        << k;
+    EXPECT_LT((a.X_meas_tool.linear() - b.X_meas_tool.linear()).norm(), kRoundingTol) << k;
+    EXPECT_EQ(a.sigma_position, b.sigma_position);
+    EXPECT_EQ(a.sigma_rotation, b.sigma_rotation);
+    const Eigen::Isometry3d truth = kinematic->TruePose(q);
+    EXPECT_LT((truth.translation() - bullet->TruePose(q).translation()).norm(), kRoundingTol);
+    largest_noise =
+        std::max(largest_noise, (a.X_meas_tool.translation() - truth.translation()).norm());
+  }
+  EXPECT_GT(largest_noise, 1e-4);  // the reports do carry the sensor noise
+  EXPECT_EQ(kinematic->Describe().substr(kinematic->Describe().find("DH deltas")),
+            bullet->Describe().substr(bullet->Describe().find("DH deltas")));
+}
+
+// A scenario read without its robot lacks its per-joint distortions: no simulator takes it.
+TEST(ScenarioTwinTest, ScenarioReadWithoutItsRobotIsRefusedBySimulators) {
+  const std::string text =
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+      "distortions: {backlash: {joints: [0.002, 0]}}\n";
+  const Scenario s = LoadScenarioString(text, "s.yaml", kUrdfDir, /*check_robot=*/false);
+  EXPECT_FALSE(s.robot_checked);
+  EXPECT_TRUE(s.twin.backlash.empty());
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  EXPECT_THROW(MakeSource(s, nominal), std::logic_error);
+  EXPECT_EQ(LoadScenarioString(text, "s.yaml", kUrdfDir).twin.backlash.size(), 1u);
+}
+
+}  // namespace
+}  // namespace twincal::app
