@@ -9,6 +9,7 @@
 #include "sim_source.h"
 #include "test_support.h"
 #include "twincal/kinematics/robot_io.h"
+#include "twincal/twin/options_yaml.h"
 
 namespace twincal::app {
 namespace {
@@ -98,6 +99,33 @@ TEST(ScenarioTwinTest, KinematicSimulatorReportsWhatTheRigidTwinReports) {
   EXPECT_GT(largest_noise, 1e-4);  // the reports do carry the sensor noise
   EXPECT_EQ(kinematic->Describe().substr(kinematic->Describe().find("DH deltas")),
             bullet->Describe().substr(bullet->Describe().find("DH deltas")));
+}
+
+// sensor.scale_error, a field of the twin's SensorOptions only (twin_options.h and its table
+// in twin_options.cc): read from scenarios and twin files, applied by both simulators.
+TEST(ScenarioTwinTest, SensorScaleErrorReachesBothSimulators) {
+  constexpr double kScale = 2e-3;
+  const Scenario s = LoadScenarioString(
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\nsensor: {scale_error: 2.0e-3}\n",
+      "s.yaml", kUrdfDir);
+  EXPECT_EQ(s.twin.sensor.scale_error, kScale);
+  EXPECT_EQ(twin::LoadTwinOptionsString("sensor: {scale_error: 2.0e-3}\n").sensor.scale_error,
+            kScale);
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  const Eigen::Vector2d q(0.4, -0.7);
+  constexpr double kSettleTol = 1e-12;  // m: the twin's truth is a second settle
+  std::unique_ptr<SimulatedSource> sources[] = {MakeKinematicSource(s, nominal),
+                                                MakeTwinSource(s, nominal)};
+  for (const auto& source : sources) {
+    const Eigen::Vector3d truth = source->TruePose(q).translation();
+    EXPECT_LT((source->Measure(q).X_meas_tool.translation() - (1 + kScale) * truth).norm(),
+              kSettleTol)
+        << source->Describe();
+  }
+  EXPECT_THAT(Problems("name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+                       "sensor:\n  scale_error: 0.5\n"),
+              Contains("s.yaml:5: sensor.scale_error: expected a relative error in (-0.1, 0.1), "
+                       "got 0.5"));
 }
 
 // A scenario read without its robot lacks its per-joint distortions: no simulator takes it.

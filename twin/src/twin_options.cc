@@ -127,6 +127,8 @@ bool SensorOptions::IsValid(std::string* error) const {
     return Fail(error, "sigma_position", "a finite value >= 0 (m)", sigma_position);
   if (!FiniteAtLeastZero(sigma_rotation))
     return Fail(error, "sigma_rotation", "a finite value >= 0 (rad)", sigma_rotation);
+  if (!(std::abs(scale_error) < 0.1))
+    return Fail(error, "scale_error", "a relative error in (-0.1, 0.1)", scale_error);
   if (!PoseInRange(X_meas_base))
     return Fail(error, "X_meas_base", "a finite pose within 1e4 m", NAN);
   if (!PoseInRange(X_tool_marker))
@@ -140,7 +142,7 @@ Eigen::Isometry3d SensorOptions::Report(const Eigen::Isometry3d& X_meas_marker,
                                         const Eigen::Vector3d& n_position,
                                         const Eigen::Vector3d& n_rotation) const {
   Eigen::Isometry3d X = X_meas_marker;
-  X.translation() += sigma_position * n_position;
+  X.translation() = (1.0 + scale_error) * X.translation() + sigma_position * n_position;
   if (position_only()) {
     X.linear().setIdentity();
   } else {
@@ -257,6 +259,7 @@ std::vector<Field> SensorFields(SensorOptions* s) {
           RenamedField("sigma_orientation", NumberField("sigma_rotation", &s->sigma_rotation,
                                                         "a standard deviation in rad")),
           NumberField("sigma_rotation", &s->sigma_rotation, "a standard deviation in rad"),
+          NumberField("scale_error", &s->scale_error, "a relative length error"),
           RenamedField("X_tracker_base", PoseField("X_meas_base", &s->X_meas_base)),
           PoseField("X_meas_base", &s->X_meas_base),
           PoseField("X_tool_marker", &s->X_tool_marker)};

@@ -98,6 +98,11 @@ struct SensorOptions {
   Kind kind = Kind::kPose;
   double sigma_position = 0.0;  ///< m, per axis, Gaussian
   double sigma_rotation = 0.0;  ///< rad, per axis of the rotation vector, Gaussian
+  /// Relative error of the sensor's length scale (dimensionless, |.| < 0.1): it reports
+  /// (1 + scale_error) times the true position, about the measurement frame's origin (a laser
+  /// tracker's uncompensated air refraction or temperature: 1e-5 is 10 ppm). Not a calibrated
+  /// quantity: a bias the calibrator should be robust to.
+  double scale_error = 0.0;
   /// Pose of the robot base in the measurement frame (unknown to the calibrator).
   Eigen::Isometry3d X_meas_base = Eigen::Isometry3d::Identity();
   /// Pose of the measured marker in the tool frame.
@@ -105,7 +110,8 @@ struct SensorOptions {
 
   bool position_only() const { return kind == Kind::kPosition; }
   /// The report for the noise-free X_meas_marker (measurement frame) given standard normal
-  /// draws n_position and n_rotation: position p + sigma_position n_position; rotation
+  /// draws n_position and n_rotation: position (1 + scale_error) p + sigma_position
+  /// n_position; rotation
   /// Exp(sigma_rotation n_rotation) R, or identity for a position sensor.
   Eigen::Isometry3d Report(const Eigen::Isometry3d& X_meas_marker,
                            const Eigen::Vector3d& n_position,
