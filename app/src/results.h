@@ -33,7 +33,7 @@ std::vector<std::string> RobotLinkNames(const kinematics::RobotModel& model);
 /// Writes the result files into dir (which exists). Throws std::runtime_error on I/O errors.
 void WriteResults(const std::string& dir, const RunRecord& record);
 
-/// The parametric estimate's outcome and its non-geometric terms (physical terms, tracker
+/// The parametric estimate's outcome and its non-geometric terms (physical terms, measurement
 /// frame, marker) with their posterior standard deviations, as in results.json "parametric".
 nlohmann::json ParametricJson(const calib::ParametricEstimate& estimate);
 /// An outcome count in results.json's vocabulary: {run, skipped, failed, last_failure}.

@@ -5,6 +5,7 @@
 // new twin option is readable here with no change; per-joint lists and keep-out corners keep
 // the scenario's syntax and are converted as they are read.
 #include <algorithm>
+#include <functional>
 
 #include "scenario_sections.h"
 #include "twincal/twin/options_yaml.h"
@@ -59,8 +60,21 @@ void BindGeometric(const YAML::Node& g, SectionContext& ctx, twin::GeometricPert
   }
 }
 
-bool AnyPositive(const std::vector<double>& v) {
-  return std::any_of(v.begin(), v.end(), [](double x) { return x > 0; });
+// A per-joint list of the scenario (joints with a value > 0 get a twin entry): checked against
+// the robot, and converted once it is loaded by make(model, joint index, value).
+template <typename Entry>
+void PerJointEntries(const YAML::Node& n, const std::string& path,
+                     const std::vector<double>& values, SectionContext& ctx,
+                     std::vector<Entry>* out,
+                     std::function<Entry(const kinematics::RobotModel&, size_t, double)> make) {
+  ctx.JointList(n, path, values.size());
+  ctx.needs_bullet =
+      ctx.needs_bullet || std::any_of(values.begin(), values.end(), [](double x) { return x > 0; });
+  ctx.robot_steps.push_back([values, out, make](const kinematics::RobotModel& model) {
+    if (values.size() != static_cast<size_t>(model.num_joints())) return;
+    for (size_t i = 0; i < values.size(); ++i)
+      if (values[i] > 0) out->push_back(make(model, i, values[i]));
+  });
 }
 
 // distortions.bending: a stiffness per joint, the twin's LinkBending of the link it moves.
@@ -72,18 +86,13 @@ void BindBending(const YAML::Node& b, SectionContext& ctx, std::vector<twin::Lin
     c.Error(b, bp + ".stiffness", "required (N m/rad per link)");
   } else if (auto v = c.Numbers(b["stiffness"], bp + ".stiffness",
                                 "a non-negative stiffness in N m/rad", kNonNegative)) {
-    ctx.JointList(b["stiffness"], bp + ".stiffness", v->size());
-    ctx.needs_bullet = ctx.needs_bullet || AnyPositive(*v);
-    ctx.robot_steps.push_back([stiffness = *v, out](const kinematics::RobotModel& model) {
-      if (stiffness.size() != static_cast<size_t>(model.num_joints())) return;
-      for (size_t i = 0; i < stiffness.size(); ++i) {
-        if (stiffness[i] <= 0) continue;
-        twin::LinkBending lb;
-        lb.link = model.bodies()[i + 1].name;
-        lb.stiffness = stiffness[i];
-        out->push_back(lb);
-      }
-    });
+    PerJointEntries<twin::LinkBending>(b["stiffness"], bp + ".stiffness", *v, ctx, out,
+                                       [](const kinematics::RobotModel& model, size_t i, double k) {
+                                         twin::LinkBending lb;  // the body joint i moves
+                                         lb.link = model.bodies()[i + 1].name;
+                                         lb.stiffness = k;
+                                         return lb;
+                                       });
   }
   int segments = 1;
   c.BindInteger(b, bp, "segments", &segments, "1 or 2", 1, 2);
@@ -102,18 +111,14 @@ void BindBacklash(const YAML::Node& b, SectionContext& ctx, std::vector<twin::Jo
   } else if (auto v = c.Numbers(b["joints"], bp + ".joints",
                                 "an angle in [0, 0.5) rad (the twin's range)",
                                 [](double x) { return x >= 0 && x < twin::kMaxBacklashWidth; })) {
-    ctx.JointList(b["joints"], bp + ".joints", v->size());
-    ctx.needs_bullet = ctx.needs_bullet || AnyPositive(*v);
-    ctx.robot_steps.push_back([widths = *v, out](const kinematics::RobotModel& model) {
-      if (widths.size() != static_cast<size_t>(model.num_joints())) return;
-      for (size_t i = 0; i < widths.size(); ++i) {
-        if (widths[i] <= 0) continue;
-        twin::JointBacklash jb;
-        jb.joint = model.joints()[i].name;
-        jb.width = widths[i];
-        out->push_back(jb);
-      }
-    });
+    PerJointEntries<twin::JointBacklash>(
+        b["joints"], bp + ".joints", *v, ctx, out,
+        [](const kinematics::RobotModel& model, size_t i, double width) {
+          twin::JointBacklash jb;
+          jb.joint = model.joints()[i].name;
+          jb.width = width;
+          return jb;
+        });
   }
 }
 

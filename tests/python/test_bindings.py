@@ -113,6 +113,9 @@ def test_twin_equals_cli_measure(cli, src):
         assert np.array_equal(m["measured"][:3, 3], np.array(line["measured"]["position"]))
         assert np.array_equal(m["truth"][:3, 3], np.array(line["truth"]["position"]))
         assert m["settle_steps"] == line["settle_steps"]
+        # the noise-free pose in the measurement frame, also under its earlier name
+        assert np.array_equal(m["meas_truth"], m["tracker_truth"])
+        assert np.array_equal(m["meas_truth"], m["truth"])  # no sensor frame, no marker
 
 
 def test_simulated_arm_is_seeded_and_noisy(src):
