@@ -117,7 +117,9 @@ void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind
 // (ResidualModelOptions::fit_max_rows), with one kernel per position output or (shared = 1)
 // one for all three, on a log whose arm also has a smooth encoder nonlinearity the DH model
 // cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP has a residual to learn.
-// Counter holdout_um: position RMS on 550 fresh poses.
+// Counter holdout_um: position RMS on 550 fresh poses. inducing = m > 0: the GP over all rows
+// is the inducing-point one with m inducing rows (ResidualModelOptions::approximation);
+// 0: the exact GP.
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
@@ -142,6 +144,10 @@ void BM_OfflineHybridFitRows(benchmark::State& state) {
     CalibratorOptions o = PositionOnly(ModelKind::kHybrid);
     o.residual.fit_max_rows = static_cast<int>(state.range(1));
     o.residual.gp.shared_kernel = state.range(2) != 0;
+    if (state.range(3) > 0) {
+      o.residual.approximation = GpApproximation::kInducing;
+      o.residual.inducing_points = static_cast<int>(state.range(3));
+    }
     Calibrator calibrator(Wam(), o);
     calibrator.FitOffline(log);
     holdout = calibrator.Score(test).position_rms;
@@ -160,13 +166,17 @@ BENCHMARK(BM_OfflineParametric)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybridFitRows)
-    ->ArgNames({"rows", "fit_rows", "shared"})
-    ->Args({1000, 1000, 0})
-    ->Args({1000, 300, 0})
-    ->Args({6477, 1000, 0})
-    ->Args({6477, 300, 0})
-    ->Args({6477, 1000, 1})
-    ->Args({6477, 300, 1})
+    ->ArgNames({"rows", "fit_rows", "shared", "inducing"})
+    ->Args({1000, 1000, 0, 0})
+    ->Args({1000, 300, 0, 0})
+    ->Args({6477, 1000, 0, 0})
+    ->Args({6477, 1000, 0, 1000})
+    ->Args({6477, 300, 0, 0})
+    ->Args({6477, 300, 0, 500})
+    ->Args({6477, 300, 0, 1000})
+    ->Args({6477, 300, 0, 2000})
+    ->Args({6477, 1000, 1, 0})
+    ->Args({6477, 300, 1, 0})
     ->Iterations(1)
     ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)

@@ -57,6 +57,9 @@ struct CalibrateArgs {
   std::string data, model = "hybrid", out = "calibration", outputs;
   std::vector<std::string> physics;
   int max_gp_rows = calib::kDefaultMaxGpRows;
+  std::string gp = "exact";
+  calib::ResidualModelOptions residual;  // inducing_points and fit_max_rows from the flags
+  bool inducing_points_given = false;
 };
 
 // The log fits an offline calibration of `robot` and --out can be a folder; else prints
@@ -67,13 +70,11 @@ bool CheckLog(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
     std::cerr << "twincal: error: " << opt.data << ": no measurement rows\n";
     return false;
   }
-  // Offline calibration fits a GP's hyperparameters over every row (O(N^3) per step, done
-  // for every model kind): past this many rows it runs for many minutes.
-  constexpr std::size_t kMaxCalibrateRows = 5000;
-  if (measurements.size() > kMaxCalibrateRows) {
+  // The model file keeps every row (corrected_model.h); the GP's own cap is max_gp_rows.
+  if (measurements.size() > calib::kMaxModelMeasurements) {
     std::cerr << "twincal: error: " << opt.data << ": " << measurements.size()
-              << " measurement rows, more than the " << kMaxCalibrateRows
-              << " offline calibration takes (a GP over every row); calibrate from a subset\n";
+              << " measurement rows, more than the " << calib::kMaxModelMeasurements
+              << " a model file holds; calibrate from a subset\n";
     return false;
   }
   std::error_code out_ec;
@@ -90,6 +91,19 @@ bool CheckLog(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
   return true;
 }
 
+// Memory of the offline GP (doubles x 8; run_memory.h): none for the parametric model; the
+// exact GP's factor and fit matrices, 3 G N^2; the inducing GP's 3 G m^2 + G m 2048 (inducing.h)
+// plus its exact hyperparameter fit on F = min(N, fit_max_rows) rows, 3 G F^2.
+double OfflineGpBytes(const calib::CalibratorOptions& co, std::size_t rows) {
+  if (co.model == calib::ModelKind::kParametric) return 0.0;
+  const double g = co.residual.gp.shared_kernel ? 1.0 : calib::NumOutputs(co.residual.outputs);
+  const double n = static_cast<double>(rows);
+  if (co.residual.approximation == calib::GpApproximation::kExact) return 3.0 * g * n * n * 8.0;
+  const double m = std::min<double>(n, co.residual.inducing_points);
+  const double f = std::min<double>(n, co.residual.fit_max_rows);
+  return g * (3.0 * m * m + 2048.0 * m + 3.0 * f * f) * 8.0;
+}
+
 // The calibrator's options from the flags and the log, or nullopt after printing why (the
 // exact-GP cap, outputs a position-only log cannot have, not enough memory).
 std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
@@ -99,12 +113,21 @@ std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
              : opt.model == "nonparametric" ? calib::ModelKind::kNonparametric
                                             : calib::ModelKind::kHybrid;
   co.max_gp_rows = opt.max_gp_rows;
-  if (co.model != calib::ModelKind::kParametric && co.max_gp_rows > 0 &&
+  co.residual = opt.residual;
+  calib::ParseGpApproximation(opt.gp, &co.residual.approximation);
+  const bool exact = co.residual.approximation == calib::GpApproximation::kExact;
+  if (exact && opt.inducing_points_given) {
+    std::cerr << "twincal: error: --inducing-points: only with --gp inducing\n";
+    return std::nullopt;
+  }
+  if (co.model != calib::ModelKind::kParametric && exact && co.max_gp_rows > 0 &&
       measurements.size() > static_cast<size_t>(co.max_gp_rows)) {
     std::cerr << "twincal: error: " << opt.data << ": " << measurements.size()
               << " rows exceed the exact-GP cap of " << co.max_gp_rows << " rows for --model "
               << opt.model << " (its factors take 8 N^2 bytes per output and N^3 time); "
-              << "raise it with --max-gp-rows N (0: no cap) or use --model parametric\n";
+              << "use --gp inducing (--inducing-points M, default "
+              << calib::ResidualModelOptions{}.inducing_points << ": N M^2 time), raise "
+              << "--max-gp-rows N (0: no cap) or use --model parametric\n";
     return std::nullopt;
   }
   const bool position_only = measurements.front().position_only;
@@ -127,9 +150,24 @@ std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
      : t == "payload"        ? p.payload
                              : p.backlash) = true;
   }
-  // GP factor and fit matrices: 3 G N^2 doubles (run_memory.h).
-  const double n = static_cast<double>(measurements.size());
-  const double need = 3.0 * calib::NumOutputs(co.residual.outputs) * n * n * 8.0;
+  const int m = co.residual.inducing_points, f = co.residual.fit_max_rows, cap = co.max_gp_rows;
+  if (!exact && f == 0) {
+    std::cerr << "twincal: error: --fit-rows 0 (all rows) needs --gp exact: with --gp inducing "
+                 "the hyperparameters are fitted by an exact GP on --fit-rows strided rows\n";
+    return std::nullopt;
+  }
+  if (!exact && cap > 0 && (m > cap || f > cap)) {
+    std::cerr << "twincal: error: --inducing-points " << m << " and --fit-rows " << f
+              << " must be at most --max-gp-rows " << cap
+              << " (an m x m factor and an exact fit on that many rows)\n";
+    return std::nullopt;
+  }
+  std::string why;
+  if (!co.IsValid(&why)) {
+    std::cerr << "twincal: error: " << why << "\n";
+    return std::nullopt;
+  }
+  const double need = OfflineGpBytes(co, measurements.size());
   if (need > AvailableMemoryBytes()) {
     std::cerr << "twincal: error: " << opt.data << ": a GP over " << measurements.size()
               << " rows would need about " << FormatBytes(need) << " of memory, more than the "
@@ -167,6 +205,13 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
                 {"failed", fit.hyperparameter_fits.failed},
                 {"last_failure", fit.hyperparameter_fits.last_failure}}},
               {"message", fit.message}};
+  if (co.model != calib::ModelKind::kParametric &&
+      co.residual.approximation == calib::GpApproximation::kInducing) {
+    const int n = static_cast<int>(measurements.size());
+    j["gp"] = {{"approximation", "inducing"},
+               {"inducing_points", std::min(n, co.residual.inducing_points)},
+               {"fit_rows", std::min(n, co.residual.fit_max_rows)}};
+  }
   j["model_file"] = model_path;
   if (co.model != calib::ModelKind::kNonparametric) {
     const std::string urdf = (fs::path(opt.out) / "corrected.urdf").string();
@@ -206,7 +251,19 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                   "Most measurements a hybrid or nonparametric model fits with its exact GP "
                   "(memory 8 N^2 bytes per output, time N^3); 0: no cap")
       ->check(IntegerIn(0, std::numeric_limits<int>::max()));
-  return [opt]() {
+  cmd->add_option("--gp", opt->gp,
+                  "Residual GP of a hybrid or nonparametric model: exact (default; at most "
+                  "--max-gp-rows rows) | inducing (inducing points, N M^2 time; offline only)")
+      ->check(CLI::IsMember({"exact", "inducing"}));
+  cmd->add_option("--inducing-points", opt->residual.inducing_points,
+                  "M, inducing points of --gp inducing: the rows i N / M (default 1000)")
+      ->check(IntegerIn(1, static_cast<long long>(calib::kMaxModelMeasurements)));
+  cmd->add_option("--fit-rows", opt->residual.fit_max_rows,
+                  "Most rows the hyperparameter fit uses, evenly strided (default 1000; 0: all, "
+                  "exact GP only)")
+      ->check(IntegerIn(0, static_cast<long long>(calib::kMaxModelMeasurements)));
+  return [opt, cmd]() {
+    opt->inducing_points_given = cmd->count("--inducing-points") > 0;
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
     if (!CheckLog(*opt, robot, measurements)) return kExitBadInput;

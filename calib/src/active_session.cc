@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "twincal/calib/candidate_pool.h"
 #include "twincal/calib/candidate_refinement.h"
@@ -37,6 +38,12 @@ ActiveSession::ActiveSession(Calibrator& calibrator, Strategy& strategy, const S
       on_progress_(std::move(on_progress)),
       start_(std::chrono::steady_clock::now()) {
   const CalibratorOptions& o = calibrator_.options_;
+  if (o.residual.approximation != GpApproximation::kExact) {
+    throw std::invalid_argument(
+        std::string("Calibrator: residual.approximation ") + ToString(o.residual.approximation) +
+        " is for offline fits (FitOffline, twincal calibrate --gp inducing); an active run "
+        "needs the exact GP (the strategies rank candidates on its pool posterior)");
+  }
   const PoolRefinementOptions& refine = o.pool.refine;
   if (refine.enabled && !strategy_.has_acquisition()) {
     throw std::invalid_argument(

@@ -184,11 +184,15 @@ Metrics Calibrator::Score(const TestSet& test_set, TestErrors* errors,
 OfflineFitSummary Calibrator::FitOffline(const std::vector<Measurement>& measurements) {
   const bool gp = options_.model != ModelKind::kParametric;
   const int n = static_cast<int>(measurements.size());
-  if (gp && options_.max_gp_rows > 0 && n > options_.max_gp_rows) {
-    throw std::invalid_argument("Calibrator::FitOffline: " + std::to_string(n) +
-                                " measurements exceed the exact-GP cap max_gp_rows = " +
-                                std::to_string(options_.max_gp_rows) + " of the " +
-                                ToString(options_.model) + " model");
+  if (gp && options_.residual.approximation == GpApproximation::kExact &&
+      options_.max_gp_rows > 0 && n > options_.max_gp_rows) {
+    throw std::invalid_argument(
+        "Calibrator::FitOffline: " + std::to_string(n) +
+        " measurements exceed the exact-GP cap max_gp_rows = " +
+        std::to_string(options_.max_gp_rows) + " of the " + ToString(options_.model) +
+        " model (O(N^3) time, 8 N^2 bytes per output group); set residual.approximation to "
+        "inducing (residual.inducing_points m: O(N m^2)), raise max_gp_rows (0: no cap), or "
+        "use the parametric model");
   }
   OfflineFitSummary summary;
   summary.rows = n;

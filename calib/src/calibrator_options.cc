@@ -26,6 +26,13 @@ bool ResidualModelOptions::IsValid(std::string* why) const {
     os << "fit: " << sub;
   else if (fit_max_rows < 0)
     os << "fit_max_rows must be >= 0 (0: all rows), got " << fit_max_rows;
+  else if (approximation != GpApproximation::kExact && approximation != GpApproximation::kInducing)
+    os << "approximation must be exact or inducing, got " << static_cast<int>(approximation);
+  else if (inducing_points < 1)
+    os << "inducing_points must be >= 1, got " << inducing_points;
+  else if (approximation == GpApproximation::kInducing && fit_max_rows == 0)
+    os << "fit_max_rows must be >= 1 with approximation inducing (the hyperparameters are "
+          "fitted by an exact GP on that many strided rows; 0 would mean all of them), got 0";
   else if (!(refit_gate_nats >= 0 && refit_gate_nats <= 1e6))
     os << "refit_gate_nats must be in [0, 1e6] (0: no gate), got " << refit_gate_nats;
   else if (!PositiveFinite(initial_lengthscale) || !PositiveFinite(initial_signal_std) ||
@@ -56,6 +63,12 @@ bool CalibratorOptions::IsValid(std::string* why) const {
     os << "max_gp_rows must be >= 0 (0: no cap), got " << max_gp_rows;
   else if (pool_threads < 1)
     os << "pool_threads must be >= 1, got " << pool_threads;
+  else if (residual.approximation == GpApproximation::kInducing && max_gp_rows > 0 &&
+           (residual.inducing_points > max_gp_rows || residual.fit_max_rows > max_gp_rows))
+    os << "with residual.approximation inducing, residual.inducing_points ("
+       << residual.inducing_points << ") and residual.fit_max_rows (" << residual.fit_max_rows
+       << ") must be at most max_gp_rows (" << max_gp_rows
+       << "): the inducing factor is m x m and the hyperparameter fit an exact GP";
   else if (!residual.IsValid(&sub) || !parametric.IsValid(&sub) || !pool.IsValid(&sub))
     os << sub;
   return os.str().empty() || Fail(why, "CalibratorOptions: " + os.str());

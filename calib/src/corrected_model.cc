@@ -67,7 +67,12 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
      << "\nkernel: {type: "
      << (o.kernel == KernelType::kMatern52 ? "matern52" : "squared-exponential")
      << ", ard: " << (o.ard ? "true" : "false")
-     << ", shared: " << (o.gp.shared_kernel ? "true" : "false") << "}\nkernels:\n";
+     << ", shared: " << (o.gp.shared_kernel ? "true" : "false") << "}\n";
+  if (o.approximation == GpApproximation::kInducing) {  // absent: exact (files before it)
+    os << "gp: {approximation: " << ToString(o.approximation)
+       << ", inducing_points: " << o.inducing_points << "}\n";
+  }
+  os << "kernels:\n";
   for (const Kernel& k : r.kernels()) {
     os << "  - [";
     for (Eigen::Index i = 0; i < k.log_params().size(); ++i) {
@@ -159,6 +164,29 @@ ModelKind ParseKind(const YAML::Node& root, const std::string& path) {
                    "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
 }
 
+// The optional gp section: {approximation: exact | inducing, inducing_points: m}.
+void ParseGpSection(const YAML::Node& gp, const std::string& path, ResidualModelOptions* o) {
+  if (!gp.IsMap()) throw ModelError(path, Line(gp), "gp", "expected a mapping");
+  CheckKeys(path, gp, "gp", {"approximation", "inducing_points"});
+  const YAML::Node a = gp["approximation"];
+  if (!a || !a.IsScalar() || !ParseGpApproximation(a.Scalar(), &o->approximation)) {
+    throw ModelError(path, Line(a ? a : gp), "gp.approximation", "expected exact or inducing");
+  }
+  const YAML::Node m = gp["inducing_points"];
+  if (o->approximation == GpApproximation::kExact) {
+    if (m)
+      throw ModelError(path, Line(m), "gp.inducing_points", "only with approximation inducing");
+    return;
+  }
+  int points = 0;
+  if (!m || !m.IsScalar() || !YAML::convert<int>::decode(m, points) || points < 1 ||
+      points > static_cast<int>(kMaxModelMeasurements)) {
+    throw ModelError(path, Line(m ? m : gp), "gp.inducing_points",
+                     "expected an integer from 1 to " + std::to_string(kMaxModelMeasurements));
+  }
+  o->inducing_points = points;
+}
+
 // outputs and kernel: the residual model's options.
 ResidualModelOptions ParseResidualOptions(const YAML::Node& root, const std::string& path) {
   ResidualModelOptions o;
@@ -190,6 +218,7 @@ ResidualModelOptions ParseResidualOptions(const YAML::Node& root, const std::str
   o.kernel = type == "matern52" ? KernelType::kMatern52 : KernelType::kSquaredExponential;
   o.ard = kernel["ard"].as<bool>();
   o.gp.shared_kernel = kernel["shared"].as<bool>();
+  if (const YAML::Node gp = root["gp"]) ParseGpSection(gp, path, &o);
   return o;
 }
 
@@ -306,8 +335,8 @@ std::vector<Measurement> ParseMeasurements(const YAML::Node& rows, const std::st
 
 CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
   CheckKeys(path, root, "",
-            {"format", "version", "model", "outputs", "kernel", "kernels", "base_urdf", "physics",
-             "parameters", "measurements"});
+            {"format", "version", "model", "outputs", "kernel", "gp", "kernels", "base_urdf",
+             "physics", "parameters", "measurements"});
   if (Need(root, "format", path).as<std::string>() != kFormat ||
       Need(root, "version", path).as<int>() != kVersion) {
     throw ModelError(path, Line(root["format"]), "format",

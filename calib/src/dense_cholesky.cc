@@ -19,6 +19,9 @@ void dtrmm_(const char* side, const char* uplo, const char* transa, const char* 
 void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const int* m,
             const int* n, const double* alpha, const double* a, const int* lda, double* b,
             const int* ldb, std::size_t, std::size_t, std::size_t, std::size_t);
+void dsyrk_(const char* uplo, const char* trans, const int* n, const int* k, const double* alpha,
+            const double* a, const int* lda, const double* beta, double* c, const int* ldc,
+            std::size_t, std::size_t);
 void openblas_set_num_threads(int num_threads);
 }
 
@@ -131,6 +134,24 @@ void SolveLowerFromLeftInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
   const double one = 1.0;
   dtrsm_("L", "L", transposed ? "T" : "N", "N", &n, &k, &one, L.data(), &lda, B.data(), &ldb, 1,
          1, 1, 1);
+}
+
+void AddScaledGramLowerInPlace(const Eigen::Ref<const Eigen::MatrixXd>& B, double alpha,
+                               Eigen::Ref<Eigen::MatrixXd> C) {
+  if (C.rows() != C.cols() || B.rows() != C.rows()) {
+    throw std::invalid_argument("AddScaledGramLowerInPlace: expected B K x N and C K x K, got B " +
+                                std::to_string(B.rows()) + " x " + std::to_string(B.cols()) +
+                                " and C " + std::to_string(C.rows()) + " x " +
+                                std::to_string(C.cols()));
+  }
+  SingleThreadedBlas();
+  const int k = static_cast<int>(B.rows());
+  const int n = static_cast<int>(B.cols());
+  if (k == 0 || n == 0) return;
+  const int lda = static_cast<int>(B.outerStride());
+  const int ldc = static_cast<int>(C.outerStride());
+  const double one = 1.0;
+  dsyrk_("L", "N", &k, &n, &alpha, B.data(), &lda, &one, C.data(), &ldc, 1, 1);
 }
 
 }  // namespace twincal::calib

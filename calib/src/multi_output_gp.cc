@@ -157,15 +157,20 @@ MultiOutputPrediction MultiOutputGp::Predict(const Eigen::Ref<const Eigen::Matri
   out.mean.resize(Xs.cols(), num_outputs_);
   if (variance) out.variance.resize(Xs.cols(), num_outputs_);
   for (int g = 0; g < num_groups(); ++g) {
-    const GpPrediction p = groups_[g].Predict(Xs, what);
-    for (int c = 0; c < p.mean.cols(); ++c) {
-      const int o = options_.shared_kernel ? c : g;
-      const double s = normalizer_.scale(o);
-      out.mean.col(o) = (p.mean.col(c).array() * s + normalizer_.mean(o)).matrix();
-      if (variance) out.variance.col(o) = p.variance * (s * s);
-    }
+    StoreGroupPrediction(normalizer_, options_.shared_kernel, g, groups_[g].Predict(Xs, what),
+                         &out);
   }
   return out;
+}
+
+void StoreGroupPrediction(const OutputNormalizer& normalizer, bool shared_kernel, int g,
+                          const GpPrediction& p, MultiOutputPrediction* out) {
+  for (int c = 0; c < p.mean.cols(); ++c) {
+    const int o = shared_kernel ? c : g;
+    const double s = normalizer.scale(o);
+    out->mean.col(o) = (p.mean.col(c).array() * s + normalizer.mean(o)).matrix();
+    if (p.variance.size() > 0) out->variance.col(o) = p.variance * (s * s);
+  }
 }
 
 Eigen::MatrixXd MultiOutputGp::NormalizedTargets() const {

@@ -118,6 +118,13 @@ std::vector<int> AllRows(int n) {
 FactorReport ResidualModel::FitAll() {
   Eigen::MatrixXd X, Y;
   DataOf(*this, measurements_, AllRows(size()), &X, &Y);
+  if (options_.approximation == GpApproximation::kInducing) {
+    if (!sparse_) {
+      sparse_ =
+          std::make_unique<InducingMultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
+    }
+    return sparse_->Fit(X, Y, kernels_, options_.inducing_points);
+  }
   // One GP object for the model's lifetime: its factor version then grows monotonically,
   // which is how a PoolPosterior tells an appended row from a refactorisation.
   if (!gp_) gp_ = std::make_unique<MultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
@@ -125,6 +132,7 @@ FactorReport ResidualModel::FitAll() {
 }
 
 FactorReport ResidualModel::RetargetAll() {
+  if (options_.approximation == GpApproximation::kInducing) return FitAll();  // O(N m^2)
   bool valid = gp_ && gp_->size() == size() && size() > 0;
   for (int g = 0; valid && g < gp_->num_groups(); ++g) valid = gp_->group(g).ok();
   if (!valid) return FitAll();
@@ -142,6 +150,11 @@ FactorReport ResidualModel::Add(const Measurement& m) {
     throw std::invalid_argument("ResidualModel::Add: expected " +
                                 std::to_string(base_model_.num_joints()) + " joint values, got " +
                                 std::to_string(m.q.size()));
+  }
+  if (options_.approximation != GpApproximation::kExact) {
+    throw std::logic_error(
+        "ResidualModel::Add: the inducing approximation is for offline fits; appending a "
+        "measurement needs the exact GP");
   }
   measurements_.push_back(m);
   // Renormalise while the data set is tiny; afterwards append in O(N^2).
@@ -161,6 +174,7 @@ FactorReport ResidualModel::SetMeasurements(std::vector<Measurement> measurement
   measurements_ = std::move(measurements);
   if (!fit_gp) {
     gp_.reset();
+    sparse_.reset();
     return {};
   }
   return measurements_.empty() ? FactorReport{} : FitAll();
@@ -171,7 +185,9 @@ RefitReport ResidualModel::RefitHyperparameters() {
   if (size() < 2) return report;
   const int n = size();
   const int cap = options_.fit_max_rows;
-  const bool subset_fit = cap > 0 && n > cap;
+  // The inducing GP is always built on all rows after an exact fit on at most cap of them.
+  const bool subset_fit =
+      options_.approximation == GpApproximation::kInducing || (cap > 0 && n > cap);
   std::vector<bool> refit;  // the groups to fit (empty: all)
   if (options_.refit_gate_nats > 0.0 && refitted_ && gp_ && !subset_fit) {
     // The gate: one warm start per group on the GP's current (normalised) data.
@@ -197,8 +213,7 @@ RefitReport ResidualModel::RefitHyperparameters() {
   } else {
     // The fit on evenly strided rows (a recorded trajectory stays covered end to end), in a
     // GP of their own; the full data is factorised once, below.
-    std::vector<int> rows(cap);
-    for (int i = 0; i < cap; ++i) rows[i] = static_cast<int>(static_cast<long>(i) * n / cap);
+    const std::vector<int> rows = StridedRows(n, cap);
     Eigen::MatrixXd X, Y;
     DataOf(*this, measurements_, rows, &X, &Y);
     MultiOutputGp subset(kernels_.front(), num_outputs(), options_.gp);
@@ -234,20 +249,20 @@ FactorReport ResidualModel::SetBaseModel(kinematics::RobotModel base_model,
   predictor_ = std::move(predictor);
   base_version_ = NextModelVersion();
   // No GP yet (SetMeasurements without fit_gp): the next fit factorises, against this base.
-  if (measurements_.empty() || !gp_) return {};
+  if (measurements_.empty() || !has_gp()) return {};
   return RetargetAll();
 }
 
 CorrectedPose ResidualModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   CorrectedPose out;
   const Eigen::Isometry3d X_model = BasePose(q);
-  if (!gp_) {
+  if (!has_gp()) {
     out.mean = Eigen::VectorXd::Zero(num_outputs());
     out.stddev = Eigen::VectorXd::Constant(num_outputs(), std::numeric_limits<double>::infinity());
     out.X_meas_tool = X_model;
     return out;
   }
-  const MultiOutputPrediction p = gp_->Predict(q);
+  const MultiOutputPrediction p = GpPredict(q, PredictWhat::kMeanAndVariance);
   out.mean = p.mean.row(0).transpose();
   out.stddev = p.variance.row(0).transpose().cwiseMax(0.0).cwiseSqrt();
   out.X_meas_tool = ApplyResidual(options_.outputs, X_model, out.mean);
@@ -261,7 +276,7 @@ std::vector<CorrectedPose> ResidualModel::Corrected(const std::vector<Eigen::Iso
   for (size_t j = 0; j < X_base.size(); ++j) {
     CorrectedPose& c = out[j];
     const Eigen::Index r = static_cast<Eigen::Index>(j);
-    if (!gp_) {
+    if (!has_gp()) {
       c.mean = Eigen::VectorXd::Zero(num_outputs());
       if (variance.size() > 0) {
         c.stddev =
@@ -284,11 +299,11 @@ std::vector<CorrectedPose> ResidualModel::PredictMany(const Eigen::Ref<const Eig
                                 std::to_string(base_model_.num_joints()) + " rows, got " +
                                 std::to_string(Q.rows()));
   }
-  MultiOutputPrediction p;
-  if (gp_) p = gp_->Predict(Q, what);
+  MultiOutputPrediction p = GpPredict(Q, what);
   std::vector<Eigen::Isometry3d> X_base(Q.cols());
   for (Eigen::Index j = 0; j < Q.cols(); ++j) X_base[j] = BasePose(Q.col(j));
-  if (what == PredictWhat::kMeanAndVariance && !gp_) p.variance.resize(Q.cols(), num_outputs());
+  if (what == PredictWhat::kMeanAndVariance && !has_gp())
+    p.variance.resize(Q.cols(), num_outputs());
   return Corrected(X_base, p.mean, what == PredictWhat::kMeanAndVariance ? p.variance
                                                                          : Eigen::MatrixXd());
 }
@@ -302,8 +317,18 @@ std::vector<CorrectedPose> ResidualModel::PredictMany(PredictionCache& cache) co
   }
   const std::vector<Eigen::Isometry3d>& X_base =
       cache.BasePoses(base_version_, [&](Eigen::Index j) { return BasePose(Q.col(j)); });
-  const Eigen::MatrixXd mean = gp_ ? cache.Mean(*gp_) : Eigen::MatrixXd();
+  // The cache holds the exact GP's cross-kernel; the inducing GP's is m x T, made anew.
+  const Eigen::MatrixXd mean = gp_       ? cache.Mean(*gp_)
+                               : sparse_ ? sparse_->Predict(Q, PredictWhat::kMeanOnly).mean
+                                         : Eigen::MatrixXd();
   return Corrected(X_base, mean, Eigen::MatrixXd());
+}
+
+MultiOutputPrediction ResidualModel::GpPredict(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                               PredictWhat what) const {
+  if (sparse_) return sparse_->Predict(Q, what);
+  if (gp_) return gp_->Predict(Q, what);
+  return {};
 }
 
 }  // namespace twincal::calib

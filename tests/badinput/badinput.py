@@ -403,6 +403,17 @@ def model_cases(s):
         "kernel wrong count": (r"^  - \[[^\]\n]*\]$", "  - [0, 0]", ["kernels"]),
         "kernel not numbers": (r"^  - \[[^\]\n]*\]$", "  - [a, b, c]", [r":\d+:"]),
         "kernels not a list": (r"^kernels:\n", "kernels: 3\nx_removed:\n", [r":\d+:"]),
+        "gp approximation sparse": (r"^kernels:\n", "gp: {approximation: sparse}\nkernels:\n",
+                                    ["gp.approximation"]),
+        "gp inducing_points 0": (r"^kernels:\n", "gp: {approximation: inducing, "
+                                 "inducing_points: 0}\nkernels:\n", ["gp.inducing_points"]),
+        "gp inducing_points 2.5": (r"^kernels:\n", "gp: {approximation: inducing, "
+                                   "inducing_points: 2.5}\nkernels:\n", ["gp.inducing_points"]),
+        "gp exact with inducing_points": (r"^kernels:\n", "gp: {approximation: exact, "
+                                          "inducing_points: 5}\nkernels:\n",
+                                          ["gp.inducing_points"]),
+        "gp unknown key": (r"^kernels:\n", "gp: {approximation: inducing, inducing_points: 5, "
+                           "m: 3}\nkernels:\n", ["unknown key 'm'"]),
     }
     for name, (rx, rep, expect) in subs.items():
         new, n = re.subn(rx, rep, text, count=1, flags=re.M)

@@ -297,6 +297,18 @@ def calibrate_cases(s):
          ["--outputs", "position-quaternion"], ["--outputs"])
     case("--max-gp-rows 5 with 12 rows", pose, ["--model", "hybrid", "--max-gp-rows", "5"],
          [r"log\.csv", "--max-gp-rows"])
+    case("--max-gp-rows 5 names --gp inducing", pose, ["--model", "hybrid", "--max-gp-rows", "5"],
+         ["--gp inducing"])
+    case("--inducing-points with --gp exact", pose, ["--inducing-points", "5"],
+         ["--inducing-points", "--gp inducing"])
+    case("--inducing-points 0", pose, ["--gp", "inducing", "--inducing-points", "0"],
+         ["--inducing-points"])
+    case("--gp inducing --fit-rows 0", pose, ["--gp", "inducing", "--fit-rows", "0"],
+         ["--fit-rows 0"])
+    case("--gp inducing past --max-gp-rows", pose, ["--gp", "inducing", "--max-gp-rows", "5",
+                                                    "--inducing-points", "8"],
+         ["--inducing-points 8", "--max-gp-rows 5"])
+    case("--gp sparse", pose, ["--gp", "sparse"], ["--gp"])
     case("--base ghost", pose, ["--base", "ghost"], [r"planar2r\.urdf", "base link 'ghost'"])
     case("--tool ghost", pose, ["--tool", "ghost"], [r"planar2r\.urdf", "tool link 'ghost'"])
     case("--physics bogus", pose, ["--physics", "bogus"], ["--physics"])

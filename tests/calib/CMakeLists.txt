@@ -4,6 +4,8 @@ twincal_add_test(calib_gaussian_process_test SOURCES gaussian_process_test.cc LI
                  LABELS calib)
 twincal_add_test(calib_hyperparameter_fit_test SOURCES hyperparameter_fit_test.cc
                  LIBS twincal::calib LABELS calib)
+twincal_add_test(calib_inducing_gp_test SOURCES inducing_gp_test.cc LIBS twincal::calib
+                 LABELS calib)
 twincal_add_test(calib_dense_cholesky_test SOURCES dense_cholesky_test.cc LIBS twincal::calib
                  LABELS calib)
 twincal_add_test(calib_prediction_cache_test SOURCES prediction_cache_test.cc LIBS twincal::calib

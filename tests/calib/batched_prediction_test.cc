@@ -10,10 +10,12 @@
 
 #include "test_data.h"
 #include "test_support.h"
+#include "twincal/calib/active_session.h"
 #include "twincal/calib/calibrator.h"
 #include "twincal/calib/corrected_model.h"
 #include "twincal/calib/gaussian_process.h"
 #include "twincal/calib/residual_model.h"
+#include "twincal/calib/strategy.h"
 #include "twincal/kinematics/robot_io.h"
 
 namespace twincal::calib {
@@ -232,6 +234,103 @@ TEST(OfflineFitTest, SubsetHyperparameterFitLeavesTheFinalizedState) {
     EXPECT_EQ(refit.mean, finalized.mean);
     EXPECT_EQ(model.gp()->size(), 80);
   }
+}
+
+// The inducing-point GP through the whole offline path: FitOffline builds it (no exact GP),
+// the model file names it, and loading the file reproduces the calibrator's predictions
+// (mean, stddev and pose) to rounding; with every row inducing it is the exact model.
+TEST(OfflineFitTest, InducingModelFileRoundTrip) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
+  const std::vector<Measurement> log = PlanarLog(nominal, 90, kSeed + 4);
+  const Eigen::MatrixXd Q = Configurations(PlanarLog(nominal, 50, kSeed + 5));
+  for (ModelKind kind : {ModelKind::kNonparametric, ModelKind::kHybrid}) {
+    SCOPED_TRACE(ToString(kind));
+    CalibratorOptions o;
+    o.model = kind;
+    o.residual.approximation = GpApproximation::kInducing;
+    o.residual.inducing_points = 30;
+    Calibrator calibrator(nominal, o);
+    calibrator.FitOffline(log);
+    ASSERT_EQ(calibrator.residual()->gp(), nullptr);
+    ASSERT_NE(calibrator.residual()->inducing_gp(), nullptr);
+    EXPECT_EQ(calibrator.residual()->inducing_gp()->group(0).num_inducing(), 30);
+    const std::string path =
+        std::string(TWINCAL_BINARY_DIR) + "/inducing_" + ToString(kind) + ".yaml";
+    SaveCorrectedModel(calibrator, path);
+    const CorrectedModel loaded = CorrectedModel::Load(path);
+    ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true);
+    // Batched and one at a time agree as for the exact GP.
+    std::vector<CorrectedPose> single;
+    for (Eigen::Index j = 0; j < Q.cols(); ++j) single.push_back(calibrator.Predict(Q.col(j)));
+    ExpectSamePoses(calibrator.PredictMany(Q), single, true);
+  }
+}
+
+TEST(OfflineFitTest, InducingOnEveryRowIsTheExactModel) {
+  // m = N: the same hyperparameter fit (on all rows), then the inducing GP on K_mm = K_nn.
+  // The planar residual is smooth (long lengthscales), so K_mm is ill-conditioned and the
+  // two solves round differently: agreement to 1e-6 of the residual's scale (0.05 um of
+  // about 50 mm) and of its stddev.
+  constexpr double kEveryRowTolerance = 1e-6;
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
+  const std::vector<Measurement> log = PlanarLog(nominal, 40, kSeed + 6);
+  const Eigen::MatrixXd Q = Configurations(PlanarLog(nominal, 30, kSeed + 7));
+  CalibratorOptions o;
+  o.model = ModelKind::kNonparametric;
+  Calibrator exact(nominal, o);
+  exact.FitOffline(log);
+  o.residual.approximation = GpApproximation::kInducing;
+  o.residual.inducing_points = 1000;  // more than the rows: every row
+  Calibrator inducing(nominal, o);
+  inducing.FitOffline(log);
+  ASSERT_EQ(inducing.residual()->inducing_gp()->group(0).num_inducing(), 40);
+  for (size_t g = 0; g < exact.residual()->kernels().size(); ++g) {
+    EXPECT_EQ(inducing.residual()->kernels()[g].log_params(),
+              exact.residual()->kernels()[g].log_params());
+  }
+  const std::vector<CorrectedPose> e = exact.PredictMany(Q), s = inducing.PredictMany(Q);
+  double mean_scale = 0, sd_scale = 0, mean_gap = 0, sd_gap = 0;
+  for (size_t j = 0; j < e.size(); ++j) {
+    mean_scale = std::max(mean_scale, e[j].mean.cwiseAbs().maxCoeff());
+    sd_scale = std::max(sd_scale, e[j].stddev.cwiseAbs().maxCoeff());
+    mean_gap = std::max(mean_gap, (s[j].mean - e[j].mean).cwiseAbs().maxCoeff());
+    sd_gap = std::max(sd_gap, (s[j].stddev - e[j].stddev).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(mean_gap, kEveryRowTolerance * mean_scale);
+  EXPECT_LE(sd_gap, kEveryRowTolerance * sd_scale);
+}
+
+TEST(OfflineFitTest, InducingIsRefusedOnlineAndItsSizesAreChecked) {
+  const kinematics::RobotModel nominal =
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
+  CalibratorOptions o;
+  o.residual.approximation = GpApproximation::kInducing;
+  Calibrator calibrator(nominal, o);
+  StrategyOptions so;
+  const auto strategy = MakeStrategy(so);
+  const std::string active = twincal::testing::ThrownMessage([&] {
+    ActiveSession session(
+        calibrator, *strategy, [](const Eigen::VectorXd&) { return true; }, TestSet{});
+  });
+  EXPECT_NE(active.find("residual.approximation inducing is for offline fits"), std::string::npos)
+      << active;
+  ResidualModel model(nominal, o.residual);
+  EXPECT_THROW(model.Add(PlanarLog(nominal, 1, kSeed).front()), std::logic_error);
+  // The exact-GP cap names the way out.
+  CalibratorOptions capped;
+  capped.max_gp_rows = 10;
+  Calibrator exact(nominal, capped);
+  const std::string cap = twincal::testing::ThrownMessage(
+      [&] { exact.FitOffline(PlanarLog(nominal, 20, kSeed)); });
+  EXPECT_NE(cap.find("set residual.approximation to inducing"), std::string::npos) << cap;
+  capped.residual.approximation = GpApproximation::kInducing;
+  capped.residual.inducing_points = 8;
+  capped.residual.fit_max_rows = 10;
+  Calibrator inducing(nominal, capped);  // 20 rows over the cap: fine with inducing points
+  inducing.FitOffline(PlanarLog(nominal, 20, kSeed));
+  EXPECT_EQ(inducing.residual()->inducing_gp()->size(), 20);
 }
 
 }  // namespace

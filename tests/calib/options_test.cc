@@ -110,6 +110,25 @@ TEST(OptionsTest, ResidualAndParametricOptions) {
   r = {};
   r.fit.num_starts = 0;
   EXPECT_EQ(Why(r), "ResidualModelOptions: fit: num_starts must be >= 1, got 0");
+  r = {};
+  r.inducing_points = 0;
+  EXPECT_EQ(Why(r), "ResidualModelOptions: inducing_points must be >= 1, got 0");
+  r = {};
+  r.approximation = GpApproximation::kInducing;
+  r.fit_max_rows = 0;
+  EXPECT_NE(Why(r).find("ResidualModelOptions: fit_max_rows must be >= 1 with approximation "
+                        "inducing"),
+            std::string::npos)
+      << Why(r);
+  CalibratorOptions c;
+  c.residual.approximation = GpApproximation::kInducing;
+  c.residual.inducing_points = 6000;
+  EXPECT_EQ(Why(c),
+            "CalibratorOptions: with residual.approximation inducing, residual.inducing_points "
+            "(6000) and residual.fit_max_rows (1000) must be at most max_gp_rows (5000): the "
+            "inducing factor is m x m and the hyperparameter fit an exact GP");
+  c.max_gp_rows = 0;  // no cap
+  EXPECT_EQ(Why(c), "");
   ParametricStepOptions p;
   p.max_load_passes = -1;
   EXPECT_EQ(Why(p), "ParametricStepOptions: max_load_passes must be >= 0, got -1");

@@ -55,8 +55,10 @@ struct TestErrors {
 /// small for the arm).
 inline int MaxConsecutiveFailures(int budget) { return budget; }
 
-/// Default CalibratorOptions::max_gp_rows (`twincal calibrate --max-gp-rows`).
-inline constexpr int kDefaultMaxGpRows = 10000;
+/// Default CalibratorOptions::max_gp_rows (`twincal calibrate --max-gp-rows`): the exact GP
+/// of a 5000-row position-only hybrid fit takes about half a minute and 3 x 200 MB; past it
+/// FitOffline asks for the inducing approximation (or a raised cap) instead of growing as N^3.
+inline constexpr int kDefaultMaxGpRows = 5000;
 
 struct CalibratorOptions {
   ModelKind model = ModelKind::kNonparametric;
@@ -79,7 +81,9 @@ struct CalibratorOptions {
   int metrics_every = 1;         ///< hold-out scoring period (the last one always scored)
   /// Most measurements FitOffline gives an exact GP (hybrid, nonparametric): its factors take
   /// 8 N^2 bytes per output group (N = 10000: 0.8 GB each, 3 to 7 groups) and O(N^3) time.
-  /// The parametric model builds no GP and has no cap. 0: no cap.
+  /// The parametric model builds no GP and has no cap; with residual.approximation inducing
+  /// the rows are not capped, but inducing_points and fit_max_rows must be at most this.
+  /// 0: no cap.
   int max_gp_rows = kDefaultMaxGpRows;
   /// Threads sharing the candidates of each pool-posterior update and rebuild (>= 1).
   /// Results are reproducible for a given seed and thread count.
@@ -91,8 +95,9 @@ struct CalibratorOptions {
   PoolStorage pool_storage = PoolStorage::kFloat64;
 
   /// budget and batch_size >= 1, periods >= 0 (metrics_every >= 1), stop_position_rms >= 0,
-  /// max_gp_rows >= 0, pool_threads >= 1, and the residual, parametric and pool options
-  /// valid; else false with *why. Checked by the Calibrator's constructor.
+  /// max_gp_rows >= 0, pool_threads >= 1, the inducing sizes within max_gp_rows, and the
+  /// residual, parametric and pool options valid; else false with *why. Checked by the
+  /// Calibrator's constructor.
   bool IsValid(std::string* why) const;
 };
 
@@ -198,8 +203,10 @@ class Calibrator {
   /// Fits a model to given measurements in one go (offline calibration): the parametric
   /// identification (hybrid, parametric), then for hybrid and nonparametric one batch
   /// factorisation and the hyperparameter fit (ResidualModel::RefitHyperparameters). The
-  /// parametric model only records the measurements (no GP). Throws std::invalid_argument
-  /// when a GP model gets more than options().max_gp_rows measurements.
+  /// parametric model only records the measurements (no GP). With
+  /// options().residual.approximation inducing the GP over all rows is the inducing-point one
+  /// (residual_model.h). Throws std::invalid_argument when an exact GP model gets more than
+  /// options().max_gp_rows measurements (the message names the options that lift it).
   OfflineFitSummary FitOffline(const std::vector<Measurement>& measurements);
 
   /// The corrected FK of the current model.

@@ -8,6 +8,8 @@
 //   model: nonparametric | hybrid | parametric
 //   outputs: position-rotation | position-quaternion | position
 //   kernel: {type: squared-exponential | matern52, ard: bool, shared: bool}
+//   gp: {approximation: inducing, inducing_points: m}   optional (absent: the exact GP); the
+//                           inducing-point GP of inducing_gp.h on the rows StridedRows(N, m)
 //   kernels: [[log lengthscale(s)..., log signal std, log noise std], ...]   one per group
 //   base_urdf: |            the parametric (or nominal) model as URDF, measurement frame
 //                           and marker folded in
@@ -19,8 +21,9 @@
 //                           posterior covariance of the parametric estimate
 //   measurements:           [q..., x, y, z, qw, qx, qy, qz, position_only] per row, in the
 //                           order taken (the base pose of each depends on the one before)
-// Loading refits the GP on the saved measurements with the saved hyperparameters, which
-// reproduces the saved model's predictions (Calibrator leaves its model in that state).
+// Loading refits the GP on the saved measurements with the saved hyperparameters (O(N^3), or
+// O(N m^2) with inducing points), which reproduces the saved model's predictions (Calibrator
+// leaves its model in that state).
 #pragma once
 
 #include <cstddef>

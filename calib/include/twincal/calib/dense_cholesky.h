@@ -41,4 +41,10 @@ void SolveTransposedLowerFromRightInPlace(const Eigen::Ref<const Eigen::MatrixXd
 void SolveLowerFromLeftInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
                                Eigen::Ref<Eigen::MatrixXd> B, bool transposed = false);
 
+/// In place: the lower triangle of C (K x K) becomes that of C + alpha B B^T for B (K x N)
+/// (BLAS dsyrk: K^2 N flops, half a GEMM's). B may be a block of a larger matrix. Throws
+/// std::invalid_argument when the sizes do not match.
+void AddScaledGramLowerInPlace(const Eigen::Ref<const Eigen::MatrixXd>& B, double alpha,
+                               Eigen::Ref<Eigen::MatrixXd> C);
+
 }  // namespace twincal::calib

@@ -52,6 +52,12 @@ struct MultiOutputPrediction {
   Eigen::MatrixXd variance;
 };
 
+/// Writes group g's prediction p (normalised units) into *out (output units, sized M x P by
+/// the caller; variance only when p has one): the group's columns are output g, or every
+/// output with a shared kernel.
+void StoreGroupPrediction(const OutputNormalizer& normalizer, bool shared_kernel, int g,
+                          const GpPrediction& p, MultiOutputPrediction* out);
+
 class MultiOutputGp {
  public:
   /// \param[in] prototype Kernel copied to every group (its hyperparameters in normalised
@@ -100,8 +106,11 @@ class MultiOutputGp {
   /// Sum over groups of GaussianProcess::factor_version(): changes on any refactorisation.
   std::uint64_t factor_version() const;
 
- private:
+ /// One report for several groups: ok if every one is, the largest jitter, the attempts
+  /// summed, the messages prefixed with "group g: ".
   static FactorReport Merge(const std::vector<FactorReport>& reports);
+
+ private:
 
   int num_outputs_;
   MultiOutputGpOptions options_;

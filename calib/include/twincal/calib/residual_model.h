@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "twincal/calib/hyperparameter_fit.h"
+#include "twincal/calib/inducing_gp.h"
 #include "twincal/calib/measurement.h"
 #include "twincal/calib/multi_output_gp.h"
 #include "twincal/calib/prediction_cache.h"
@@ -62,6 +63,18 @@ struct ResidualModelOptions {
   /// all N rows once: each NLML evaluation is O(fit_max_rows^3) instead of O(N^3). The online
   /// loop never reaches it (refit_until = 200); offline logs of thousands of rows do.
   int fit_max_rows = 1000;
+  /// The GP over all rows (inducing_gp.h). kExact (default): the exact GP, the only one the
+  /// online loop and the active strategies use (they need its pool posterior; ActiveSession
+  /// refuses anything else). kInducing: an offline fit (Calibrator::FitOffline, `twincal
+  /// calibrate --gp inducing`) builds the DTC/VFE inducing-point GP on all N rows with
+  /// inducing inputs at the rows StridedRows(N, inducing_points), O(N m^2) time and O(m^2)
+  /// memory per output group instead of O(N^3) and O(N^2); the hyperparameters are fitted by
+  /// the exact marginal likelihood on StridedRows(N, fit_max_rows) (fit_max_rows must then be
+  /// >= 1). Add (an online append) throws std::logic_error.
+  GpApproximation approximation = GpApproximation::kExact;
+  /// m, the inducing inputs of kInducing (>= 1; all rows when m >= N: the exact GP's mean and
+  /// variance to rounding). Read only with kInducing.
+  int inducing_points = 1000;
   /// Refit gate (nats, >= 0; 0: every scheduled refit runs in full). After the first refit, a
   /// scheduled one starts with a warm-start-only fit of each group on the current data; a
   /// group whose negative log marginal likelihood falls by less than gate nats keeps its
@@ -76,8 +89,9 @@ struct ResidualModelOptions {
   double initial_signal_std = 1.0;
   double initial_noise_std = 1e-2;
 
-  /// fit valid, fit_max_rows >= 0, finite positive initial hyperparameters, gp valid
-  /// (MultiOutputGpOptions::IsValid) with jitter_initial <= jitter_max; else false with *why.
+  /// fit valid, fit_max_rows >= 0 (>= 1 with kInducing), inducing_points >= 1, finite
+  /// positive initial hyperparameters, gp valid (MultiOutputGpOptions::IsValid) with
+  /// jitter_initial <= jitter_max; else false with *why naming the field.
   bool IsValid(std::string* why) const;
 };
 
@@ -114,7 +128,8 @@ class ResidualModel {
   /// Residual of measurement `index` (of measurements()) against the current base model.
   Eigen::VectorXd Residual(int index) const;
 
-  /// Appends one measurement: an O(N^2) incremental update of every output's GP.
+  /// Appends one measurement: an O(N^2) incremental update of every output's GP. Throws
+  /// std::logic_error with the inducing approximation (offline only).
   FactorReport Add(const Measurement& m);
   /// Replaces the measurements (each with n joint values; throws std::invalid_argument naming
   /// the row otherwise). With fit_gp, one batch factorisation per output group, O(N^3), in
@@ -158,8 +173,11 @@ class ResidualModel {
   int num_outputs() const { return NumOutputs(options_.outputs); }
   const ResidualModelOptions& options() const { return options_; }
   const kinematics::RobotModel& base_model() const { return base_model_; }
-  /// The GP, nullptr before the first measurement.
+  /// The exact GP, nullptr before the first measurement and with the inducing approximation.
   const MultiOutputGp* gp() const { return gp_.get(); }
+  /// The inducing-point GP (options().approximation kInducing), nullptr before the first fit
+  /// and with the exact GP.
+  const InducingMultiOutputGp* inducing_gp() const { return sparse_.get(); }
   const std::vector<Measurement>& measurements() const { return measurements_; }
 
  private:
@@ -167,6 +185,10 @@ class ResidualModel {
   // New targets (a fresh normalisation) for the same rows, keeping every factor; FitAll when
   // the GP does not hold every measurement yet or a factor is not valid.
   FactorReport RetargetAll();
+  bool has_gp() const { return gp_ || sparse_; }
+  // The GP's posterior (exact or inducing) at Q, output units; empty without a GP.
+  MultiOutputPrediction GpPredict(const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                                  PredictWhat what) const;
   // Corrected poses from the base poses and the GP's mean (T x P) and variance (T x P, or
   // empty: no stddev), both in output units.
   std::vector<CorrectedPose> Corrected(const std::vector<Eigen::Isometry3d>& X_base,
@@ -181,6 +203,7 @@ class ResidualModel {
   bool refitted_ = false;        // a full refit has run: the gate applies from now on
   std::uint64_t base_version_ = NextModelVersion();
   std::unique_ptr<MultiOutputGp> gp_;
+  std::unique_ptr<InducingMultiOutputGp> sparse_;
 };
 
 }  // namespace twincal::calib
