@@ -2,8 +2,10 @@
 #include "twincal/calib/inducing_gp.h"
 
 #include <algorithm>
+#include <atomic>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "twincal/calib/dense_cholesky.h"
 
@@ -165,7 +167,8 @@ InducingMultiOutputGp::InducingMultiOutputGp(const Kernel& prototype, int num_ou
 
 FactorReport InducingMultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                         const Eigen::Ref<const Eigen::MatrixXd>& Y,
-                                        const std::vector<Kernel>& kernels, int num_inducing) {
+                                        const std::vector<Kernel>& kernels, int num_inducing,
+                                        int num_threads) {
   if (Y.rows() != X.cols() || Y.cols() != num_outputs_ || X.cols() < 1 || num_inducing < 1 ||
       static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument(
@@ -181,11 +184,20 @@ FactorReport InducingMultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>&
   const std::vector<int> rows = StridedRows(static_cast<int>(X.cols()), num_inducing);
   Eigen::MatrixXd Z(X.rows(), static_cast<Eigen::Index>(rows.size()));
   for (size_t i = 0; i < rows.size(); ++i) Z.col(static_cast<Eigen::Index>(i)) = X.col(rows[i]);
-  std::vector<FactorReport> reports;
-  for (int g = 0; g < num_groups(); ++g) {
-    reports.push_back(options_.shared_kernel ? groups_[g].Fit(X, Yn, Z, kernels[g])
-                                             : groups_[g].Fit(X, Yn.col(g), Z, kernels[g]));
-  }
+  // Groups in parallel, each on its own thread's single-threaded BLAS; the results do not
+  // depend on the thread count.
+  std::vector<FactorReport> reports(groups_.size());
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int g = next.fetch_add(1); g < num_groups(); g = next.fetch_add(1)) {
+      reports[g] = options_.shared_kernel ? groups_[g].Fit(X, Yn, Z, kernels[g])
+                                          : groups_[g].Fit(X, Yn.col(g), Z, kernels[g]);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(num_threads, num_groups()); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
   return MultiOutputGp::Merge(reports);
 }
 

@@ -17,12 +17,17 @@
 #include "twincal/calib/residual_model.h"
 #include "twincal/calib/strategy.h"
 #include "twincal/kinematics/robot_io.h"
+#include "twincal/kinematics/yaml_reader.h"
 
 namespace twincal::calib {
 namespace {
 
 constexpr double kBatchRelativeTolerance = 1e-12;  // batched vs per-point, relative
 constexpr double kRefactorTolerance = 1e-10;       // incremental vs batch factor (GP test)
+// A loaded model file against the calibrator that wrote it: the base poses are recomputed
+// from the exported URDF (17 digits), so the residual targets move by rounding (as
+// CalibratorTest.SavedModelPredictsAsTheCalibrator allows for the exact GP).
+constexpr double kSaveLoadRelativeTolerance = 1e-9;
 constexpr std::uint64_t kSeed = 11;
 
 // max |a - b| / max(max |b|, 1e-300): the relative difference of two matrices.
@@ -142,7 +147,8 @@ Eigen::MatrixXd Configurations(const std::vector<Measurement>& ms) {
 // Relative differences (max-norm over the whole list, so that a residual near zero at one
 // pose is measured against the residual's scale) of pose, residual mean and stddev.
 void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
-                     const std::vector<CorrectedPose>& single, bool with_stddev) {
+                     const std::vector<CorrectedPose>& single, bool with_stddev,
+                     double tolerance = kBatchRelativeTolerance) {
   ASSERT_EQ(batch.size(), single.size());
   const Eigen::Index m = static_cast<Eigen::Index>(batch.size());
   const Eigen::Index p = single.front().mean.size();
@@ -160,9 +166,11 @@ void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
       EXPECT_EQ(batch[i].stddev.size(), 0);
     }
   }
-  EXPECT_LE(RelativeDifference(pose_b, pose_s), kBatchRelativeTolerance);
-  EXPECT_LE(RelativeDifference(mean_b, mean_s), kBatchRelativeTolerance);
-  if (with_stddev) EXPECT_LE(RelativeDifference(sd_b, sd_s), kBatchRelativeTolerance);
+  EXPECT_LE(RelativeDifference(pose_b, pose_s), tolerance);
+  EXPECT_LE(RelativeDifference(mean_b, mean_s), tolerance);
+  if (with_stddev) {
+    EXPECT_LE(RelativeDifference(sd_b, sd_s), tolerance);
+  }
 }
 
 TEST(BatchedPredictionTest, CalibratorAndSavedModelBatchEqualsOnePoseAtATime) {
@@ -238,7 +246,8 @@ TEST(OfflineFitTest, SubsetHyperparameterFitLeavesTheFinalizedState) {
 
 // The inducing-point GP through the whole offline path: FitOffline builds it (no exact GP),
 // the model file names it, and loading the file reproduces the calibrator's predictions
-// (mean, stddev and pose) to rounding; with every row inducing it is the exact model.
+// (mean, stddev and pose) to rounding (kSaveLoadRelativeTolerance); with every row inducing it
+// is the exact model.
 TEST(OfflineFitTest, InducingModelFileRoundTrip) {
   const kinematics::RobotModel nominal =
       kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
@@ -259,7 +268,11 @@ TEST(OfflineFitTest, InducingModelFileRoundTrip) {
         std::string(TWINCAL_BINARY_DIR) + "/inducing_" + ToString(kind) + ".yaml";
     SaveCorrectedModel(calibrator, path);
     const CorrectedModel loaded = CorrectedModel::Load(path);
-    ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true);
+    ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true,
+                    kSaveLoadRelativeTolerance);
+    EXPECT_NE(kinematics::YamlReader::ReadFile(path).find(
+                  "gp: {approximation: inducing, inducing_points: 30}"),
+              std::string::npos);
     // Batched and one at a time agree as for the exact GP.
     std::vector<CorrectedPose> single;
     for (Eigen::Index j = 0; j < Q.cols(); ++j) single.push_back(calibrator.Predict(Q.col(j)));

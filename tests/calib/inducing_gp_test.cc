@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -119,13 +120,28 @@ TEST(InducingGpTest, FewerInducingPointsMatchTheDenseDtcEquations) {
   EXPECT_EQ(mean_only.variance.size(), 0);
   // A point's mean does not depend on the batch it is predicted in.
   EXPECT_EQ(sparse.Predict(Xs.col(7)).mean.row(0), s.mean.row(7));
-  // With fewer inducing points the approximation is a real one: it differs from the exact
-  // GP's posterior (by more than rounding) yet stays close on this smooth function.
+  // The approximation is a real one, and it closes on the exact posterior as inducing rows
+  // are added: the gap to the exact mean falls with m, to rounding at m = N.
   GaussianProcess exact(k, p);
   ASSERT_TRUE(exact.Fit(X, Y).ok);
-  const double gap = RelativeDifference(s.mean, exact.Predict(Xs).mean);
-  EXPECT_GT(gap, 1e3 * kDenseTolerance);
-  EXPECT_LT(gap, 0.2);
+  const Eigen::MatrixXd exact_mean = exact.Predict(Xs).mean;
+  double previous_gap = std::numeric_limits<double>::infinity();
+  for (int count : {m, 60, n}) {
+    SCOPED_TRACE(count);
+    const std::vector<int> r = StridedRows(n, count);
+    Eigen::MatrixXd Zc(d, count);
+    for (int i = 0; i < count; ++i) Zc.col(i) = X.col(r[i]);
+    InducingGp g(k, p);
+    ASSERT_TRUE(g.Fit(X, Y, Zc, k).ok);
+    const double gap = RelativeDifference(g.Predict(Xs).mean, exact_mean);
+    EXPECT_LT(gap, previous_gap);
+    if (count < n) {
+      EXPECT_GT(gap, 1e3 * kDenseTolerance);
+    } else {
+      EXPECT_LE(gap, kAllRowsTolerance);
+    }
+    previous_gap = gap;
+  }
 }
 
 TEST(InducingGpTest, RejectsBadSizesAndPredictsOnlyAfterAFit) {

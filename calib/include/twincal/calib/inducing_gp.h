@@ -103,10 +103,11 @@ class InducingMultiOutputGp {
   InducingMultiOutputGp(const Kernel& prototype, int num_outputs, MultiOutputGpOptions options);
 
   /// X (d x N), Y (N x P, output units), one kernel per group, inducing inputs the columns
-  /// StridedRows(N, num_inducing) of X (num_inducing >= 1). Sets the normaliser.
+  /// StridedRows(N, num_inducing) of X (num_inducing >= 1). Sets the normaliser. The groups
+  /// are fitted on up to num_threads std::threads (the same result for any count).
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels,
-                   int num_inducing);
+                   int num_inducing, int num_threads = 1);
   /// Posterior at Xs (d x M) in output units, as MultiOutputGp::Predict.
   MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
                                 PredictWhat what = PredictWhat::kMeanAndVariance) const;

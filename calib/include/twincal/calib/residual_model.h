@@ -70,7 +70,8 @@ struct ResidualModelOptions {
   /// inducing inputs at the rows StridedRows(N, inducing_points), O(N m^2) time and O(m^2)
   /// memory per output group instead of O(N^3) and O(N^2); the hyperparameters are fitted by
   /// the exact marginal likelihood on StridedRows(N, fit_max_rows) (fit_max_rows must then be
-  /// >= 1). Add (an online append) throws std::logic_error.
+  /// >= 1). The groups are fitted on fit.num_threads threads. Add (an online append) throws
+  /// std::logic_error.
   GpApproximation approximation = GpApproximation::kExact;
   /// m, the inducing inputs of kInducing (>= 1; all rows when m >= N: the exact GP's mean and
   /// variance to rounding). Read only with kInducing.
