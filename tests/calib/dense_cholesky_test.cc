@@ -80,5 +80,27 @@ TEST(DenseCholeskyTest, NonSquareThrowsWithSizes) {
   EXPECT_THROW(InverseFromCholeskyInPlace(A), std::invalid_argument);
 }
 
+// The inducing GP's A = I + B B^T / sn^2 (dsyrk on the lower triangle, B a block of columns).
+TEST(DenseCholeskyTest, ScaledGramUpdateMatchesEigenOnTheLowerTriangle) {
+  std::mt19937_64 rng(kSeed + 3);
+  for (int k : {1, 9, 130}) {
+    const Eigen::MatrixXd B_all = testing::UniformMatrix(k, 300, rng);
+    const auto B = B_all.middleCols(20, 250);  // a block with its parent's stride
+    Eigen::MatrixXd C = RandomSpd(k, rng);
+    const Eigen::MatrixXd expected = C + 0.25 * B * B.transpose();
+    C.triangularView<Eigen::StrictlyUpper>().setConstant(-7.0);  // must be left untouched
+    AddScaledGramLowerInPlace(B, 0.25, C);
+    const Eigen::MatrixXd lower = C.triangularView<Eigen::Lower>();
+    const Eigen::MatrixXd lower_expected = expected.triangularView<Eigen::Lower>();
+    EXPECT_LE((lower - lower_expected).norm(), kTolFactor * expected.norm()) << "k " << k;
+    EXPECT_EQ(Eigen::MatrixXd(C.triangularView<Eigen::StrictlyUpper>()).sum(),
+              -7.0 * k * (k - 1) / 2)
+        << "k " << k;
+  }
+  Eigen::MatrixXd C(3, 3);
+  EXPECT_THROW(AddScaledGramLowerInPlace(Eigen::MatrixXd::Zero(2, 5), 1.0, C),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace twincal::calib
