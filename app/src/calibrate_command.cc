@@ -288,14 +288,24 @@ CommandRunner RegisterPredict(CLI::App* app) {
   return [opt]() {
     const calib::CorrectedModel model = calib::CorrectedModel::Load(opt->model);
     std::optional<Eigen::Vector4d> previous;
-    return ForEachConfiguration(opt->q, model.base_model(), "--q", [&](const Eigen::VectorXd& q) {
-      const calib::CorrectedPose p = model.Predict(q);
-      nlohmann::json j = PoseJson(p.X_meas_tool, true, &previous);
-      j["q"] = std::vector<double>(q.data(), q.data() + q.size());
-      j["residual_stddev"] =
-          std::vector<double>(p.stddev.data(), p.stddev.data() + p.stddev.size());
-      std::cout << j.dump() << "\n";
-    });
+    // One batched GP prediction per batch of lines: per pose, an inducing model's variance
+    // costs two m x m triangular solves, far cheaper as one blocked solve.
+    constexpr int kPredictBatch = 512;
+    return ForEachConfigurationBatch(
+        opt->q, model.base_model(), "--q", kPredictBatch,
+        [&](const std::vector<Eigen::VectorXd>& qs) {
+          Eigen::MatrixXd Q(model.num_joints(), static_cast<Eigen::Index>(qs.size()));
+          for (size_t k = 0; k < qs.size(); ++k) Q.col(static_cast<Eigen::Index>(k)) = qs[k];
+          const std::vector<calib::CorrectedPose> poses = model.PredictMany(Q);
+          for (size_t k = 0; k < qs.size(); ++k) {
+            const calib::CorrectedPose& p = poses[k];
+            nlohmann::json j = PoseJson(p.X_meas_tool, true, &previous);
+            j["q"] = std::vector<double>(qs[k].data(), qs[k].data() + qs[k].size());
+            j["residual_stddev"] =
+                std::vector<double>(p.stddev.data(), p.stddev.data() + p.stddev.size());
+            std::cout << j.dump() << "\n";
+          }
+        });
   };
 }
 

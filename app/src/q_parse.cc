@@ -1,12 +1,17 @@
 // SPDX-License-Identifier: MIT
 #include "q_parse.h"
 
+#include <poll.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 
 #include "commands.h"
 #include "json_error.h"
@@ -112,6 +117,100 @@ int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& m
     fn(ParseLine(line, model, "<stdin>", number));
     std::cout.flush();
   }
+  return kExitOk;
+}
+
+namespace {
+
+// Lines of standard input read straight from file descriptor 0, so that whether more input is
+// already waiting can be asked (std::cin's buffer cannot say so).
+class StdinLines {
+ public:
+  // The next line (without its newline) into *line; false at the end of input.
+  bool Next(std::string* line) {
+    for (;;) {
+      const size_t nl = buffer_.find('\n', start_);
+      if (nl != std::string::npos) {
+        line->assign(buffer_, start_, nl - start_);
+        start_ = nl + 1;
+        return true;
+      }
+      if (eof_) {
+        if (start_ >= buffer_.size()) return false;
+        line->assign(buffer_, start_, std::string::npos);
+        start_ = buffer_.size();
+        return true;
+      }
+      Fill();
+    }
+  }
+
+  // True when a next line (or the end of input) is available without waiting.
+  bool Ready() const {
+    if (eof_ || buffer_.find('\n', start_) != std::string::npos) return true;
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    return ::poll(&p, 1, 0) > 0;
+  }
+
+ private:
+  void Fill() {
+    if (start_ > 0) {
+      buffer_.erase(0, start_);
+      start_ = 0;
+    }
+    char chunk[65536];
+    for (;;) {
+      const ssize_t got = ::read(STDIN_FILENO, chunk, sizeof chunk);
+      if (got > 0) {
+        buffer_.append(chunk, static_cast<size_t>(got));
+        return;
+      }
+      if (got < 0 && errno == EINTR) continue;
+      eof_ = true;  // the end, or an unreadable input: either way no more lines
+      return;
+    }
+  }
+
+  std::string buffer_;
+  size_t start_ = 0;
+  bool eof_ = false;
+};
+
+}  // namespace
+
+int ForEachConfigurationBatch(
+    const std::string& arg, const kinematics::RobotModel& model, const std::string& flag,
+    int max_batch, const std::function<void(const std::vector<Eigen::VectorXd>&)>& fn) {
+  if (max_batch < 1)
+    throw std::logic_error("ForEachConfigurationBatch: max_batch must be >= 1");
+  if (arg != "-") {
+    fn({ParseConfiguration(arg, model, flag, 0)});
+    return kExitOk;
+  }
+  std::vector<Eigen::VectorXd> batch;
+  const auto hand_over = [&] {
+    if (batch.empty()) return;
+    fn(batch);
+    std::cout.flush();
+    batch.clear();
+  };
+  StdinLines in;
+  std::string line;
+  int number = 0;
+  while (in.Next(&line)) {
+    ++number;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first != std::string::npos && line[first] != '#') {
+      try {
+        batch.push_back(ParseLine(line, model, "<stdin>", number));
+      } catch (...) {
+        hand_over();  // the answers for the lines before the bad one stand
+        throw;
+      }
+    }
+    if (static_cast<int>(batch.size()) >= max_batch || !in.Ready()) hand_over();
+  }
+  hand_over();
   return kExitOk;
 }
 

@@ -33,4 +33,14 @@ int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& m
                          const std::string& flag,
                          const std::function<void(const Eigen::VectorXd&)>& fn);
 
+/// As ForEachConfiguration, but `fn` gets the configurations in batches of at most
+/// `max_batch` (>= 1), for callers whose work per call is cheaper per configuration when
+/// batched (a GP prediction). From standard input a batch ends when no further line is
+/// waiting, so an interactive caller (one line, then wait for its answer) still gets each
+/// answer at once; a file or pipe that is ahead is taken in batches. The configurations
+/// before a bad line are handed to `fn` before the error is thrown.
+int ForEachConfigurationBatch(
+    const std::string& arg, const kinematics::RobotModel& model, const std::string& flag,
+    int max_batch, const std::function<void(const std::vector<Eigen::VectorXd>&)>& fn);
+
 }  // namespace twincal::app

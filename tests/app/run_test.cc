@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -420,6 +421,57 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   const nlohmann::json p = nlohmann::json::parse(pred.text);
   const double x = 1.05 * std::cos(0.5) + 0.97 * std::cos(1.01);
   EXPECT_NEAR(p["position"][0].get<double>(), x, 1e-4);
+}
+
+// predict --q - takes the lines waiting on stdin in batches (one batched GP prediction each):
+// the answers equal one predict per configuration, in order, and a bad line still leaves
+// every earlier answer printed before the error names its line.
+TEST(CalibrateCommandTest, PredictFromStdinBatchesAndKeepsEarlierAnswers) {
+  constexpr double kSamePrediction = 1e-12;  // m: batched and single GP prediction, rounding
+  constexpr int kLines = 1200;               // more than one batch of 512
+  const fs::path dir = TempDir("predict_batch");
+  fs::create_directories(dir);
+  std::ofstream(dir / "log.csv") << PlanarLog(40);
+  ASSERT_EQ(Twincal("calibrate --robot " + std::string(TWINCAL_SOURCE_DIR) +
+                    "/urdf/planar2r.dh.yaml --data " + (dir / "log.csv").string() +
+                    " --model hybrid --out " + (dir / "cal").string())
+                .code,
+            0);
+  const std::string model = (dir / "cal/model.yaml").string();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::vector<std::string> qs;
+  {
+    std::ofstream in(dir / "q.txt");
+    for (int k = 0; k < kLines; ++k) {
+      qs.push_back(std::to_string(u(rng)) + " " + std::to_string(u(rng)));
+      in << qs.back() << "\n";
+      if (k == 600) in << "# a comment line\n\n";
+    }
+  }
+  const Output all = Twincal("predict --model " + model + " --q - < " + (dir / "q.txt").string());
+  ASSERT_EQ(all.code, 0) << all.text.substr(0, 500);
+  std::istringstream lines(all.text);
+  std::string line;
+  int k = 0;
+  for (; std::getline(lines, line); ++k) {
+    ASSERT_LT(k, kLines);
+    if (k % 397 != 0) continue;  // a few against one predict per configuration
+    const Output one = Twincal("predict --model " + model + " --q \"" + qs[k] + "\"");
+    ASSERT_EQ(one.code, 0) << one.text;
+    const nlohmann::json a = nlohmann::json::parse(line), b = nlohmann::json::parse(one.text);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(a["position"][i].get<double>(), b["position"][i].get<double>(),
+                  kSamePrediction)
+          << "line " << k;
+  }
+  EXPECT_EQ(k, kLines);
+
+  std::ofstream(dir / "bad.txt") << qs[0] << "\n" << qs[1] << "\n0.1 abc\n" << qs[2] << "\n";
+  const Output bad = Twincal("predict --model " + model + " --q - < " + (dir / "bad.txt").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(std::count(bad.text.begin(), bad.text.end(), '\n'), 3) << bad.text;
+  EXPECT_THAT(bad.text, HasSubstr("<stdin>:3: expected a joint value"));
 }
 
 TEST(CalibrateCommandTest, BadLogIsRefusedWithItsLine) {
