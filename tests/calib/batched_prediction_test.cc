@@ -30,13 +30,6 @@ constexpr double kRefactorTolerance = 1e-10;       // incremental vs batch facto
 constexpr double kSaveLoadRelativeTolerance = 1e-9;
 constexpr std::uint64_t kSeed = 11;
 
-// max |a - b| / max(max |b|, 1e-300): the relative difference of two matrices.
-double RelativeDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  EXPECT_EQ(a.rows(), b.rows());
-  EXPECT_EQ(a.cols(), b.cols());
-  return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
-}
-
 GaussianProcess FittedGp(int d, int n, int p, std::mt19937_64& rng) {
   Kernel k = Kernel::Matern52(d, /*ard=*/true);
   k.SetNoiseStd(0.05);
@@ -60,9 +53,9 @@ TEST(BatchedPredictionTest, GpBatchEqualsOnePointAtATime) {
     mean.row(j) = one.mean.row(0);
     variance(j) = one.variance(0);
   }
-  EXPECT_LE(RelativeDifference(batch.mean, mean), kBatchRelativeTolerance);
-  EXPECT_LE(RelativeDifference(batch.variance, variance), kBatchRelativeTolerance);
-  EXPECT_LE(RelativeDifference(mean_only.mean, mean), kBatchRelativeTolerance);
+  EXPECT_LE(testing::RelativeDifference(batch.mean, mean), kBatchRelativeTolerance);
+  EXPECT_LE(testing::RelativeDifference(batch.variance, variance), kBatchRelativeTolerance);
+  EXPECT_LE(testing::RelativeDifference(mean_only.mean, mean), kBatchRelativeTolerance);
   EXPECT_EQ(mean_only.variance.size(), 0);
 }
 
@@ -166,10 +159,10 @@ void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
       EXPECT_EQ(batch[i].stddev.size(), 0);
     }
   }
-  EXPECT_LE(RelativeDifference(pose_b, pose_s), tolerance);
-  EXPECT_LE(RelativeDifference(mean_b, mean_s), tolerance);
+  EXPECT_LE(testing::RelativeDifference(pose_b, pose_s), tolerance);
+  EXPECT_LE(testing::RelativeDifference(mean_b, mean_s), tolerance);
   if (with_stddev) {
-    EXPECT_LE(RelativeDifference(sd_b, sd_s), tolerance);
+    EXPECT_LE(testing::RelativeDifference(sd_b, sd_s), tolerance);
   }
 }
 

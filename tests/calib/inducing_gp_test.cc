@@ -24,12 +24,6 @@ constexpr double kAllRowsTolerance = 1e-7;  // relative to the largest |mean|; v
 constexpr double kDenseTolerance = 1e-8;
 constexpr std::uint64_t kSeed = 23;
 
-double RelativeDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  EXPECT_EQ(a.rows(), b.rows());
-  EXPECT_EQ(a.cols(), b.cols());
-  return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
-}
-
 Kernel TestKernel(int d) {
   Kernel k = Kernel::SquaredExponential(d, /*ard=*/true);
   Eigen::VectorXd l(d);
@@ -76,12 +70,12 @@ TEST(InducingGpTest, EveryRowInducingEqualsTheExactGp) {
   ASSERT_EQ(sparse.jitter(), 0.0);  // else the comparison is with K_mm + jitter I
   EXPECT_EQ(sparse.num_inducing(), n);
   const GpPrediction e = exact.Predict(Xs), s = sparse.Predict(Xs);
-  EXPECT_LE(RelativeDifference(s.mean, e.mean), kAllRowsTolerance);
+  EXPECT_LE(testing::RelativeDifference(s.mean, e.mean), kAllRowsTolerance);
   EXPECT_LE((s.variance - e.variance).cwiseAbs().maxCoeff() / k.signal_variance(),
             kAllRowsTolerance);
   // At the training inputs too, where the variance is smallest.
   const GpPrediction et = exact.Predict(X), st = sparse.Predict(X);
-  EXPECT_LE(RelativeDifference(st.mean, et.mean), kAllRowsTolerance);
+  EXPECT_LE(testing::RelativeDifference(st.mean, et.mean), kAllRowsTolerance);
   EXPECT_LE((st.variance - et.variance).cwiseAbs().maxCoeff() / k.signal_variance(),
             kAllRowsTolerance);
 }
@@ -112,7 +106,7 @@ TEST(InducingGpTest, FewerInducingPointsMatchTheDenseDtcEquations) {
     var(j) = k.signal_variance() - kj.dot(Kmm_inv * kj) + kj.dot(Sigma * kj);
   }
   const GpPrediction s = sparse.Predict(Xs);
-  EXPECT_LE(RelativeDifference(s.mean, mean), kDenseTolerance);
+  EXPECT_LE(testing::RelativeDifference(s.mean, mean), kDenseTolerance);
   EXPECT_LE((s.variance - var).cwiseAbs().maxCoeff() / k.signal_variance(), kDenseTolerance);
   // The mean-only call gives the same means and no variance.
   const GpPrediction mean_only = sparse.Predict(Xs, PredictWhat::kMeanOnly);
@@ -133,7 +127,7 @@ TEST(InducingGpTest, FewerInducingPointsMatchTheDenseDtcEquations) {
     for (int i = 0; i < count; ++i) Zc.col(i) = X.col(r[i]);
     InducingGp g(k, p);
     ASSERT_TRUE(g.Fit(X, Y, Zc, k).ok);
-    const double gap = RelativeDifference(g.Predict(Xs).mean, exact_mean);
+    const double gap = testing::RelativeDifference(g.Predict(Xs).mean, exact_mean);
     EXPECT_LT(gap, previous_gap);
     if (count < n) {
       EXPECT_GT(gap, 1e3 * kDenseTolerance);

@@ -2,7 +2,10 @@
 // Seeded synthetic joint-space data shared by the calib tests.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -60,6 +63,14 @@ inline std::pair<Kernel, Kernel> CentralStepKernels(const Kernel& k, const Eigen
   plus.set_log_params(tp);
   minus.set_log_params(tm);
   return {plus, minus};
+}
+
+/// max |a - b| / max(max |b|, 1e-300): the relative difference of two matrices of equal
+/// size (a size mismatch is a test failure).
+inline double RelativeDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  EXPECT_EQ(a.rows(), b.rows());
+  EXPECT_EQ(a.cols(), b.cols());
+  return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
 }
 
 }  // namespace twincal::calib::testing
