@@ -101,25 +101,6 @@ void ReadConfigurations(const std::string& path, const kinematics::RobotModel& m
   }
 }
 
-int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& model,
-                         const std::string& flag,
-                         const std::function<void(const Eigen::VectorXd&)>& fn) {
-  if (arg != "-") {
-    fn(ParseConfiguration(arg, model, flag, 0));
-    return kExitOk;
-  }
-  std::string line;
-  int number = 0;
-  while (std::getline(std::cin, line)) {
-    ++number;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    fn(ParseLine(line, model, "<stdin>", number));
-    std::cout.flush();
-  }
-  return kExitOk;
-}
-
 namespace {
 
 // Lines of standard input read straight from file descriptor 0, so that whether more input is
@@ -212,6 +193,13 @@ int ForEachConfigurationBatch(
   }
   hand_over();
   return kExitOk;
+}
+
+int ForEachConfiguration(const std::string& arg, const kinematics::RobotModel& model,
+                         const std::string& flag,
+                         const std::function<void(const Eigen::VectorXd&)>& fn) {
+  return ForEachConfigurationBatch(arg, model, flag, 1,
+                                   [&](const std::vector<Eigen::VectorXd>& qs) { fn(qs[0]); });
 }
 
 }  // namespace twincal::app
