@@ -5,9 +5,11 @@
 
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <iomanip>
 #include <memory>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "twincal/calib/physical_model.h"
@@ -22,10 +24,9 @@ namespace {
 constexpr char kFormat[] = "twincal-corrected-model";
 constexpr int kVersion = 1;
 // Load's ranges (docs/calibration.md): |log-hyperparameter| (exp(+-50) stays far from
-// overflow in the kernel), |joint value or position| (rad, m) and the shortest quaternion
-// that is not "zero"; the row cap kMaxModelMeasurements is in the header.
+// overflow in the kernel) and the shortest quaternion that is not "zero"; every number's
+// 1e6 bound is kModelNumbers below, the row cap kMaxModelMeasurements is in the header.
 constexpr double kMaxLogHyperparameter = 50.0;
-constexpr double kMaxModelValue = 1e6;
 constexpr double kMinQuaternionNorm = 1e-9;
 
 std::string Num(double v) {
@@ -44,16 +45,6 @@ std::string List(const Vector& v) {
 void Indent(std::ostringstream& os, const std::string& text, const char* prefix) {
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) os << prefix << line << "\n";
-}
-
-// A YAML list of numbers, or a ModelError at its line naming `field`.
-std::vector<double> NumberList(const YAML::Node& n, const std::string& path,
-                               const std::string& field) {
-  try {
-    return n.as<std::vector<double>>();
-  } catch (const YAML::Exception&) {
-    throw kinematics::ModelError(path, n.Mark().line + 1, field, "expected a list of numbers");
-  }
 }
 
 }  // namespace
@@ -118,249 +109,256 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
   return LoadString(kinematics::YamlReader::ReadFile(path), path);
 }
 
-CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::string& path) {
-  kinematics::YamlReader r(path);
-  const YAML::Node root = r.Parse(text);
-  if (!root.IsMap()) {
-    r.Error(1, "", "expected a mapping at the top level, got " + r.Describe(root));
-    r.ThrowIfErrors();
-  }
-  // Every yaml-cpp conversion error below (a list where a number belongs, "abc" for a bool)
-  // becomes a ModelError naming the file and line.
-  try {
-    return Parse(root, path);
-  } catch (const YAML::Exception& e) {
-    throw kinematics::ModelError(path, e.mark.line + 1, "",
-                                 "unexpected value (" + e.msg + "); see docs/calibration.md");
-  }
-}
-
 namespace {
 
-using kinematics::ModelError;
+using kinematics::Field;
+using kinematics::YamlReader;
 
-// Unknown keys of `map` (path: its own), all reported at once.
-void CheckKeys(const std::string& source, const YAML::Node& map, const std::string& path,
-               const std::vector<std::string>& allowed) {
-  kinematics::YamlReader r(source);
-  r.CheckMap(map, path, allowed);
-  r.ThrowIfErrors();
-}
+// Every number of a model file is at most 1e6 in magnitude (rad, m, kg, log-hyperparameters):
+// a larger one makes predictions overflow or lose every digit.
+constexpr kinematics::NumberLimits kModelNumbers{6, true};
+// Rows of a bad measurement list that are reported one by one; the count of the others follows.
+constexpr int kMaxReportedRows = 20;
 
-int Line(const YAML::Node& n) { return n.IsDefined() ? n.Mark().line + 1 : 0; }
+// The top-level fields read before the model is built (the rest need the robot).
+struct Header {
+  ModelKind kind = ModelKind::kNonparametric;
+  ResidualModelOptions options;
+  std::string base_urdf;
+};
 
-// root[key], or a ModelError when it is missing.
-YAML::Node Need(const YAML::Node& root, const char* key, const std::string& path) {
-  const YAML::Node n = root[key];
-  if (!n) throw ModelError(path, 0, key, "missing required field");
-  return n;
-}
-
-ModelKind ParseKind(const YAML::Node& root, const std::string& path) {
-  const std::string kind = Need(root, "model", path).as<std::string>();
-  for (ModelKind k : {ModelKind::kNonparametric, ModelKind::kHybrid, ModelKind::kParametric})
-    if (kind == ToString(k)) return k;
-  throw ModelError(path, Line(root["model"]), "model",
-                   "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
+template <typename Enum>
+std::vector<std::pair<std::string, Enum>> NamesOf(std::initializer_list<Enum> values) {
+  std::vector<std::pair<std::string, Enum>> table;
+  for (Enum v : values) table.emplace_back(ToString(v), v);
+  return table;
 }
 
 // The optional gp section: {approximation: exact | inducing, inducing_points: m}.
-void ParseGpSection(const YAML::Node& gp, const std::string& path, ResidualModelOptions* o) {
-  if (!gp.IsMap()) throw ModelError(path, Line(gp), "gp", "expected a mapping");
-  CheckKeys(path, gp, "gp", {"approximation", "inducing_points"});
-  const YAML::Node a = gp["approximation"];
-  if (!a || !a.IsScalar() || !ParseGpApproximation(a.Scalar(), &o->approximation)) {
-    throw ModelError(path, Line(a ? a : gp), "gp.approximation", "expected exact or inducing");
-  }
-  const YAML::Node m = gp["inducing_points"];
-  if (o->approximation == GpApproximation::kExact) {
-    if (m)
-      throw ModelError(path, Line(m), "gp.inducing_points", "only with approximation inducing");
-    return;
-  }
-  int points = 0;
-  if (!m || !m.IsScalar() || !YAML::convert<int>::decode(m, points) || points < 1 ||
-      points > static_cast<int>(kMaxModelMeasurements)) {
-    throw ModelError(path, Line(m ? m : gp), "gp.inducing_points",
-                     "expected an integer from 1 to " + std::to_string(kMaxModelMeasurements));
-  }
-  o->inducing_points = points;
-}
-
-// outputs and kernel: the residual model's options.
-ResidualModelOptions ParseResidualOptions(const YAML::Node& root, const std::string& path) {
-  ResidualModelOptions o;
-  const std::string outputs = Need(root, "outputs", path).as<std::string>();
-  bool outputs_ok = false;
-  for (ResidualOutputs r : {ResidualOutputs::kPositionRotation,
-                            ResidualOutputs::kPositionQuaternion, ResidualOutputs::kPosition}) {
-    if (outputs == ToString(r)) {
-      o.outputs = r;
-      outputs_ok = true;
-    }
-  }
-  if (!outputs_ok) {
-    throw ModelError(path, Line(root["outputs"]), "outputs",
-                     "expected position-rotation, position-quaternion or position");
-  }
-  const YAML::Node kernel = Need(root, "kernel", path);
-  if (!kernel.IsMap()) throw ModelError(path, Line(kernel), "kernel", "expected a mapping");
-  CheckKeys(path, kernel, "kernel", {"type", "ard", "shared"});
-  for (const char* k : {"type", "ard", "shared"}) {
-    if (!kernel[k])
-      throw ModelError(path, Line(kernel), std::string("kernel.") + k, "missing required field");
-  }
-  const std::string type = kernel["type"].as<std::string>();
-  if (type != "matern52" && type != "squared-exponential") {
-    throw ModelError(path, Line(kernel["type"]), "kernel.type",
-                     "expected matern52 or squared-exponential, got \"" + type + "\"");
-  }
-  o.kernel = type == "matern52" ? KernelType::kMatern52 : KernelType::kSquaredExponential;
-  o.ard = kernel["ard"].as<bool>();
-  o.gp.shared_kernel = kernel["shared"].as<bool>();
-  if (const YAML::Node gp = root["gp"]) ParseGpSection(gp, path, &o);
-  return o;
-}
-
-// Every value finite and at most `limit` in magnitude, or a ModelError at `line` naming
-// `field`, the bound and the value (`what` follows the bound, e.g. " in magnitude (rad, m)").
-void CheckFiniteWithin(const std::vector<double>& values, double limit, const std::string& path,
-                       int line, const std::string& field, const std::string& what) {
-  for (double x : values) {
-    if (!std::isfinite(x) || std::abs(x) > limit) {
-      throw ModelError(
-          path, line, field,
-          "expected finite values of at most " + Num(limit) + what + ", got " + Num(x));
-    }
+void BindGpSection(YamlReader& r, const YAML::Node& gp, const std::string& path,
+                   ResidualModelOptions* o) {
+  long long points = -1;
+  const bool map = r.BindFields(
+      gp, path,
+      {kinematics::Required(
+           kinematics::EnumField("approximation",
+                                 NamesOf({GpApproximation::kExact, GpApproximation::kInducing}),
+                                 &o->approximation),
+           "exact or inducing"),
+       kinematics::IntegerField("inducing_points", &points,
+                                "an integer from 1 to " + std::to_string(kMaxModelMeasurements), 1,
+                                static_cast<long long>(kMaxModelMeasurements))});
+  if (!map) return;  // BindFields said so
+  if (o->approximation == GpApproximation::kExact && gp["inducing_points"]) {
+    r.Error(gp["inducing_points"], path + ".inducing_points", "only with approximation inducing");
+  } else if (o->approximation == GpApproximation::kInducing && !gp["inducing_points"]) {
+    r.Error(gp, path + ".inducing_points", "missing required field (with approximation inducing)");
+  } else if (points > 0) {
+    o->inducing_points = static_cast<int>(points);
   }
 }
 
-// The physics section: the estimate's prediction with the frame and marker already folded
-// into `base`.
-std::shared_ptr<ParametricEstimate> ParsePhysics(const YAML::Node& ph, const std::string& path,
-                                                 const kinematics::RobotModel& base) {
+// format, version, model, outputs, kernel and gp, every problem collected; base_urdf's text.
+Header BindHeader(YamlReader& r, const YAML::Node& root) {
+  Header h;
+  ResidualModelOptions& o = h.options;
+  const auto format = [](YamlReader& reader, const YAML::Node& v, const std::string& path) {
+    const auto f = reader.String(v, path);
+    if (f && *f != kFormat)
+      reader.Error(v, path, std::string("expected ") + kFormat + ", got " + reader.Describe(v));
+  };
+  const auto kernel = [&o](YamlReader& reader, const YAML::Node& v, const std::string& path) {
+    reader.BindFields(
+        v, path,
+        {kinematics::Required(
+             kinematics::EnumField("type",
+                                   std::vector<std::pair<std::string, KernelType>>{
+                                       {"matern52", KernelType::kMatern52},
+                                       {"squared-exponential", KernelType::kSquaredExponential}},
+                                   &o.kernel),
+             "matern52 or squared-exponential"),
+         kinematics::Required(kinematics::BoolField("ard", &o.ard), "true or false"),
+         kinematics::Required(kinematics::BoolField("shared", &o.gp.shared_kernel),
+                              "true or false")});
+  };
+  long long version = kVersion;
+  r.BindFields(
+      root, "",
+      {kinematics::Required(kinematics::CustomField("format", format), kFormat),
+       kinematics::Required(
+           kinematics::IntegerField("version", &version,
+                                    std::to_string(kVersion) + " (the version of the " + kFormat +
+                                        " format this twincal reads)",
+                                    kVersion, kVersion),
+           std::to_string(kVersion)),
+       kinematics::Required(
+           kinematics::EnumField(
+               "model",
+               NamesOf({ModelKind::kNonparametric, ModelKind::kHybrid, ModelKind::kParametric}),
+               &h.kind),
+           "nonparametric, hybrid or parametric"),
+       kinematics::Required(kinematics::EnumField("outputs",
+                                                  NamesOf({ResidualOutputs::kPositionRotation,
+                                                           ResidualOutputs::kPositionQuaternion,
+                                                           ResidualOutputs::kPosition}),
+                                                  &o.outputs),
+                            "position-rotation, position-quaternion or position"),
+       kinematics::Required(kinematics::CustomField("kernel", kernel), "{type, ard, shared}"),
+       kinematics::CustomField(
+           "gp", [&o](YamlReader& reader, const YAML::Node& v,
+                      const std::string& path) { BindGpSection(reader, v, path, &o); }),
+       kinematics::Required(kinematics::ReadElsewhere("kernels"),
+                            "one list of log-hyperparameters per kernel"),
+       kinematics::Required(kinematics::StringField("base_urdf", &h.base_urdf, "a URDF text"),
+                            "the URDF text of the calibrated geometry"),
+       kinematics::ReadElsewhere("physics"), kinematics::ReadElsewhere("parameters"),
+       kinematics::Required(kinematics::ReadElsewhere("measurements"),
+                            "one row of q, position, quaternion and position_only per pose")});
+  return h;
+}
+
+// The physics section's URDF texts, loaded (a broken one throws its own ModelError); the
+// numbers are bound by BindPhysicsNumbers.
+std::shared_ptr<ParametricEstimate> LoadPhysicsModels(YamlReader& r, const YAML::Node& ph,
+                                                      const kinematics::RobotModel& base) {
+  std::string nominal, load;
+  r.BindFields(
+      ph, "physics",
+      {kinematics::ReadElsewhere("gravity"), kinematics::ReadElsewhere("phi"),
+       kinematics::Required(kinematics::StringField("nominal_urdf", &nominal, "a URDF text"),
+                            "the nominal URDF the physical terms are relative to"),
+       kinematics::StringField("load_urdf", &load, "a URDF text")});
+  if (nominal.empty()) return nullptr;  // not a mapping, or no nominal_urdf: recorded
   auto pb = std::make_shared<ParametricEstimate>();
   pb->model = base;
-  if (!ph.IsMap() || !ph["nominal_urdf"] || !ph["nominal_urdf"].IsScalar()) {
-    throw ModelError(path, Line(ph), "physics",
-                     "expected a mapping with gravity, phi and nominal_urdf");
-  }
-  CheckKeys(path, ph, "physics", {"gravity", "phi", "nominal_urdf", "load_urdf"});
-  pb->nominal =
-      kinematics::LoadUrdfString(ph["nominal_urdf"].Scalar(), {}, path + " (physics.nominal_urdf)");
-  pb->load_model = pb->nominal;
-  if (const YAML::Node lu = ph["load_urdf"]) {
-    if (!lu.IsScalar())
-      throw ModelError(path, Line(lu), "physics.load_urdf", "expected a URDF text");
-    pb->load_model = kinematics::LoadUrdfString(lu.Scalar(), {}, path + " (physics.load_urdf)");
+  pb->nominal = kinematics::LoadUrdfString(nominal, {}, r.source() + " (physics.nominal_urdf)");
+  pb->load_model = load.empty()
+                       ? pb->nominal
+                       : kinematics::LoadUrdfString(load, {}, r.source() + " (physics.load_urdf)");
+  for (const auto& [key, m] :
+       {std::pair<const char*, const kinematics::RobotModel*>{"physics.nominal_urdf", &pb->nominal},
+        {"physics.load_urdf", &pb->load_model}}) {
+    if (m->num_joints() != base.num_joints()) {
+      r.Error(ph, key,
+              "expected a robot with " + std::to_string(base.num_joints()) +
+                  " joints (as base_urdf), got " + std::to_string(m->num_joints()));
+    }
   }
   pb->beams = BeamGeometry::Of(pb->load_model);
-  const auto phi = NumberList(ph["phi"], path, "physics.phi");
-  const auto g = NumberList(ph["gravity"], path, "physics.gravity");
-  const int size = PhysicalLayout{base.num_joints()}.size();
-  if (static_cast<int>(phi.size()) != size || g.size() != 3 ||
-      pb->nominal.num_joints() != base.num_joints() ||
-      pb->load_model.num_joints() != base.num_joints()) {
-    throw ModelError(path, Line(ph), "physics",
-                     "expected phi of " + std::to_string(size) +
-                         " numbers, gravity of 3 and a nominal_urdf and load_urdf with " +
-                         std::to_string(base.num_joints()) + " joints");
-  }
-  // Physical terms are small (compliances in rad/(N m), a payload in kg): a non-finite or
-  // huge one would make every prediction non-finite.
-  CheckFiniteWithin(phi, kMaxModelValue, path, Line(ph), "physics.phi", " in magnitude");
-  CheckFiniteWithin(g, kMaxModelValue, path, Line(ph), "physics.gravity", " in magnitude");
-  pb->physics = Eigen::Map<const Eigen::VectorXd>(phi.data(), size);
-  pb->gravity_base = Eigen::Vector3d(g[0], g[1], g[2]);
   return pb;
 }
 
+// physics.gravity (m/s^2, base frame) and physics.phi (the PhysicalLayout of n joints).
+void BindPhysicsNumbers(YamlReader& r, const YAML::Node& ph, int n, ParametricEstimate* pb) {
+  const int size = PhysicalLayout{n}.size();
+  r.BindFields(
+      ph, "physics",
+      {kinematics::Required(
+           kinematics::Vector3Field("gravity", &pb->gravity_base, "an acceleration in m/s^2"),
+           "the gravity vector in the base frame"),
+       kinematics::Required(kinematics::VectorField("phi", &pb->physics, "a physical term", size),
+                            std::to_string(size) + " physical terms"),
+       kinematics::ReadElsewhere("nominal_urdf"), kinematics::ReadElsewhere("load_urdf")});
+  if (pb->physics.size() != size) pb->physics = Eigen::VectorXd::Zero(size);
+}
+
 // The kernels list: one list of log-hyperparameters per kernel, in place.
-void ParseKernels(const YAML::Node& ks, const std::string& path, std::vector<Kernel>* kernels) {
+void BindKernels(YamlReader& r, const YAML::Node& ks, std::vector<Kernel>* kernels) {
   if (!ks.IsSequence() || ks.size() != kernels->size()) {
-    throw ModelError(path, Line(ks), "kernels",
-                     "expected " + std::to_string(kernels->size()) + " kernels");
+    r.Error(ks, "kernels",
+            "expected a list of " + std::to_string(kernels->size()) + " kernels, got " +
+                r.Describe(ks));
+    return;
   }
+  const auto in_range = [](double x) { return std::abs(x) <= kMaxLogHyperparameter; };
   for (size_t g = 0; g < kernels->size(); ++g) {
     Kernel& k = (*kernels)[g];
-    const std::string field = "kernels[" + std::to_string(g) + "]";
-    const auto v = NumberList(ks[g], path, field);
-    if (static_cast<int>(v.size()) != k.num_params()) {
-      throw ModelError(path, Line(ks[g]), field,
-                       "expected " + std::to_string(k.num_params()) + " log-hyperparameters");
-    }
-    for (double x : v) {
-      if (!std::isfinite(x) || std::abs(x) > kMaxLogHyperparameter) {
-        throw ModelError(path, Line(ks[g]), field,
-                         "expected log-hyperparameters in [-" + Num(kMaxLogHyperparameter) + ", " +
-                             Num(kMaxLogHyperparameter) + "], got " + Num(x));
-      }
-    }
-    k.set_log_params(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
+    const auto v = r.Numbers(ks[g], YamlReader::Index("kernels", g),
+                             "a log-hyperparameter in [-" + Num(kMaxLogHyperparameter) + ", " +
+                                 Num(kMaxLogHyperparameter) + "]",
+                             in_range, k.num_params());
+    if (v) k.set_log_params(Eigen::Map<const Eigen::VectorXd>(v->data(), v->size()));
   }
 }
 
-// The measurements list: rows of q (n), position (3), quaternion w x y z (4), position_only.
-std::vector<Measurement> ParseMeasurements(const YAML::Node& rows, const std::string& path, int n) {
-  if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
-    throw ModelError(path, Line(rows), "measurements",
-                     "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows");
+// One measurement row: q (n), position (3), quaternion w x y z (4), position_only; false
+// (problems recorded) when it is bad.
+bool BindMeasurement(YamlReader& r, const YAML::Node& row, const std::string& path, int n,
+                     Measurement* m) {
+  const auto v = r.Numbers(row, path, "a number (rad, m)", {}, n + 8);
+  if (!v) return false;
+  const Eigen::Quaterniond quat((*v)[n + 3], (*v)[n + 4], (*v)[n + 5], (*v)[n + 6]);
+  if (!(quat.norm() > kMinQuaternionNorm)) {
+    r.Error(row, path, "expected a non-zero orientation quaternion (w, x, y, z)");
+    return false;
   }
+  m->q = Eigen::Map<const Eigen::VectorXd>(v->data(), n);
+  m->X_meas_tool.translation() = Eigen::Vector3d((*v)[n], (*v)[n + 1], (*v)[n + 2]);
+  m->X_meas_tool.linear() = quat.normalized().toRotationMatrix();
+  m->position_only = (*v)[n + 7] != 0.0;
+  return true;
+}
+
+// The measurements list; the first kMaxReportedRows bad rows are reported, then a count.
+std::vector<Measurement> BindMeasurements(YamlReader& r, const YAML::Node& rows, int n) {
   std::vector<Measurement> measurements;
+  if (!rows.IsSequence() || rows.size() == 0 || rows.size() > kMaxModelMeasurements) {
+    r.Error(rows, "measurements",
+            "expected a list of 1 to " + std::to_string(kMaxModelMeasurements) + " rows, got " +
+                r.Describe(rows));
+    return measurements;
+  }
+  measurements.resize(rows.size());
+  int bad = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
-    const YAML::Node row = rows[i];
-    const std::string field = "measurements[" + std::to_string(i) + "]";
-    const auto v = NumberList(row, path, field);
-    if (static_cast<int>(v.size()) != n + 8) {
-      throw ModelError(path, Line(row), field,
-                       "expected " + std::to_string(n + 8) + " numbers per row");
+    if (bad == kMaxReportedRows) {
+      r.Error(rows[i], "measurements",
+              "stopped at row " + std::to_string(i) + " of " + std::to_string(rows.size()) +
+                  " after " + std::to_string(bad) + " bad rows");
+      break;
     }
-    CheckFiniteWithin(v, kMaxModelValue, path, Line(row), field, " in magnitude (rad, m)");
-    const Eigen::Quaterniond quat(v[n + 3], v[n + 4], v[n + 5], v[n + 6]);
-    if (!(quat.norm() > kMinQuaternionNorm)) {
-      throw ModelError(path, Line(row), field,
-                       "expected a non-zero orientation quaternion (w, x, y, z)");
-    }
-    Measurement m;
-    m.q = Eigen::Map<const Eigen::VectorXd>(v.data(), n);
-    m.X_meas_tool.translation() = Eigen::Vector3d(v[n], v[n + 1], v[n + 2]);
-    m.X_meas_tool.linear() = quat.normalized().toRotationMatrix();
-    m.position_only = v[n + 7] != 0.0;
-    measurements.push_back(std::move(m));
+    if (!BindMeasurement(r, rows[i], YamlReader::Index("measurements", i), n, &measurements[i]))
+      ++bad;
   }
   return measurements;
 }
 
 }  // namespace
 
-CorrectedModel CorrectedModel::Parse(const YAML::Node& root, const std::string& path) {
-  CheckKeys(path, root, "",
-            {"format", "version", "model", "outputs", "kernel", "gp", "kernels", "base_urdf",
-             "physics", "parameters", "measurements"});
-  if (Need(root, "format", path).as<std::string>() != kFormat ||
-      Need(root, "version", path).as<int>() != kVersion) {
-    throw ModelError(path, Line(root["format"]), "format",
-                     std::string("expected \"") + kFormat + "\" version 1");
+// Three stages, each collecting every problem it finds before it throws: the header fields;
+// the URDF texts (a broken URDF throws its own error, with its line inside the text); the
+// numbers (kernels, physical terms, measurements), which need the robot's size.
+CorrectedModel CorrectedModel::LoadString(const std::string& text, const std::string& path) {
+  YamlReader r(path, kModelNumbers);
+  const YAML::Node root = r.Parse(text);
+  if (!root.IsMap()) {
+    r.Error(1, "", "expected a mapping at the top level, got " + r.Describe(root));
+    r.ThrowIfErrors();
   }
+  const Header h = BindHeader(r, root);
+  r.ThrowIfErrors();
   CorrectedModel out;
-  out.kind_ = ParseKind(root, path);
-  const ResidualModelOptions o = ParseResidualOptions(root, path);
-  const kinematics::RobotModel base = kinematics::LoadUrdfString(
-      Need(root, "base_urdf", path).as<std::string>(), {}, path + " (base_urdf)");
-  out.residual_ = std::make_shared<ResidualModel>(base, o);
-  if (const YAML::Node ph = root["physics"]) {
-    const std::shared_ptr<ParametricEstimate> pb = ParsePhysics(ph, path, base);
+  out.kind_ = h.kind;
+  const kinematics::RobotModel base =
+      kinematics::LoadUrdfString(h.base_urdf, {}, path + " (base_urdf)");
+  out.residual_ = std::make_shared<ResidualModel>(base, h.options);
+  std::shared_ptr<ParametricEstimate> pb;
+  if (const YAML::Node ph = root["physics"]) pb = LoadPhysicsModels(r, ph, base);
+  r.ThrowIfErrors();
+  if (pb) BindPhysicsNumbers(r, root["physics"], base.num_joints(), pb.get());
+  std::vector<Kernel> kernels = out.residual_->kernels();
+  BindKernels(r, root["kernels"], &kernels);
+  std::vector<Measurement> measurements =
+      BindMeasurements(r, root["measurements"], base.num_joints());
+  r.ThrowIfErrors();
+  if (pb) {
     out.residual_->SetBaseModel(base, [pb](const Eigen::VectorXd& q, const Eigen::VectorXd* prev) {
       return pb->PredictMeasurement(q, prev);
     });
   }
-  std::vector<Kernel> kernels = out.residual_->kernels();
-  ParseKernels(Need(root, "kernels", path), path, &kernels);
   out.residual_->SetKernels(std::move(kernels));  // no data yet: nothing is factorised
   // One batch factorisation at the saved hyperparameters; a parametric model needs no GP.
-  out.residual_->SetMeasurements(
-      ParseMeasurements(Need(root, "measurements", path), path, base.num_joints()),
-      out.kind_ != ModelKind::kParametric);
+  out.residual_->SetMeasurements(std::move(measurements), out.kind_ != ModelKind::kParametric);
   return out;
 }
 

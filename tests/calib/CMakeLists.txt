@@ -50,3 +50,5 @@ target_include_directories(calib_options_test PRIVATE ${PROJECT_SOURCE_DIR}/test
 twincal_add_test(calib_parameter_bounds_test SOURCES parameter_bounds_test.cc LIBS twincal::calib
                  LABELS calib)
 target_include_directories(calib_parameter_bounds_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+twincal_add_test(calib_model_file_test SOURCES model_file_test.cc LIBS twincal::calib LABELS calib)
+target_include_directories(calib_model_file_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

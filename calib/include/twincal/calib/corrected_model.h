@@ -33,10 +33,6 @@
 
 #include "twincal/calib/calibrator.h"
 
-namespace YAML {
-class Node;
-}
-
 namespace twincal::calib {
 
 /// Most measurement rows a model file may hold (and `twincal calibrate` accepts): loading
@@ -48,9 +44,11 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path);
 
 class CorrectedModel {
  public:
-  /// Throws kinematics::ModelError naming the file, line and field on a bad file: unknown
-  /// or duplicate keys, a bad model kind, kernel type, non-finite or absurd values, an empty
-  /// measurement list or a zero quaternion.
+  /// Throws kinematics::YamlErrors (a ModelError) listing every problem of a bad file as
+  /// "FILE:LINE: FIELD: expected ..., got ...": unknown (with the nearest key suggested),
+  /// missing or duplicate keys, a bad model kind, kernel type or count, values that are not
+  /// finite or over 1e6 in magnitude, an empty measurement list or a zero quaternion (the
+  /// first 20 bad measurement rows, then the count). A broken URDF text throws its own error.
   static CorrectedModel Load(const std::string& path);
   /// The same for a model file's text; `source` names it in errors.
   static CorrectedModel LoadString(const std::string& text, const std::string& source);
@@ -66,7 +64,6 @@ class CorrectedModel {
   int num_joints() const { return residual_->base_model().num_joints(); }
 
  private:
-  static CorrectedModel Parse(const YAML::Node& root, const std::string& source);
   ModelKind kind_ = ModelKind::kNonparametric;
   std::shared_ptr<ResidualModel> residual_;
 };
