@@ -42,8 +42,8 @@ Eigen::VectorXd PriorSigma(const kinematics::RobotModel& nominal, ParameterSet s
       sigma[i] = offsets[i] ? o.encoder_offset_rad : length ? o.length_m : o.angle_rad;
     }
   }
-  sigma.segment<3>(P).setConstant(o.tracker_position_m);
-  sigma.segment<3>(P + 3).setConstant(o.tracker_rotation_rad);
+  sigma.segment<3>(P).setConstant(o.X_meas_base_position_m);
+  sigma.segment<3>(P + 3).setConstant(o.X_meas_base_rotation_rad);
   sigma.segment<3>(P + kFrameSize).setConstant(o.marker_m);
   const PhysicalLayout lay{n};
   Eigen::VectorXd phys(nphi);

@@ -62,9 +62,16 @@ std::optional<Eigen::Isometry3d> RegisterPoints(const std::vector<Eigen::Vector3
 bool ParametricStepOptions::IsValid(std::string* why) const {
   std::ostringstream os;
   const auto& p = priors;
-  const double sigmas[] = {
-      p.length_m, p.angle_rad,  p.encoder_offset_rad, p.tracker_position_m, p.tracker_rotation_rad,
-      p.marker_m, p.compliance, p.payload_mass_kg,    p.payload_moment_kgm, p.backlash_rad};
+  const double sigmas[] = {p.length_m,
+                           p.angle_rad,
+                           p.encoder_offset_rad,
+                           p.X_meas_base_position_m,
+                           p.X_meas_base_rotation_rad,
+                           p.marker_m,
+                           p.compliance,
+                           p.payload_mass_kg,
+                           p.payload_moment_kgm,
+                           p.backlash_rad};
   if (max_load_passes < 0)
     os << "max_load_passes must be >= 0, got " << max_load_passes;
   else if (!(huber_delta >= 0) || !std::isfinite(huber_delta))

@@ -84,10 +84,10 @@ struct NonlinearCalibrationOptions {
     double length_m = 1e-3;
     double angle_rad = 2e-3;
     double encoder_offset_rad = 5e-3;
-    double tracker_position_m = 10.0;    ///< X_meas_base translation: nearly uninformative
-    double tracker_rotation_rad = 3.14;  ///< X_meas_base rotation vector
-    double marker_m = 0.1;               ///< p_tool_marker
-    double compliance = 1e-4;            ///< rad/(N m), joint and bending
+    double X_meas_base_position_m = 10.0;    ///< X_meas_base translation: nearly uninformative
+    double X_meas_base_rotation_rad = 3.14;  ///< X_meas_base rotation vector
+    double marker_m = 0.1;                   ///< p_tool_marker
+    double compliance = 1e-4;                ///< rad/(N m), joint and bending
     double payload_mass_kg = 2.0;
     double payload_moment_kgm = 0.2;  ///< first moment m p (kg m)
     double backlash_rad = 1e-3;       ///< half-width
