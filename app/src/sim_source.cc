@@ -4,7 +4,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "twincal/twin/collision_shapes.h"
 #include "twincal/twin/perturbation.h"
+#include "twincal/twin/safety_checker.h"
 
 namespace twincal::app {
 namespace {
@@ -13,47 +15,30 @@ class KinematicSource : public SimulatedSource {
  public:
   KinematicSource(const Scenario& s, const kinematics::RobotModel& nominal)
       : sensor_(CompleteTwinOptions(s).sensor),
-        environment_(s.twin.environment),
         actual_(twin::DrawActualGeometry(nominal, s.twin.geometric, s.twin.encoder_offsets,
                                          s.DistortionSeed())),
+        shapes_(actual_.model),
+        safety_(actual_.model, shapes_.per_body(), s.twin.environment),
         noise_(s.DistortionSeed()) {}
 
   calib::Measurement Measure(const Eigen::VectorXd& q) override {
     return SensorMeasurement(q, noise_.Report(sensor_, TruePose(q)), sensor_);
   }
 
+  // The twin's check (Twin::IsSafe): joint limits, then Bullet's narrow phase on the same
+  // collision shapes against the same environment, at the actual joint values.
   bool IsSafe(const Eigen::VectorXd& q, std::string* why) const override {
-    std::vector<Eigen::Isometry3d> X;
-    actual_.model.FramePoses(q + actual_.encoder_offsets, &X);
-    constexpr int kSamples = 8;
-    for (size_t i = 1; i < X.size(); ++i) {
-      for (int k = 0; k <= kSamples; ++k) {
-        const double t = static_cast<double>(k) / kSamples;
-        const Eigen::Vector3d p = (1 - t) * X[i - 1].translation() + t * X[i].translation();
-        if (environment_.ground && p.z() < environment_.ground_height && i > 1) {
-          if (why) *why = "below the ground plane (frame " + std::to_string(i) + ")";
-          return false;
-        }
-        for (size_t b = 0; b < environment_.keep_out.size(); ++b) {
-          const twin::KeepOutBox& box = environment_.keep_out[b];
-          const Eigen::Vector3d p_box = box.X_base_box.inverse() * p;
-          if ((p_box.cwiseAbs().array() < 0.5 * box.size.array()).all()) {
-            if (why) *why = "inside keep-out box " + std::to_string(b);
-            return false;
-          }
-        }
-      }
-    }
-    return true;
+    twin::SafetyResult r{false, actual_.model.CheckLimits(q)};
+    if (r.reason.empty()) r = safety_.Check(q + actual_.encoder_offsets);
+    if (!r.safe && why) *why = r.reason;
+    return r.safe;
   }
 
   Eigen::Isometry3d TruePose(const Eigen::VectorXd& q) override {
     return sensor_.X_meas_base * actual_.ToolPose(q) * sensor_.X_tool_marker;
   }
   // As the twin: the noise stream advances once per measured command (none fails here).
-  void Replay(const std::vector<Eigen::VectorXd>& q_done) override {
-    for (const auto& q : q_done) noise_.Report(sensor_, TruePose(q));
-  }
+  void Replay(const std::vector<Eigen::VectorXd>& q_done) override { noise_.Skip(q_done.size()); }
   std::string Describe() const override {
     std::ostringstream os;
     os << "kinematic simulator (FK of the distorted model)";
@@ -64,8 +49,9 @@ class KinematicSource : public SimulatedSource {
 
  private:
   twin::SensorOptions sensor_;
-  twin::EnvironmentOptions environment_;
   twin::ActualGeometry actual_;
+  twin::BodyShapes shapes_;     // the actual geometry's collision shapes, as the twin's
+  twin::SafetyChecker safety_;  // refers to shapes_
   twin::SensorNoise noise_;
 };
 

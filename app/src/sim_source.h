@@ -37,9 +37,9 @@ std::vector<Eigen::VectorXd> ReplayCommands(const calib::RecordedRun& recorded);
 /// The kinematic simulator, the Bullet twin's rigid fast path: FK of the arm the twin draws
 /// (twin::DrawActualGeometry: the same geometric errors and encoder offsets for the same seed)
 /// seen through the twin's sensor model and noise stream (twin::SensorNoise), so that on a
-/// rigid arm it reports what the twin reports, up to Bullet's rounding. Safety: every frame
-/// origin, and points along the segments between them, above the ground plane and outside
-/// the keep-out boxes (the twin checks its collision shapes instead).
+/// rigid arm it reports what the twin reports, up to Bullet's rounding. Safety is the twin's
+/// check (twin::SafetyChecker on the same collision shapes and environment), so both refuse
+/// the same poses.
 std::unique_ptr<SimulatedSource> MakeKinematicSource(const Scenario& scenario,
                                                      const kinematics::RobotModel& nominal);
 

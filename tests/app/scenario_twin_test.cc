@@ -3,6 +3,9 @@
 // through the twin's code (item 2): what both simulators make of one scenario.
 #include <cmath>
 #include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "scenario.h"
 #include "scenario_problems.h"
@@ -99,6 +102,60 @@ TEST(ScenarioTwinTest, KinematicSimulatorReportsWhatTheRigidTwinReports) {
   EXPECT_GT(largest_noise, 1e-4);  // the reports do carry the sensor noise
   EXPECT_EQ(kinematic->Describe().substr(kinematic->Describe().find("DH deltas")),
             bullet->Describe().substr(bullet->Describe().find("DH deltas")));
+}
+
+// The kinematic simulator's safety check is the twin's: the same collision shapes (the
+// lander's meshes) against the same ground plane and keep-out box, so both refuse the same
+// configurations, for the same reason. Seeded configurations over the joint box.
+TEST(ScenarioTwinTest, KinematicSimulatorRefusesThePosesTheTwinRefuses) {
+  constexpr int kConfigurations = 300;
+  const Scenario s = LoadScenarioString(
+      "name: t\nrobot: {file: oceanwaters6.dh.yaml}\nbudget: 3\n"
+      "distortions: {geometric: {bounds: oceanwaters6.bounds.yaml}}\n"
+      "environment:\n  ground_height: -0.3\n"
+      "  keep_out: [{min: [-0.6, -0.6, -0.3], max: [-0.15, 0.6, 0.1]}]\n",
+      "s.yaml", kUrdfDir);
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  const auto kinematic = MakeKinematicSource(s, nominal);
+  const auto bullet = MakeTwinSource(s, nominal);
+  std::mt19937_64 rng(7);
+  int unsafe = 0;
+  for (int k = 0; k < kConfigurations; ++k) {
+    Eigen::VectorXd q(nominal.num_joints());
+    for (int i = 0; i < q.size(); ++i) {
+      q[i] = std::uniform_real_distribution<double>(nominal.joints()[i].lower,
+                                                    nominal.joints()[i].upper)(rng);
+    }
+    std::string why_kinematic, why_bullet;
+    const bool safe = kinematic->IsSafe(q, &why_kinematic);
+    EXPECT_EQ(safe, bullet->IsSafe(q, &why_bullet)) << k << ": " << why_kinematic << why_bullet;
+    EXPECT_EQ(why_kinematic, why_bullet) << k;
+    unsafe += !safe;
+  }
+  // Both outcomes occur, so the agreement is not that of a check that always says the same.
+  EXPECT_GT(unsafe, kConfigurations / 20);
+  EXPECT_LT(unsafe, kConfigurations - kConfigurations / 20);
+}
+
+// A resumed kinematic run skips the noise draws of the journaled commands: after Replay of
+// k commands, a measurement equals the (k + 1)-th of an uninterrupted source, bit for bit.
+TEST(ScenarioTwinTest, KinematicReplaySkipsTheNoiseOfTheJournaledCommands) {
+  const Scenario s = LoadScenarioString(
+      "name: t\nrobot: {file: planar2r.dh.yaml}\nbudget: 3\n"
+      "sensor: {sigma_position: 1.0e-3, sigma_rotation: 2.0e-3}\n",
+      "s.yaml", kUrdfDir);
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  std::vector<Eigen::VectorXd> done;
+  for (int k = 0; k < 5; ++k) done.push_back(Eigen::Vector2d(0.2 * k - 0.5, 0.9 - 0.3 * k));
+  const Eigen::Vector2d next(0.4, -0.6);
+  const auto uninterrupted = MakeKinematicSource(s, nominal);
+  for (const auto& q : done) uninterrupted->Measure(q);
+  const auto resumed = MakeKinematicSource(s, nominal);
+  resumed->Replay(done);
+  const calib::Measurement a = uninterrupted->Measure(next), b = resumed->Measure(next);
+  EXPECT_TRUE(a.X_meas_tool.isApprox(b.X_meas_tool, 0.0));
+  const auto fresh = MakeKinematicSource(s, nominal);  // without the replay: other noise
+  EXPECT_FALSE(fresh->Measure(next).X_meas_tool.isApprox(b.X_meas_tool, 0.0));
 }
 
 // sensor.scale_error, a field of the twin's SensorOptions only (twin_options.h and its table

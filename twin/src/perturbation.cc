@@ -98,6 +98,14 @@ ActualGeometry DrawActualGeometry(const kinematics::RobotModel& nominal,
 
 SensorNoise::SensorNoise(std::uint64_t seed) : rng_(kinematics::MixSeed(seed ^ 0x5e5e5e5eULL)) {}
 
+// Each Gaussian takes two draws, each report six Gaussians.
+constexpr std::uint64_t kDrawsPerGaussian = 2;
+constexpr std::uint64_t kGaussiansPerReport = 6;
+
+void SensorNoise::Skip(std::uint64_t reports) {
+  rng_.discard(reports * kGaussiansPerReport * kDrawsPerGaussian);
+}
+
 double SensorNoise::Gaussian() {
   const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
   const double u2 = static_cast<double>(rng_() >> 11) * 0x1.0p-53;          // [0, 1)

@@ -50,6 +50,8 @@ class SensorNoise {
   /// sensor.Report(X_meas_marker, ...) with the next three position, then three rotation
   /// draws (drawn for a position sensor too).
   Eigen::Isometry3d Report(const SensorOptions& sensor, const Eigen::Isometry3d& X_meas_marker);
+  /// Advances the stream past `reports` reports, as that many Report calls would.
+  void Skip(std::uint64_t reports);
 
  private:
   double Gaussian();
