@@ -19,7 +19,10 @@ constexpr double kMinInertia = 1e-4;     // kg m^2, floor of a principal moment
 constexpr double kMinBeamLength = 1e-3;  // m, shorter bodies do not bend
 constexpr double kHingeFraction = 1.0 / 3.0;
 constexpr double kOmegaDtMax = 0.4;  // stability bound of the explicit springs
-constexpr double kRotorMass = 0.1;   // kg, rotor link (at the pivot: no gravity torque)
+// kg, rotor link: negligible, so that the gravity loads are those of the model's inertials (the
+// rotor sits at its joint's pivot, but a mass there loads every joint before it: 0.1 kg moved
+// the zero-load pose of the lander's shoulder by up to 0.35 N m)
+constexpr double kRotorMass = kMinMass;
 constexpr double kPseudoMassFraction = 1e-3;
 
 Matrix3d Shift(double m, const Vector3d& d) {
