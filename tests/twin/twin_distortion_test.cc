@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Distortions against closed forms, safety checks and error paths.
+#include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include "test_support.h"
 #include "twin_test_util.h"
@@ -118,6 +120,46 @@ TEST(BacklashTest, RestsOnTheSideOfTheGravityTorque) {
     const Eigen::Vector2d q_link = c.q + h * Eigen::Vector2d(c.side1, c.side2);
     EXPECT_TRUE(PoseNear(m.X_base_tool_truth, twin.RigidToolPose(q_link), 1e-9, 1e-9));
   }
+}
+
+// Gravity torque about joint j (N m) of the model's own inertials beyond it, at q (rigid).
+double ModelGravityTorque(const kinematics::RobotModel& model, const Eigen::VectorXd& q, int j,
+                          const Eigen::Vector3d& g) {
+  std::vector<Eigen::Isometry3d> F;
+  model.FramePoses(q, &F);
+  const Eigen::Vector3d z = F[j + 1].linear() * model.joints()[j].axis;
+  const Eigen::Vector3d o = F[j + 1].translation();
+  double tau = 0;
+  for (int c = j + 1; c <= model.num_joints(); ++c) {
+    const kinematics::Inertial& in = model.bodies()[c].inertial;
+    tau += z.dot((F[c] * in.p_body_com - o).cross(in.mass * g));
+  }
+  return tau;
+}
+
+TEST(BacklashTest, SideFollowsTheModelsInertialsOnALightArm) {
+  // The lander arm's links weigh 0.05 to 0.5 kg: the twin's rotor links must not add load to
+  // the joints before them (0.1 kg rotors chose the other side than the model's inertials on
+  // 2 to 3 % of poses, at torques up to 0.35 N m). Only within kSwitchBand of zero load may
+  // the sides differ (the play itself moves the load a little).
+  constexpr double kSwitchBand = 0.01;  // N m
+  const kinematics::RobotModel model = LoadArm("oceanwaters6");
+  TwinOptions o;
+  for (const char* j : {"j2", "j3", "j4"}) o.backlash.push_back({j, kBacklashWidth, 0.05, 0.5});
+  Twin twin(model, o, 1);
+  const Eigen::Vector3d g = o.simulation.gravity;
+  int checked = 0;
+  for (const Eigen::VectorXd& q : testing::Configurations(model, 300, 5, 0.8)) {
+    twin.Measure(q);
+    for (int j = 1; j <= 3; ++j) {
+      const double tau = ModelGravityTorque(model, q, j, g);
+      if (std::abs(tau) < kSwitchBand) continue;
+      ++checked;
+      EXPECT_EQ(twin.BacklashAngle(j) > 0, tau > 0) << "joint " << j << ", tau " << tau
+                                                      << " N m, q " << q.transpose();
+    }
+  }
+  EXPECT_GT(checked, 800);
 }
 
 TEST(BacklashTest, ZeroLoadSideFollowsTheApproachAndIsReproducible) {
