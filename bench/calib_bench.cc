@@ -119,7 +119,8 @@ void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind
 // cannot express (q_true = q + 1 mrad sin 2q per joint), so the GP has a residual to learn.
 // Counter holdout_um: position RMS on 550 fresh poses. inducing = m > 0: the GP over all rows
 // is the inducing-point one with m inducing rows (ResidualModelOptions::approximation);
-// 0: the exact GP.
+// 0: the exact GP. pivot = 1: the inducing rows by pivoted Cholesky
+// (ResidualModelOptions::inducing_selection), 0: strided.
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
@@ -147,6 +148,8 @@ void BM_OfflineHybridFitRows(benchmark::State& state) {
     if (state.range(3) > 0) {
       o.residual.approximation = GpApproximation::kInducing;
       o.residual.inducing_points = static_cast<int>(state.range(3));
+      if (state.range(4) != 0)
+        o.residual.inducing_selection = InducingSelection::kPivotedCholesky;
     }
     Calibrator calibrator(Wam(), o);
     calibrator.FitOffline(log);
@@ -166,19 +169,24 @@ BENCHMARK(BM_OfflineParametric)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybridFitRows)
-    ->ArgNames({"rows", "fit_rows", "shared", "inducing"})
-    ->Args({1000, 1000, 0, 0})
-    ->Args({1000, 300, 0, 0})
-    ->Args({6477, 1000, 0, 0})
-    ->Args({6477, 1000, 0, 1000})
-    ->Args({6477, 300, 0, 0})
-    ->Args({6477, 300, 0, 500})
-    ->Args({6477, 300, 0, 1000})
-    ->Args({6477, 300, 0, 2000})
-    ->Args({6477, 300, 0, 3000})
-    ->Args({6477, 1000, 1, 0})
-    ->Args({6477, 300, 1, 0})
-    ->Iterations(1)
+    ->ArgNames({"rows", "fit_rows", "shared", "inducing", "pivot"})
+    ->Args({1000, 1000, 0, 0, 0})
+    ->Args({1000, 300, 0, 0, 0})
+    ->Args({6477, 1000, 0, 0, 0})
+    ->Args({6477, 1000, 0, 1000, 0})
+    ->Args({6477, 300, 0, 0, 0})
+    ->Args({6477, 300, 0, 500, 0})
+    ->Args({6477, 300, 0, 1000, 0})
+    ->Args({6477, 300, 0, 1500, 0})
+    ->Args({6477, 300, 0, 2000, 0})
+    ->Args({6477, 300, 0, 3000, 0})
+    ->Args({6477, 300, 0, 500, 1})
+    ->Args({6477, 300, 0, 1000, 1})
+    ->Args({6477, 300, 0, 1500, 1})
+    ->Args({6477, 300, 0, 2000, 1})
+    ->Args({6477, 1000, 1, 0, 0})
+    ->Args({6477, 300, 1, 0, 0})
+->Iterations(1)
     ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

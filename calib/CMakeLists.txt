@@ -5,6 +5,7 @@ twincal_add_library(calib
     src/gaussian_process.cc
     src/multi_output_gp.cc
     src/inducing_gp.cc
+    src/pivoted_cholesky.cc
     src/hyperparameter_fit.cc
     src/dense_cholesky.cc
     src/large_buffer.cc

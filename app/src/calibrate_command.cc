@@ -57,9 +57,9 @@ struct CalibrateArgs {
   std::string data, model = "hybrid", out = "calibration", outputs;
   std::vector<std::string> physics;
   int max_gp_rows = calib::kDefaultMaxGpRows;
-  std::string gp = "exact";
+  std::string gp = "exact", inducing_selection = "strided";
   calib::ResidualModelOptions residual;  // inducing_points and fit_max_rows from the flags
-  bool inducing_points_given = false;
+  bool inducing_points_given = false, inducing_selection_given = false;
 };
 
 // The log fits an offline calibration of `robot` and --out can be a folder; else prints
@@ -93,7 +93,8 @@ bool CheckLog(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
 
 // Memory of the offline GP (doubles x 8; run_memory.h): none for the parametric model; the
 // exact GP's factor and fit matrices, 3 G N^2; the inducing GP's 3 G m^2 + G m 2048 (inducing.h)
-// plus its exact hyperparameter fit on F = min(N, fit_max_rows) rows, 3 G F^2.
+// plus its exact hyperparameter fit on F = min(N, fit_max_rows) rows, 3 G F^2, plus with
+// pivoted-Cholesky selection the partial factor, G N m (pivoted_cholesky.h).
 double OfflineGpBytes(const calib::CalibratorOptions& co, std::size_t rows) {
   if (co.model == calib::ModelKind::kParametric) return 0.0;
   const double g = co.residual.gp.shared_kernel ? 1.0 : calib::NumOutputs(co.residual.outputs);
@@ -101,7 +102,9 @@ double OfflineGpBytes(const calib::CalibratorOptions& co, std::size_t rows) {
   if (co.residual.approximation == calib::GpApproximation::kExact) return 3.0 * g * n * n * 8.0;
   const double m = std::min<double>(n, co.residual.inducing_points);
   const double f = std::min<double>(n, co.residual.fit_max_rows);
-  return g * (3.0 * m * m + 2048.0 * m + 3.0 * f * f) * 8.0;
+  const double pivot =
+      co.residual.inducing_selection == calib::InducingSelection::kPivotedCholesky ? n * m : 0.0;
+  return g * (3.0 * m * m + 2048.0 * m + 3.0 * f * f + pivot) * 8.0;
 }
 
 // The calibrator's options from the flags and the log, or nullopt after printing why (the
@@ -116,8 +119,11 @@ std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
   co.residual = opt.residual;
   calib::ParseGpApproximation(opt.gp, &co.residual.approximation);
   const bool exact = co.residual.approximation == calib::GpApproximation::kExact;
-  if (exact && opt.inducing_points_given) {
-    std::cerr << "twincal: error: --inducing-points: only with --gp inducing\n";
+  calib::ParseInducingSelection(opt.inducing_selection, &co.residual.inducing_selection);
+  if (exact && (opt.inducing_points_given || opt.inducing_selection_given)) {
+    std::cerr << "twincal: error: "
+              << (opt.inducing_points_given ? "--inducing-points" : "--inducing-selection")
+              << ": only with --gp inducing\n";
     return std::nullopt;
   }
   if (co.model != calib::ModelKind::kParametric && exact && co.max_gp_rows > 0 &&
@@ -210,6 +216,7 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
     const int n = static_cast<int>(measurements.size());
     j["gp"] = {{"approximation", "inducing"},
                {"inducing_points", std::min(n, co.residual.inducing_points)},
+               {"inducing_selection", calib::ToString(co.residual.inducing_selection)},
                {"fit_rows", std::min(n, co.residual.fit_max_rows)}};
   }
   j["model_file"] = model_path;
@@ -256,14 +263,20 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                   "--max-gp-rows rows) | inducing (inducing points, N M^2 time; offline only)")
       ->check(CLI::IsMember({"exact", "inducing"}));
   cmd->add_option("--inducing-points", opt->residual.inducing_points,
-                  "M, inducing points of --gp inducing: the rows i N / M (default 1000)")
+                  "M, inducing points of --gp inducing (default 1000)")
       ->check(IntegerIn(1, static_cast<long long>(calib::kMaxModelMeasurements)));
+  cmd->add_option("--inducing-selection", opt->inducing_selection,
+                  "How --gp inducing picks its M rows: strided (default; the rows i N / M) | "
+                  "pivoted-cholesky (greedy, each the row the others represent worst; N M^2 "
+                  "more time, closer to the exact GP)")
+      ->check(CLI::IsMember({"strided", "pivoted-cholesky"}));
   cmd->add_option("--fit-rows", opt->residual.fit_max_rows,
                   "Most rows the hyperparameter fit uses, evenly strided (default 1000; 0: all, "
                   "exact GP only)")
       ->check(IntegerIn(0, static_cast<long long>(calib::kMaxModelMeasurements)));
   return [opt, cmd]() {
     opt->inducing_points_given = cmd->count("--inducing-points") > 0;
+    opt->inducing_selection_given = cmd->count("--inducing-selection") > 0;
     const kinematics::RobotModel robot = LoadRobotFromArgs(opt->robot, /*require_meshes=*/false);
     const auto measurements = calib::LoadMeasurementsCsv(opt->data, robot.num_joints());
     if (!CheckLog(*opt, robot, measurements)) return kExitBadInput;

@@ -30,6 +30,10 @@ bool ResidualModelOptions::IsValid(std::string* why) const {
     os << "approximation must be exact or inducing, got " << static_cast<int>(approximation);
   else if (inducing_points < 1)
     os << "inducing_points must be >= 1, got " << inducing_points;
+  else if (inducing_selection != InducingSelection::kStrided &&
+           inducing_selection != InducingSelection::kPivotedCholesky)
+    os << "inducing_selection must be strided or pivoted-cholesky, got "
+       << static_cast<int>(inducing_selection);
   else if (approximation == GpApproximation::kInducing && fit_max_rows == 0)
     os << "fit_max_rows must be >= 1 with approximation inducing (the hyperparameters are "
           "fitted by an exact GP on that many strided rows; 0 would mean all of them), got 0";

@@ -70,7 +70,10 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
      << ", shared: " << (o.gp.shared_kernel ? "true" : "false") << "}\n";
   if (o.approximation == GpApproximation::kInducing) {  // absent: exact (files before it)
     os << "gp: {approximation: " << ToString(o.approximation)
-       << ", inducing_points: " << o.inducing_points << "}\n";
+       << ", inducing_points: " << o.inducing_points;
+    if (o.inducing_selection != InducingSelection::kStrided)  // absent: strided
+      os << ", inducing_selection: " << ToString(o.inducing_selection);
+    os << "}\n";
   }
   os << "kernels:\n";
   for (const Kernel& k : r.kernels()) {
@@ -164,19 +167,26 @@ ModelKind ParseKind(const YAML::Node& root, const std::string& path) {
                    "expected nonparametric, hybrid or parametric, got \"" + kind + "\"");
 }
 
-// The optional gp section: {approximation: exact | inducing, inducing_points: m}.
+// The optional gp section: {approximation: exact | inducing, inducing_points: m,
+// inducing_selection: strided | pivoted-cholesky (optional)}.
 void ParseGpSection(const YAML::Node& gp, const std::string& path, ResidualModelOptions* o) {
   if (!gp.IsMap()) throw ModelError(path, Line(gp), "gp", "expected a mapping");
-  CheckKeys(path, gp, "gp", {"approximation", "inducing_points"});
+  CheckKeys(path, gp, "gp", {"approximation", "inducing_points", "inducing_selection"});
   const YAML::Node a = gp["approximation"];
   if (!a || !a.IsScalar() || !ParseGpApproximation(a.Scalar(), &o->approximation)) {
     throw ModelError(path, Line(a ? a : gp), "gp.approximation", "expected exact or inducing");
   }
-  const YAML::Node m = gp["inducing_points"];
+  const YAML::Node m = gp["inducing_points"], sel = gp["inducing_selection"];
   if (o->approximation == GpApproximation::kExact) {
-    if (m)
-      throw ModelError(path, Line(m), "gp.inducing_points", "only with approximation inducing");
+    if (m || sel) {
+      throw ModelError(path, Line(m ? m : sel), m ? "gp.inducing_points" : "gp.inducing_selection",
+                       "only with approximation inducing");
+    }
     return;
+  }
+  if (sel && (!sel.IsScalar() || !ParseInducingSelection(sel.Scalar(), &o->inducing_selection))) {
+    throw ModelError(path, Line(sel), "gp.inducing_selection",
+                     "expected strided or pivoted-cholesky");
   }
   int points = 0;
   if (!m || !m.IsScalar() || !YAML::convert<int>::decode(m, points) || points < 1 ||

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "twincal/calib/dense_cholesky.h"
+#include "twincal/calib/pivoted_cholesky.h"
 
 namespace twincal::calib {
 namespace {
@@ -16,6 +17,13 @@ constexpr Eigen::Index kBlock = 2048;  // columns of K_mn (fit) or K_m* (predict
 
 std::string Size(Eigen::Index rows, Eigen::Index cols) {
   return std::to_string(rows) + " x " + std::to_string(cols);
+}
+
+// The columns `rows` of X (d x N), in that order.
+Eigen::MatrixXd Columns(const Eigen::Ref<const Eigen::MatrixXd>& X, const std::vector<int>& rows) {
+  Eigen::MatrixXd Z(X.rows(), static_cast<Eigen::Index>(rows.size()));
+  for (size_t i = 0; i < rows.size(); ++i) Z.col(static_cast<Eigen::Index>(i)) = X.col(rows[i]);
+  return Z;
 }
 
 }  // namespace
@@ -28,6 +36,20 @@ bool ParseGpApproximation(const std::string& name, GpApproximation* out) {
   for (GpApproximation a : {GpApproximation::kExact, GpApproximation::kInducing}) {
     if (name == ToString(a)) {
       *out = a;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* ToString(InducingSelection selection) {
+  return selection == InducingSelection::kPivotedCholesky ? "pivoted-cholesky" : "strided";
+}
+
+bool ParseInducingSelection(const std::string& name, InducingSelection* out) {
+  for (InducingSelection s : {InducingSelection::kStrided, InducingSelection::kPivotedCholesky}) {
+    if (name == ToString(s)) {
+      *out = s;
       return true;
     }
   }
@@ -168,7 +190,7 @@ InducingMultiOutputGp::InducingMultiOutputGp(const Kernel& prototype, int num_ou
 FactorReport InducingMultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                         const Eigen::Ref<const Eigen::MatrixXd>& Y,
                                         const std::vector<Kernel>& kernels, int num_inducing,
-                                        int num_threads) {
+                                        int num_threads, InducingSelection selection) {
   if (Y.rows() != X.cols() || Y.cols() != num_outputs_ || X.cols() < 1 || num_inducing < 1 ||
       static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument(
@@ -181,15 +203,18 @@ FactorReport InducingMultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>&
   normalizer_ = options_.normalize_outputs ? OutputNormalizer::FromData(Y)
                                            : OutputNormalizer::Identity(num_outputs_);
   const Eigen::MatrixXd Yn = normalizer_.Apply(Y);
-  const std::vector<int> rows = StridedRows(static_cast<int>(X.cols()), num_inducing);
-  Eigen::MatrixXd Z(X.rows(), static_cast<Eigen::Index>(rows.size()));
-  for (size_t i = 0; i < rows.size(); ++i) Z.col(static_cast<Eigen::Index>(i)) = X.col(rows[i]);
+  const bool pivoted = selection == InducingSelection::kPivotedCholesky;
+  const Eigen::MatrixXd strided =
+      pivoted ? Eigen::MatrixXd()
+              : Columns(X, StridedRows(static_cast<int>(X.cols()), num_inducing));
   // Groups in parallel, each on its own thread's single-threaded BLAS; the results do not
   // depend on the thread count.
   std::vector<FactorReport> reports(groups_.size());
   std::atomic<int> next{0};
   auto work = [&] {
     for (int g = next.fetch_add(1); g < num_groups(); g = next.fetch_add(1)) {
+      const Eigen::MatrixXd Z =
+          pivoted ? Columns(X, PivotedCholeskyRows(kernels[g], X, num_inducing)) : strided;
       reports[g] = options_.shared_kernel ? groups_[g].Fit(X, Yn, Z, kernels[g])
                                           : groups_[g].Fit(X, Yn.col(g), Z, kernels[g]);
     }

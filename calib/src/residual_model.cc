@@ -123,7 +123,8 @@ FactorReport ResidualModel::FitAll() {
       sparse_ =
           std::make_unique<InducingMultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
     }
-    return sparse_->Fit(X, Y, kernels_, options_.inducing_points, options_.fit.num_threads);
+    return sparse_->Fit(X, Y, kernels_, options_.inducing_points, options_.fit.num_threads,
+                        options_.inducing_selection);
   }
   // One GP object for the model's lifetime: its factor version then grows monotonically,
   // which is how a PoolPosterior tells an appended row from a refactorisation.

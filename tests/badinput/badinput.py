@@ -412,6 +412,13 @@ def model_cases(s):
         "gp exact with inducing_points": (r"^kernels:\n", "gp: {approximation: exact, "
                                           "inducing_points: 5}\nkernels:\n",
                                           ["gp.inducing_points"]),
+        "gp inducing_selection random": (r"^kernels:\n", "gp: {approximation: inducing, "
+                                         "inducing_points: 5, inducing_selection: random}\n"
+                                         "kernels:\n", ["gp.inducing_selection",
+                                                        "strided or pivoted-cholesky"]),
+        "gp exact with inducing_selection": (r"^kernels:\n", "gp: {approximation: exact, "
+                                             "inducing_selection: pivoted-cholesky}\nkernels:\n",
+                                             ["gp.inducing_selection"]),
         "gp unknown key": (r"^kernels:\n", "gp: {approximation: inducing, inducing_points: 5, "
                            "m: 3}\nkernels:\n", ["unknown key 'm'"]),
     }

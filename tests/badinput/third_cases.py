@@ -303,6 +303,10 @@ def calibrate_cases(s):
          ["--inducing-points", "--gp inducing"])
     case("--inducing-points 0", pose, ["--gp", "inducing", "--inducing-points", "0"],
          ["--inducing-points"])
+    case("--inducing-selection with --gp exact", pose,
+         ["--inducing-selection", "pivoted-cholesky"], ["--inducing-selection", "--gp inducing"])
+    case("--inducing-selection random", pose,
+         ["--gp", "inducing", "--inducing-selection", "random"], ["--inducing-selection"])
     case("--gp inducing --fit-rows 0", pose, ["--gp", "inducing", "--fit-rows", "0"],
          ["--fit-rows 0"])
     case("--gp inducing past --max-gp-rows", pose, ["--gp", "inducing", "--max-gp-rows", "5",

@@ -6,6 +6,8 @@ twincal_add_test(calib_hyperparameter_fit_test SOURCES hyperparameter_fit_test.c
                  LIBS twincal::calib LABELS calib)
 twincal_add_test(calib_inducing_gp_test SOURCES inducing_gp_test.cc LIBS twincal::calib
                  LABELS calib)
+twincal_add_test(calib_pivoted_cholesky_test SOURCES pivoted_cholesky_test.cc LIBS twincal::calib
+                 LABELS calib)
 twincal_add_test(calib_dense_cholesky_test SOURCES dense_cholesky_test.cc LIBS twincal::calib
                  LABELS calib)
 twincal_add_test(calib_prediction_cache_test SOURCES prediction_cache_test.cc LIBS twincal::calib

@@ -239,37 +239,44 @@ TEST(OfflineFitTest, SubsetHyperparameterFitLeavesTheFinalizedState) {
 
 // The inducing-point GP through the whole offline path: FitOffline builds it (no exact GP),
 // the model file names it, and loading the file reproduces the calibrator's predictions
-// (mean, stddev and pose) to rounding (kSaveLoadRelativeTolerance); with every row inducing it
-// is the exact model.
+// (mean, stddev and pose) to rounding (kSaveLoadRelativeTolerance), with strided and with
+// pivoted-Cholesky rows (which loading picks again from the saved rows and kernels); with
+// every row inducing it is the exact model.
 TEST(OfflineFitTest, InducingModelFileRoundTrip) {
   const kinematics::RobotModel nominal =
       kinematics::LoadRobot(twincal::testing::DataPath("urdf/planar2r.dh.yaml"));
   const std::vector<Measurement> log = PlanarLog(nominal, 90, kSeed + 4);
   const Eigen::MatrixXd Q = Configurations(PlanarLog(nominal, 50, kSeed + 5));
-  for (ModelKind kind : {ModelKind::kNonparametric, ModelKind::kHybrid}) {
-    SCOPED_TRACE(ToString(kind));
-    CalibratorOptions o;
-    o.model = kind;
-    o.residual.approximation = GpApproximation::kInducing;
-    o.residual.inducing_points = 30;
-    Calibrator calibrator(nominal, o);
-    calibrator.FitOffline(log);
-    ASSERT_EQ(calibrator.residual()->gp(), nullptr);
-    ASSERT_NE(calibrator.residual()->inducing_gp(), nullptr);
-    EXPECT_EQ(calibrator.residual()->inducing_gp()->group(0).num_inducing(), 30);
-    const std::string path =
-        std::string(TWINCAL_BINARY_DIR) + "/inducing_" + ToString(kind) + ".yaml";
-    SaveCorrectedModel(calibrator, path);
-    const CorrectedModel loaded = CorrectedModel::Load(path);
-    ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true,
-                    kSaveLoadRelativeTolerance);
-    EXPECT_NE(kinematics::YamlReader::ReadFile(path).find(
-                  "gp: {approximation: inducing, inducing_points: 30}"),
-              std::string::npos);
-    // Batched and one at a time agree as for the exact GP.
-    std::vector<CorrectedPose> single;
-    for (Eigen::Index j = 0; j < Q.cols(); ++j) single.push_back(calibrator.Predict(Q.col(j)));
-    ExpectSamePoses(calibrator.PredictMany(Q), single, true);
+  for (InducingSelection sel : {InducingSelection::kStrided, InducingSelection::kPivotedCholesky}) {
+    for (ModelKind kind : {ModelKind::kNonparametric, ModelKind::kHybrid}) {
+      SCOPED_TRACE(std::string(ToString(kind)) + ", " + ToString(sel));
+      CalibratorOptions o;
+      o.model = kind;
+      o.residual.approximation = GpApproximation::kInducing;
+      o.residual.inducing_points = 30;
+      o.residual.inducing_selection = sel;
+      Calibrator calibrator(nominal, o);
+      calibrator.FitOffline(log);
+      ASSERT_EQ(calibrator.residual()->gp(), nullptr);
+      ASSERT_NE(calibrator.residual()->inducing_gp(), nullptr);
+      EXPECT_EQ(calibrator.residual()->inducing_gp()->group(0).num_inducing(), 30);
+      const std::string path = std::string(TWINCAL_BINARY_DIR) + "/inducing_" + ToString(kind) +
+                               "_" + ToString(sel) + ".yaml";
+      SaveCorrectedModel(calibrator, path);
+      const CorrectedModel loaded = CorrectedModel::Load(path);
+      ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true,
+                      kSaveLoadRelativeTolerance);
+      EXPECT_NE(kinematics::YamlReader::ReadFile(path).find(
+                    sel == InducingSelection::kStrided
+                        ? "gp: {approximation: inducing, inducing_points: 30}"
+                        : "gp: {approximation: inducing, inducing_points: 30, "
+                          "inducing_selection: pivoted-cholesky}"),
+                std::string::npos);
+      // Batched and one at a time agree as for the exact GP.
+      std::vector<CorrectedPose> single;
+      for (Eigen::Index j = 0; j < Q.cols(); ++j) single.push_back(calibrator.Predict(Q.col(j)));
+      ExpectSamePoses(calibrator.PredictMany(Q), single, true);
+    }
   }
 }
 

@@ -8,8 +8,11 @@
 //   model: nonparametric | hybrid | parametric
 //   outputs: position-rotation | position-quaternion | position
 //   kernel: {type: squared-exponential | matern52, ard: bool, shared: bool}
-//   gp: {approximation: inducing, inducing_points: m}   optional (absent: the exact GP); the
-//                           inducing-point GP of inducing_gp.h on the rows StridedRows(N, m)
+//   gp: {approximation: inducing, inducing_points: m, inducing_selection: pivoted-cholesky}
+//                           optional (absent: the exact GP); the inducing-point GP of
+//                           inducing_gp.h on the rows StridedRows(N, m), or with
+//                           inducing_selection pivoted-cholesky (optional; absent: strided)
+//                           on the rows PivotedCholeskyRows picks with each group's kernel
 //   kernels: [[log lengthscale(s)..., log signal std, log noise std], ...]   one per group
 //   base_urdf: |            the parametric (or nominal) model as URDF, measurement frame
 //                           and marker folded in

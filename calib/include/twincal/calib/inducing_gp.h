@@ -49,6 +49,15 @@ const char* ToString(GpApproximation approximation);
 /// From ToString's names; false (and *out untouched) for anything else.
 bool ParseGpApproximation(const std::string& name, GpApproximation* out);
 
+/// How the m inducing rows are chosen among the N rows of the log: evenly strided
+/// (StridedRows; the default) or greedily by pivoted Cholesky of the kernel matrix
+/// (pivoted_cholesky.h: each the row worst represented by those before it).
+enum class InducingSelection { kStrided, kPivotedCholesky };
+/// "strided" or "pivoted-cholesky".
+const char* ToString(InducingSelection selection);
+/// From ToString's names; false (and *out untouched) for anything else.
+bool ParseInducingSelection(const std::string& name, InducingSelection* out);
+
 /// `count` of the rows 0 .. n-1, evenly strided: row i * n / count for i < count (every row
 /// when count >= n), ascending. A recorded trajectory stays covered end to end. The rows of
 /// the hyperparameter fit subset (ResidualModelOptions::fit_max_rows) and the inducing inputs.
@@ -96,18 +105,23 @@ class InducingGp {
 };
 
 /// MultiOutputGp's layout (P groups of one output, or one shared group; the same output
-/// normalisation) with an InducingGp per group, all on the same inducing rows.
+/// normalisation) with an InducingGp per group: all on the same strided rows, or each group
+/// on the rows the pivoted Cholesky of its own kernel picks (the criterion K - Q depends on
+/// the group's lengthscales).
 class InducingMultiOutputGp {
  public:
   /// As MultiOutputGp's constructor.
   InducingMultiOutputGp(const Kernel& prototype, int num_outputs, MultiOutputGpOptions options);
 
   /// X (d x N), Y (N x P, output units), one kernel per group, inducing inputs the columns
-  /// StridedRows(N, num_inducing) of X (num_inducing >= 1). Sets the normaliser. The groups
-  /// are fitted on up to num_threads std::threads (the same result for any count).
+  /// StridedRows(N, num_inducing) of X (num_inducing >= 1), or with kPivotedCholesky the
+  /// columns PivotedCholeskyRows(kernels[g], X, num_inducing) for group g (O(N m^2) more).
+  /// Sets the normaliser. The groups are fitted on up to num_threads std::threads (the same
+  /// result for any count).
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels,
-                   int num_inducing, int num_threads = 1);
+                   int num_inducing, int num_threads = 1,
+                   InducingSelection selection = InducingSelection::kStrided);
   /// Posterior at Xs (d x M) in output units, as MultiOutputGp::Predict.
   MultiOutputPrediction Predict(const Eigen::Ref<const Eigen::MatrixXd>& Xs,
                                 PredictWhat what = PredictWhat::kMeanAndVariance) const;

@@ -67,7 +67,7 @@ struct ResidualModelOptions {
   /// online loop and the active strategies use (they need its pool posterior; ActiveSession
   /// refuses anything else). kInducing: an offline fit (Calibrator::FitOffline, `twincal
   /// calibrate --gp inducing`) builds the DTC/VFE inducing-point GP on all N rows with
-  /// inducing inputs at the rows StridedRows(N, inducing_points), O(N m^2) time and O(m^2)
+  /// inducing inputs at the rows inducing_selection picks, O(N m^2) time and O(m^2)
   /// memory per output group instead of O(N^3) and O(N^2); the hyperparameters are fitted by
   /// the exact marginal likelihood on StridedRows(N, fit_max_rows) (fit_max_rows must then be
   /// >= 1). The groups are fitted on fit.num_threads threads. Add (an online append) throws
@@ -76,6 +76,11 @@ struct ResidualModelOptions {
   /// m, the inducing inputs of kInducing (>= 1; all rows when m >= N: the exact GP's mean and
   /// variance to rounding). Read only with kInducing.
   int inducing_points = 1000;
+  /// Which m rows are the inducing inputs of kInducing: kStrided (default) the rows
+  /// StridedRows(N, m); kPivotedCholesky, per output group, the rows the pivoted Cholesky of
+  /// K(X, X) with the group's fitted kernel picks (pivoted_cholesky.h; O(N m^2) more, and
+  /// closer to the exact GP at the same m). Read only with kInducing.
+  InducingSelection inducing_selection = InducingSelection::kStrided;
   /// Refit gate (nats, >= 0; 0: every scheduled refit runs in full). After the first refit, a
   /// scheduled one starts with a warm-start-only fit of each group on the current data; a
   /// group whose negative log marginal likelihood falls by less than gate nats keeps its
