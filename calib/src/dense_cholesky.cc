@@ -22,6 +22,9 @@ void dtrsm_(const char* side, const char* uplo, const char* transa, const char* 
 void dsyrk_(const char* uplo, const char* trans, const int* n, const int* k, const double* alpha,
             const double* a, const int* lda, const double* beta, double* c, const int* ldc,
             std::size_t, std::size_t);
+void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+            const double* beta, double* c, const int* ldc, std::size_t, std::size_t);
 void openblas_set_num_threads(int num_threads);
 }
 
@@ -152,6 +155,27 @@ void AddScaledGramLowerInPlace(const Eigen::Ref<const Eigen::MatrixXd>& B, doubl
   const int ldc = static_cast<int>(C.outerStride());
   const double one = 1.0;
   dsyrk_("L", "N", &k, &n, &alpha, B.data(), &lda, &one, C.data(), &ldc, 1, 1);
+}
+
+void AddScaledProductInPlace(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                             const Eigen::Ref<const Eigen::MatrixXd>& B, double alpha,
+                             Eigen::Ref<Eigen::MatrixXd> C) {
+  if (A.cols() != B.cols() || C.rows() != A.rows() || C.cols() != B.rows()) {
+    throw std::invalid_argument("AddScaledProductInPlace: expected A M x K, B N x K and C M x N, "
+                                "got A " + std::to_string(A.rows()) + " x " +
+                                std::to_string(A.cols()) + ", B " + std::to_string(B.rows()) +
+                                " x " + std::to_string(B.cols()) + " and C " +
+                                std::to_string(C.rows()) + " x " + std::to_string(C.cols()));
+  }
+  SingleThreadedBlas();
+  const int m = static_cast<int>(A.rows()), n = static_cast<int>(B.rows());
+  const int k = static_cast<int>(A.cols());
+  if (m == 0 || n == 0 || k == 0) return;
+  const int lda = static_cast<int>(A.outerStride()), ldb = static_cast<int>(B.outerStride());
+  const int ldc = static_cast<int>(C.outerStride());
+  const double one = 1.0;
+  dgemm_("N", "T", &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &one, C.data(), &ldc, 1,
+         1);
 }
 
 }  // namespace twincal::calib

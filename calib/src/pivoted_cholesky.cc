@@ -7,13 +7,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "twincal/calib/dense_cholesky.h"
+
 namespace twincal::calib {
 namespace {
 
 // Steps per panel, and candidate rows per panel: the rows with the largest residuals when the
 // panel starts, for which L_old L_old(c, :)^T is formed by one matrix product (N x k0 x c,
-// compute-bound) instead of one matrix-vector product (memory-bound: all of L_old read) per
-// step. A pivot outside the candidates falls back to the matrix-vector product.
+// compute-bound, OpenBLAS dgemm) instead of one matrix-vector product (memory-bound: all of
+// L_old read) per step. A pivot outside the candidates (about 1 in 10 on the 6477-row log of
+// docs/performance.md) falls back to the matrix-vector product.
 constexpr Eigen::Index kPanel = 64;
 constexpr Eigen::Index kCandidates = 2 * kPanel;
 
@@ -49,7 +52,7 @@ std::vector<int> PivotedCholeskyRows(const Kernel& kernel,
   const double stop = kPivotedCholeskyTolerance * residual.maxCoeff();
   Eigen::MatrixXd L(n, m);  // columns 0 .. k-1 filled after k steps
   Eigen::MatrixXd G;        // L_old L_old(candidates, :)^T, N x c
-  Eigen::VectorXd column(n), l_p(m);
+  Eigen::VectorXd column(n);
   std::vector<Eigen::Index> slot(static_cast<size_t>(n), -1);  // row -> column of G, or -1
   for (Eigen::Index k0 = 0; k0 < m; k0 += kPanel) {
     const Eigen::Index k1 = std::min(m, k0 + kPanel);
@@ -61,7 +64,8 @@ std::vector<int> PivotedCholeskyRows(const Kernel& kernel,
         Lc.row(static_cast<Eigen::Index>(j)) = L.row(candidates[j]).head(k0);
         slot[static_cast<size_t>(candidates[j])] = static_cast<Eigen::Index>(j);
       }
-      G.noalias() = L.leftCols(k0) * Lc.transpose();
+      G.setZero(n, Lc.rows());
+      AddScaledProductInPlace(L.leftCols(k0), Lc, 1.0, G);
     }
     for (Eigen::Index k = k0; k < k1; ++k) {
       Eigen::Index p = 0;
@@ -73,13 +77,12 @@ std::vector<int> PivotedCholeskyRows(const Kernel& kernel,
         if (s >= 0) {
           column -= G.col(s);
         } else {
-          l_p.head(k0) = L.row(p).head(k0).transpose();
-          column.noalias() -= L.leftCols(k0) * l_p.head(k0);
+          AddScaledProductInPlace(L.leftCols(k0), L.row(p).head(k0), -1.0, column);
         }
       }
       if (k > k0) {
-        l_p.segment(k0, k - k0) = L.row(p).segment(k0, k - k0).transpose();
-        column.noalias() -= L.middleCols(k0, k - k0) * l_p.segment(k0, k - k0);
+        AddScaledProductInPlace(L.middleCols(k0, k - k0), L.row(p).segment(k0, k - k0), -1.0,
+                                column);
       }
       column /= std::sqrt(r_p);
       residual -= column.cwiseAbs2();

@@ -102,5 +102,24 @@ TEST(DenseCholeskyTest, ScaledGramUpdateMatchesEigenOnTheLowerTriangle) {
                std::invalid_argument);
 }
 
+TEST(DenseCholeskyTest, ScaledProductMatchesEigenOnBlocksAndRows) {
+  std::mt19937_64 rng(kSeed + 4);
+  const Eigen::MatrixXd A_all = testing::UniformMatrix(200, 60, rng);
+  const Eigen::MatrixXd B_all = testing::UniformMatrix(40, 60, rng);
+  const auto A = A_all.block(5, 3, 150, 50);  // blocks with their parents' strides
+  const auto B = B_all.block(2, 3, 30, 50);
+  Eigen::MatrixXd C = testing::UniformMatrix(150, 30, rng);
+  const Eigen::MatrixXd expected = C - 0.5 * A * B.transpose();
+  AddScaledProductInPlace(A, B, -0.5, C);
+  EXPECT_LE((C - expected).norm(), kTolFactor * expected.norm());
+  // A row of a column-major matrix as B: a matrix-vector product.
+  Eigen::VectorXd c = testing::UniformMatrix(150, 1, rng);
+  const Eigen::VectorXd c_expected = c + A * B_all.row(7).segment(3, 50).transpose();
+  AddScaledProductInPlace(A, B_all.row(7).segment(3, 50), 1.0, c);
+  EXPECT_LE((c - c_expected).norm(), kTolFactor * c_expected.norm());
+  EXPECT_THROW(AddScaledProductInPlace(A, B.leftCols(49), 1.0, C), std::invalid_argument);
+  EXPECT_THROW(AddScaledProductInPlace(A, B, 1.0, c), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace twincal::calib

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Dense symmetric positive-definite factorisation and inverse through LAPACK (OpenBLAS):
-// the O(N^3) steps of the marginal likelihood and its gradient.
+// the O(N^3) steps of the marginal likelihood and its gradient, and the level-3 products the
+// inducing-point GP and its row selection need.
 //
 // OpenBLAS picks AVX2 / AVX-512 kernels at run time, so these run several times faster than
 // Eigen's portable (SSE2) build of the same algorithms without compiling twincal for one
@@ -46,5 +47,12 @@ void SolveLowerFromLeftInPlace(const Eigen::Ref<const Eigen::MatrixXd>& L,
 /// std::invalid_argument when the sizes do not match.
 void AddScaledGramLowerInPlace(const Eigen::Ref<const Eigen::MatrixXd>& B, double alpha,
                                Eigen::Ref<Eigen::MatrixXd> C);
+
+/// In place: C (M x N) becomes C + alpha A B^T for A (M x K) and B (N x K) (BLAS dgemm).
+/// Blocks of larger matrices are fine; a row of a column-major matrix as B is copied first
+/// (Ref's temporary). Throws std::invalid_argument when the sizes do not match.
+void AddScaledProductInPlace(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                             const Eigen::Ref<const Eigen::MatrixXd>& B, double alpha,
+                             Eigen::Ref<Eigen::MatrixXd> C);
 
 }  // namespace twincal::calib
