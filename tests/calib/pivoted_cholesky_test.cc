@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <vector>
 
 #include "test_data.h"
