@@ -10,8 +10,8 @@
 // (Fine, Scheinberg 2001; Harbrecht, Peters, Schneider 2012). The greedy step maximises the
 // trace reduction of K - Q; the chosen rows are those a dense pivoted Cholesky (LAPACK's
 // dpstrf rule: largest remaining diagonal) of K would pivot on.
-// Cost: O(N m^2) time (one N x k matrix-vector product per step), N (m + 2) doubles of
-// memory; K itself (N x N) is never formed.
+// Cost: O(N m^2) time (the products with L in panels of 64 steps, one dgemm each; see
+// pivoted_cholesky.cc), N (m + 130) doubles of memory; K itself (N x N) is never formed.
 #pragma once
 
 #include <Eigen/Core>
