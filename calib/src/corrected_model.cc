@@ -61,7 +61,10 @@ void SaveCorrectedModel(const Calibrator& calibrator, const std::string& path) {
      << ", shared: " << (o.gp.shared_kernel ? "true" : "false") << "}\n";
   if (o.approximation == GpApproximation::kInducing) {  // absent: exact (files before it)
     os << "gp: {approximation: " << ToString(o.approximation)
-       << ", inducing_points: " << o.inducing_points << "}\n";
+       << ", inducing_points: " << o.inducing_points;
+    if (o.inducing_selection != InducingSelection::kStrided)  // absent: strided
+      os << ", inducing_selection: " << ToString(o.inducing_selection);
+    os << "}\n";
   }
   os << "kernels:\n";
   for (const Kernel& k : r.kernels()) {
@@ -134,7 +137,8 @@ std::vector<std::pair<std::string, Enum>> NamesOf(std::initializer_list<Enum> va
   return table;
 }
 
-// The optional gp section: {approximation: exact | inducing, inducing_points: m}.
+// The optional gp section: {approximation: exact | inducing, inducing_points: m,
+// inducing_selection: strided | pivoted-cholesky (optional; absent: strided)}.
 void BindGpSection(YamlReader& r, const YAML::Node& gp, const std::string& path,
                    ResidualModelOptions* o) {
   long long points = -1;
@@ -147,11 +151,17 @@ void BindGpSection(YamlReader& r, const YAML::Node& gp, const std::string& path,
            "exact or inducing"),
        kinematics::IntegerField("inducing_points", &points,
                                 "an integer from 1 to " + std::to_string(kMaxModelMeasurements), 1,
-                                static_cast<long long>(kMaxModelMeasurements))});
+                                static_cast<long long>(kMaxModelMeasurements)),
+       kinematics::EnumField(
+           "inducing_selection",
+           NamesOf({InducingSelection::kStrided, InducingSelection::kPivotedCholesky}),
+           &o->inducing_selection)});
   if (!map) return;  // BindFields said so
-  if (o->approximation == GpApproximation::kExact && gp["inducing_points"]) {
-    r.Error(gp["inducing_points"], path + ".inducing_points", "only with approximation inducing");
-  } else if (o->approximation == GpApproximation::kInducing && !gp["inducing_points"]) {
+  if (o->approximation == GpApproximation::kExact) {
+    for (const char* key : {"inducing_points", "inducing_selection"}) {
+      if (gp[key]) r.Error(gp[key], path + "." + key, "only with approximation inducing");
+    }
+  } else if (!gp["inducing_points"]) {
     r.Error(gp, path + ".inducing_points", "missing required field (with approximation inducing)");
   } else if (points > 0) {
     o->inducing_points = static_cast<int>(points);
