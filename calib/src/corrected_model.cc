@@ -114,7 +114,6 @@ CorrectedModel CorrectedModel::Load(const std::string& path) {
 
 namespace {
 
-using kinematics::Field;
 using kinematics::YamlReader;
 
 // Every number of a model file is at most 1e6 in magnitude (rad, m, kg, log-hyperparameters):
