@@ -120,7 +120,8 @@ void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind
 // Counter holdout_um: position RMS on 550 fresh poses. inducing = m > 0: the GP over all rows
 // is the inducing-point one with m inducing rows (ResidualModelOptions::approximation);
 // 0: the exact GP. pivot = 1: the inducing rows by pivoted Cholesky
-// (ResidualModelOptions::inducing_selection), 0: strided.
+// (ResidualModelOptions::inducing_selection), 0: strided. threads: fit.num_threads, the
+// threads over which the output groups are fitted and factorised (default 2).
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
@@ -145,6 +146,7 @@ void BM_OfflineHybridFitRows(benchmark::State& state) {
     CalibratorOptions o = PositionOnly(ModelKind::kHybrid);
     o.residual.fit_max_rows = static_cast<int>(state.range(1));
     o.residual.gp.shared_kernel = state.range(2) != 0;
+    o.residual.fit.num_threads = static_cast<int>(state.range(5));
     if (state.range(3) > 0) {
       o.residual.approximation = GpApproximation::kInducing;
       o.residual.inducing_points = static_cast<int>(state.range(3));
@@ -169,24 +171,26 @@ BENCHMARK(BM_OfflineParametric)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybridFitRows)
-    ->ArgNames({"rows", "fit_rows", "shared", "inducing", "pivot"})
-    ->Args({1000, 1000, 0, 0, 0})
-    ->Args({1000, 300, 0, 0, 0})
-    ->Args({6477, 1000, 0, 0, 0})
-    ->Args({6477, 1000, 0, 1000, 0})
-    ->Args({6477, 300, 0, 0, 0})
-    ->Args({6477, 300, 0, 500, 0})
-    ->Args({6477, 300, 0, 1000, 0})
-    ->Args({6477, 300, 0, 1500, 0})
-    ->Args({6477, 300, 0, 2000, 0})
-    ->Args({6477, 300, 0, 3000, 0})
-    ->Args({6477, 300, 0, 500, 1})
-    ->Args({6477, 300, 0, 1000, 1})
-    ->Args({6477, 300, 0, 1500, 1})
-    ->Args({6477, 300, 0, 2000, 1})
-    ->Args({6477, 1000, 1, 0, 0})
-    ->Args({6477, 300, 1, 0, 0})
-->Iterations(1)
+    ->ArgNames({"rows", "fit_rows", "shared", "inducing", "pivot", "threads"})
+    ->Args({1000, 1000, 0, 0, 0, 2})
+    ->Args({1000, 300, 0, 0, 0, 2})
+    ->Args({6477, 1000, 0, 0, 0, 2})
+    ->Args({6477, 1000, 0, 0, 0, 1})
+    ->Args({6477, 1000, 0, 1000, 0, 2})
+    ->Args({6477, 300, 0, 0, 0, 2})
+    ->Args({6477, 300, 0, 0, 0, 1})
+    ->Args({6477, 300, 0, 500, 0, 2})
+    ->Args({6477, 300, 0, 1000, 0, 2})
+    ->Args({6477, 300, 0, 1500, 0, 2})
+    ->Args({6477, 300, 0, 2000, 0, 2})
+    ->Args({6477, 300, 0, 3000, 0, 2})
+    ->Args({6477, 300, 0, 500, 1, 2})
+    ->Args({6477, 300, 0, 1000, 1, 2})
+    ->Args({6477, 300, 0, 1500, 1, 2})
+    ->Args({6477, 300, 0, 2000, 1, 2})
+    ->Args({6477, 1000, 1, 0, 0, 2})
+    ->Args({6477, 300, 1, 0, 0, 2})
+    ->Iterations(1)
     ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

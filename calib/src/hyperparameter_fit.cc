@@ -4,15 +4,14 @@
 #include <LBFGSB.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
+#include "parallel_tasks.h"
 #include "twincal/calib/dense_cholesky.h"
 
 namespace twincal::calib {
@@ -222,25 +221,17 @@ std::vector<HyperparameterFitResult> FitGroupHyperparameters(const MultiOutputGp
   }
   std::vector<HyperparameterFitResult> results(
       groups, HyperparameterFitResult{gp.group(0).kernel(), false, 0.0, 0.0, -1, 0, 0, 0, {}});
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int g = next.fetch_add(1); g < groups; g = next.fetch_add(1)) {
-      const GaussianProcess& group = gp.group(g);
-      if (!which.empty() && !which[g]) {
-        results[g] = HyperparameterFitResult{group.kernel(), true, 0.0, 0.0, -1, 0, 0, 0,
-                                             "not refitted"};
-        continue;
-      }
-      const Eigen::MatrixXd X = group.inputs();
-      const Eigen::MatrixXd Y = group.targets();
-      results[g] = FitHyperparameters(group.kernel(), X, Y, options, g);
+  internal::ForEachTask(groups, options.num_threads, [&](int g) {
+    const GaussianProcess& group = gp.group(g);
+    if (!which.empty() && !which[g]) {
+      results[g] =
+          HyperparameterFitResult{group.kernel(), true, 0.0, 0.0, -1, 0, 0, 0, "not refitted"};
+      return;
     }
-  };
-  const int threads = std::min(options.num_threads, groups);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+    const Eigen::MatrixXd X = group.inputs();
+    const Eigen::MatrixXd Y = group.targets();
+    results[g] = FitHyperparameters(group.kernel(), X, Y, options, g);
+  });
   return results;
 }
 
@@ -251,7 +242,7 @@ std::vector<HyperparameterFitResult> FitHyperparameters(MultiOutputGp& gp,
   std::vector<HyperparameterFitResult> results = FitGroupHyperparameters(gp, options, which);
   std::vector<Kernel> kernels;
   for (const auto& r : results) kernels.push_back(r.kernel);
-  const FactorReport r = gp.SetKernels(kernels);
+  const FactorReport r = gp.SetKernels(kernels, options.num_threads);
   if (report != nullptr) *report = r;
   return results;
 }

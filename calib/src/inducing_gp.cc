@@ -2,11 +2,10 @@
 #include "twincal/calib/inducing_gp.h"
 
 #include <algorithm>
-#include <atomic>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
+#include "parallel_tasks.h"
 #include "twincal/calib/dense_cholesky.h"
 #include "twincal/calib/pivoted_cholesky.h"
 
@@ -210,19 +209,12 @@ FactorReport InducingMultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>&
   // Groups in parallel, each on its own thread's single-threaded BLAS; the results do not
   // depend on the thread count.
   std::vector<FactorReport> reports(groups_.size());
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int g = next.fetch_add(1); g < num_groups(); g = next.fetch_add(1)) {
-      const Eigen::MatrixXd Z =
-          pivoted ? Columns(X, PivotedCholeskyRows(kernels[g], X, num_inducing)) : strided;
-      reports[g] = options_.shared_kernel ? groups_[g].Fit(X, Yn, Z, kernels[g])
-                                          : groups_[g].Fit(X, Yn.col(g), Z, kernels[g]);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min(num_threads, num_groups()); ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  internal::ForEachTask(num_groups(), num_threads, [&](int g) {
+    const Eigen::MatrixXd Z =
+        pivoted ? Columns(X, PivotedCholeskyRows(kernels[g], X, num_inducing)) : strided;
+    reports[g] = options_.shared_kernel ? groups_[g].Fit(X, Yn, Z, kernels[g])
+                                        : groups_[g].Fit(X, Yn.col(g), Z, kernels[g]);
+  });
   return MultiOutputGp::Merge(reports);
 }
 

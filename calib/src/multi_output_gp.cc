@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "parallel_tasks.h"
+
 namespace twincal::calib {
 
 OutputNormalizer OutputNormalizer::Identity(int num_outputs) {
@@ -76,7 +78,7 @@ FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
 
 FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                 const Eigen::Ref<const Eigen::MatrixXd>& Y,
-                                const std::vector<Kernel>& kernels) {
+                                const std::vector<Kernel>& kernels, int num_threads) {
   if (X.rows() != input_dim() || Y.rows() != X.cols() || Y.cols() != num_outputs_ ||
       static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument("MultiOutputGp::Fit: expected X " + std::to_string(input_dim()) +
@@ -90,14 +92,11 @@ FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
   normalizer_ = options_.normalize_outputs ? OutputNormalizer::FromData(Y)
                                            : OutputNormalizer::Identity(num_outputs_);
   const Eigen::MatrixXd Yn = normalizer_.Apply(Y);
-  std::vector<FactorReport> reports;
-  if (options_.shared_kernel) {
-    reports.push_back(groups_[0].Fit(X, Yn, kernels[0]));
-  } else {
-    for (int o = 0; o < num_outputs_; ++o) {
-      reports.push_back(groups_[o].Fit(X, Yn.col(o), kernels[o]));
-    }
-  }
+  std::vector<FactorReport> reports(groups_.size());
+  internal::ForEachTask(num_groups(), num_threads, [&](int g) {
+    reports[g] = options_.shared_kernel ? groups_[g].Fit(X, Yn, kernels[g])
+                                        : groups_[g].Fit(X, Yn.col(g), kernels[g]);
+  });
   return Merge(reports);
 }
 
@@ -139,14 +138,15 @@ void MultiOutputGp::SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y) {
   }
 }
 
-FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels) {
+FactorReport MultiOutputGp::SetKernels(const std::vector<Kernel>& kernels, int num_threads) {
   if (static_cast<int>(kernels.size()) != num_groups()) {
     throw std::invalid_argument("MultiOutputGp::SetKernels: expected " +
                                 std::to_string(num_groups()) + " kernels, got " +
                                 std::to_string(kernels.size()));
   }
-  std::vector<FactorReport> reports;
-  for (int g = 0; g < num_groups(); ++g) reports.push_back(groups_[g].SetKernel(kernels[g]));
+  std::vector<FactorReport> reports(groups_.size());
+  internal::ForEachTask(num_groups(), num_threads,
+                        [&](int g) { reports[g] = groups_[g].SetKernel(kernels[g]); });
   return Merge(reports);
 }
 

@@ -129,7 +129,7 @@ FactorReport ResidualModel::FitAll() {
   // One GP object for the model's lifetime: its factor version then grows monotonically,
   // which is how a PoolPosterior tells an appended row from a refactorisation.
   if (!gp_) gp_ = std::make_unique<MultiOutputGp>(kernels_.front(), num_outputs(), options_.gp);
-  return gp_->Fit(X, Y, kernels_);
+  return gp_->Fit(X, Y, kernels_, options_.fit.num_threads);
 }
 
 FactorReport ResidualModel::RetargetAll() {
@@ -218,7 +218,7 @@ RefitReport ResidualModel::RefitHyperparameters() {
     Eigen::MatrixXd X, Y;
     DataOf(*this, measurements_, rows, &X, &Y);
     MultiOutputGp subset(kernels_.front(), num_outputs(), options_.gp);
-    subset.Fit(X, Y, kernels_);
+    subset.Fit(X, Y, kernels_, options_.fit.num_threads);
     report.fits = FitHyperparameters(subset, options_.fit);
   }
   bool all_ok = true;

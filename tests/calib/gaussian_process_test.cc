@@ -9,6 +9,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "test_data.h"
 #include "twincal/calib/multi_output_gp.h"
@@ -211,6 +212,35 @@ TEST(MultiOutputGpTest, SharedKernelEqualsPerOutputWithEqualKernels) {
     shared.Add(X2.col(j), Y2.row(j).transpose());
   }
   EXPECT_LE((per.Predict(Xs).mean - shared.Predict(Xs).mean).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+// The groups of a per-output GP factorised on several threads (Fit, SetKernels) give the
+// same bits as on one: each group's work is its own and BLAS runs single-threaded.
+TEST(MultiOutputGpTest, GroupsOnSeveralThreadsGiveTheSameBits) {
+  constexpr int kOutputs = 5;
+  std::mt19937_64 rng(kSeed);
+  const Eigen::MatrixXd X = UniformInputs(6, 80, rng);
+  const Eigen::MatrixXd Y = SmoothTargets(X, kOutputs, 1e-5, rng);
+  std::vector<Kernel> kernels;
+  for (int o = 0; o < kOutputs; ++o) {
+    Kernel k = Kernel::SquaredExponential(6);
+    k.SetLengthscale(0.8 + 0.2 * o);
+    kernels.push_back(k);
+  }
+  MultiOutputGp one(kernels.front(), kOutputs), three(kernels.front(), kOutputs);
+  ASSERT_TRUE(one.Fit(X, Y, kernels, 1).ok);
+  ASSERT_TRUE(three.Fit(X, Y, kernels, 3).ok);
+  const Eigen::MatrixXd Xs = UniformInputs(6, 40, rng);
+  MultiOutputPrediction a = one.Predict(Xs), b = three.Predict(Xs);
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.variance, b.variance);
+  for (Kernel& k : kernels) k.SetLengthscale(1.7);
+  ASSERT_TRUE(one.SetKernels(kernels, 1).ok);
+  ASSERT_TRUE(three.SetKernels(kernels, 3).ok);
+  a = one.Predict(Xs);
+  b = three.Predict(Xs);
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.variance, b.variance);
 }
 
 }  // namespace

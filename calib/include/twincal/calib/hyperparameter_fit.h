@@ -66,7 +66,7 @@ struct HyperparameterFitOptions {
   int max_iterations = 200;          ///< per start
   double gradient_tolerance = 1e-4;  ///< on the projected gradient (absolute, nats)
   double relative_decrease = 1e-7;   ///< stop when NLML decreases less than this (relative)
-  int num_threads = 2;               ///< groups fitted in parallel (MultiOutputGp overload)
+  int num_threads = 2;  ///< groups fitted, then refactorised, in parallel (MultiOutputGp overload)
   HyperparameterBounds bounds;
   GpOptions gp;
   /// Returns false and fills error when a value is out of range.

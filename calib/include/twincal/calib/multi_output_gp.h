@@ -69,9 +69,11 @@ class MultiOutputGp {
   /// X: d x N joint configurations (rad); Y: N x P targets (m or rad). Sets the normaliser.
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y);
-  /// Fit and SetKernels in one factorisation per group (kernels: one per group).
+  /// Fit and SetKernels in one factorisation per group (kernels: one per group), the groups
+  /// on up to num_threads threads (each O(N^3 / 3); the result does not depend on the count).
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
-                   const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels);
+                   const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels,
+                   int num_threads = 1);
   /// One observation: x size d, y size P. O(N^2) per group.
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                    const Eigen::Ref<const Eigen::VectorXd>& y);
@@ -85,8 +87,8 @@ class MultiOutputGp {
   /// sets, every group's factor kept (GaussianProcess::SetTargets), O(N^2 P).
   void SetTargets(const Eigen::Ref<const Eigen::MatrixXd>& Y);
   /// New hyperparameters, one kernel per group (size num_groups()); refactorises the groups
-  /// whose hyperparameters changed.
-  FactorReport SetKernels(const std::vector<Kernel>& kernels);
+  /// whose hyperparameters changed, on up to num_threads threads.
+  FactorReport SetKernels(const std::vector<Kernel>& kernels, int num_threads = 1);
 
   int num_outputs() const { return num_outputs_; }
   int input_dim() const { return groups_.front().input_dim(); }

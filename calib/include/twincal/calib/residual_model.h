@@ -56,7 +56,8 @@ struct ResidualModelOptions {
   bool ard = false;
   MultiOutputGpOptions gp;
   /// Marginal-likelihood fit. Its lengthscale floor defaults to kResidualLengthscaleMin
-  /// rather than the generic GP's 1e-2 rad.
+  /// rather than the generic GP's 1e-2 rad. Its num_threads is also the number of threads
+  /// over which every factorisation of the output groups runs (exact or inducing).
   HyperparameterFitOptions fit = ResidualFitDefaults();
   /// Most rows the marginal-likelihood fit uses (0: all). Above it, RefitHyperparameters fits
   /// on evenly strided rows (rows i * N / fit_max_rows) and then factorises
