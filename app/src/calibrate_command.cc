@@ -130,7 +130,7 @@ std::optional<calib::CalibratorOptions> CalibratorOptionsFor(
       measurements.size() > static_cast<size_t>(co.max_gp_rows)) {
     std::cerr << "twincal: error: " << opt.data << ": " << measurements.size()
               << " rows exceed the exact-GP cap of " << co.max_gp_rows << " rows for --model "
-              << opt.model << " (its factors take 8 N^2 bytes per output and N^3 time); "
+              << opt.model << " (its factors take 8 N^2 bytes per kernel and N^3 time); "
               << "use --gp inducing (--inducing-points M, default "
               << calib::ResidualModelOptions{}.inducing_points << ": N M^2 time), raise "
               << "--max-gp-rows N (0: no cap) or use --model parametric\n";
@@ -211,13 +211,17 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
                 {"failed", fit.hyperparameter_fits.failed},
                 {"last_failure", fit.hyperparameter_fits.last_failure}}},
               {"message", fit.message}};
-  if (co.model != calib::ModelKind::kParametric &&
-      co.residual.approximation == calib::GpApproximation::kInducing) {
+  if (co.model != calib::ModelKind::kParametric) {
     const int n = static_cast<int>(measurements.size());
-    j["gp"] = {{"approximation", "inducing"},
-               {"inducing_points", std::min(n, co.residual.inducing_points)},
-               {"inducing_selection", calib::ToString(co.residual.inducing_selection)},
-               {"fit_rows", std::min(n, co.residual.fit_max_rows)}};
+    const bool inducing = co.residual.approximation == calib::GpApproximation::kInducing;
+    j["gp"] = {
+        {"approximation", inducing ? "inducing" : "exact"},
+        {"shared_kernel", co.residual.gp.shared_kernel},
+        {"fit_rows", co.residual.fit_max_rows == 0 ? n : std::min(n, co.residual.fit_max_rows)}};
+    if (inducing) {
+      j["gp"]["inducing_points"] = std::min(n, co.residual.inducing_points);
+      j["gp"]["inducing_selection"] = calib::ToString(co.residual.inducing_selection);
+    }
   }
   j["model_file"] = model_path;
   if (co.model != calib::ModelKind::kNonparametric) {
@@ -256,7 +260,7 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   cmd->add_option("--out", opt->out, "Output folder (created)");
   cmd->add_option("--max-gp-rows", opt->max_gp_rows,
                   "Most measurements a hybrid or nonparametric model fits with its exact GP "
-                  "(memory 8 N^2 bytes per output, time N^3); 0: no cap")
+                  "(memory 8 N^2 bytes per kernel, time N^3); 0: no cap")
       ->check(IntegerIn(0, std::numeric_limits<int>::max()));
   cmd->add_option("--gp", opt->gp,
                   "Residual GP of a hybrid or nonparametric model: exact (default; at most "
@@ -270,6 +274,9 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
                   "pivoted-cholesky (greedy, each the row the others represent worst; N M^2 "
                   "more time, closer to the exact GP)")
       ->check(CLI::IsMember({"strided", "pivoted-cholesky"}));
+  cmd->add_flag("--shared-kernel", opt->residual.gp.shared_kernel,
+                "One kernel (one factorisation) for every residual output instead of one per "
+                "output: 1/P of the GP's time and memory (docs/calibration.md)");
   cmd->add_option("--fit-rows", opt->residual.fit_max_rows,
                   "Most rows the hyperparameter fit uses, evenly strided (default 1000; 0: all, "
                   "exact GP only)")

@@ -423,6 +423,38 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   EXPECT_NEAR(p["position"][0].get<double>(), x, 1e-4);
 }
 
+// --shared-kernel: one kernel for all six residual outputs of a pose log, recorded in the
+// summary and in the model file (one kernel entry, `shared: true`), which loads and predicts.
+TEST(CalibrateCommandTest, SharedKernelIsOneKernelInTheModelFile) {
+  constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
+  const fs::path dir = TempDir("calibrate_shared");
+  fs::create_directories(dir);
+  std::ofstream(dir / "log.csv") << PlanarLog(40);
+  const std::string robot = std::string(TWINCAL_SOURCE_DIR) + "/urdf/planar2r.dh.yaml";
+  const Output out =
+      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
+              " --model hybrid --shared-kernel --out " + (dir / "cal").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  const nlohmann::json j = nlohmann::json::parse(out.text);
+  EXPECT_EQ(j["gp"]["approximation"], "exact") << j["gp"].dump();
+  EXPECT_EQ(j["gp"]["shared_kernel"], true) << j["gp"].dump();
+  EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
+  EXPECT_THAT(Bytes(dir / "cal/model.yaml"), HasSubstr("shared: true"));
+  const Output pred =
+      Twincal("predict --model " + (dir / "cal/model.yaml").string() + " --q \"0.5 0.5\"");
+  ASSERT_EQ(pred.code, 0) << pred.text;
+  const nlohmann::json p = nlohmann::json::parse(pred.text);
+  EXPECT_EQ(p["residual_stddev"].size(), 6u);
+  const double x = 1.05 * std::cos(0.5) + 0.97 * std::cos(1.01);
+  EXPECT_NEAR(p["position"][0].get<double>(), x, 1e-4);
+
+  const Output per_output =
+      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
+              " --model hybrid --out " + (dir / "cal2").string());
+  ASSERT_EQ(per_output.code, 0) << per_output.text;
+  EXPECT_EQ(nlohmann::json::parse(per_output.text)["gp"]["shared_kernel"], false);
+}
+
 // predict --q - takes the lines waiting on stdin in batches (one batched GP prediction each):
 // the answers equal one predict per configuration, in order, and a bad line still leaves
 // every earlier answer printed before the error names its line.
