@@ -21,7 +21,8 @@ about their middles, as twincal's pool and hold-out set are), drawn independentl
 Units: m and rad; the printed errors are position RMS in mm.
 
 Usage: PYTHONPATH=build/python /usr/bin/python3 scripts/selection_bound.py SCENARIO
-       [--seeds 10] [--budget 300] [--candidates 64] [--pool 4000] [--json OUT]
+       [--seeds 10] [--first-seed 1] [--budget 300] [--candidates 64] [--pool 4000] [--json OUT]
+       PYTHONPATH=build/python /usr/bin/python3 scripts/selection_bound.py SCENARIO --merge A.json B.json
 """
 import argparse
 import json
@@ -142,10 +143,27 @@ def configurations(lo, hi, count, seed, scramble=True):
     return lo + h * (hi - lo)
 
 
+def summarize(results, budget):
+    """Prints the medians, the per-seed ratio and the measurements the oracle needs."""
+    finals = {s: np.array([r[s][-1][1] for r in results]) for s in ("random", "oracle")}
+    ratios = finals["oracle"] / finals["random"]
+    print(f"median final: random {1e3 * np.median(finals['random']):.2f} mm (worst "
+          f"{1e3 * finals['random'].max():.2f}), oracle {1e3 * np.median(finals['oracle']):.2f} mm "
+          f"(worst {1e3 * finals['oracle'].max():.2f}); oracle/random per seed: median "
+          f"{np.median(ratios):.3f}, range {ratios.min():.3f} to {ratios.max():.3f}")
+    # Measurements to reach random's median final error: oracle against the budget.
+    target = np.median(finals["random"])
+    reach = [next((n for n, e in r["oracle"] if e <= target), None) for r in results]
+    print("oracle measurements to reach random's median final error:",
+          [x if x is not None else f">{budget}" for x in reach])
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("scenario")
     p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--first-seed", type=int, default=1,
+                   help="seeds first-seed .. first-seed + seeds - 1 (split a run over processes)")
     p.add_argument("--budget", type=int, default=300)
     p.add_argument("--candidates", type=int, default=64)
     p.add_argument("--pool", type=int, default=4000)
@@ -156,10 +174,17 @@ def main():
     p.add_argument("--refit-until", type=int, default=200)
     p.add_argument("--every", type=int, default=10, help="score the hold-out set every N")
     p.add_argument("--json", help="write the curves here")
+    p.add_argument("--merge", nargs="+", metavar="JSON",
+                   help="print the summary of earlier --json outputs (seed ranges run apart)")
     args = p.parse_args()
+    if args.merge:
+        runs = [json.load(open(f)) for f in args.merge]
+        summarize(sorted((r for d in runs for r in d["runs"]), key=lambda r: r["seed"]),
+                  runs[0]["args"]["budget"])
+        return 0
 
     results = []
-    for seed in range(1, args.seeds + 1):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         arm = twincal.SimulatedArm(args.scenario, seed)
         robot = arm.robot
         lo, hi = np.array(robot.lower_limits), np.array(robot.upper_limits)
@@ -179,17 +204,7 @@ def main():
               f"{1e3 * row['oracle'][-1][1]:.2f} mm, ratio {ratio:.3f}", flush=True)
         results.append(row)
 
-    finals = {s: np.array([r[s][-1][1] for r in results]) for s in ("random", "oracle")}
-    ratios = finals["oracle"] / finals["random"]
-    print(f"median final: random {1e3 * np.median(finals['random']):.2f} mm (worst "
-          f"{1e3 * finals['random'].max():.2f}), oracle {1e3 * np.median(finals['oracle']):.2f} mm "
-          f"(worst {1e3 * finals['oracle'].max():.2f}); oracle/random per seed: median "
-          f"{np.median(ratios):.3f}, range {ratios.min():.3f} to {ratios.max():.3f}")
-    # Measurements to reach random's median final error: oracle against the budget.
-    target = np.median(finals["random"])
-    reach = [next((n for n, e in r["oracle"] if e <= target), None) for r in results]
-    print("oracle measurements to reach random's median final error:",
-          [x if x is not None else f">{args.budget}" for x in reach])
+    summarize(results, args.budget)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"args": vars(args), "runs": results}, f, indent=1)
