@@ -137,24 +137,45 @@ Eigen::MatrixXd Configurations(const std::vector<Measurement>& ms) {
   return Q;
 }
 
+// The residual's prior standard deviation per output (output units): the posterior this far
+// (rad) from every measurement, where the stationary kernel's cross-covariances vanish
+// (exp(-0.5 (1e4 / 100)^2) at the largest lengthscale the fit allows).
+constexpr double kFarFromData = 1e4;
+template <typename Model>
+Eigen::VectorXd PriorStddev(const Model& model, Eigen::Index num_joints) {
+  return model.Predict(Eigen::VectorXd::Constant(num_joints, kFarFromData)).stddev;
+}
+
 // Relative differences (max-norm over the whole list, so that a residual near zero at one
-// pose is measured against the residual's scale) of pose, residual mean and stddev.
+// pose is measured against the residual's scale) of pose and residual mean, and of the
+// variance relative to the prior variance prior_sd^2 (per output): the variance is
+// k(x, x) - v^T v, whose rounding scales with k(x, x), so near the data two equally rounded
+// computations can differ by eps k(x, x) / sigma^2 relative (4.7e-11 in stddev on the 2R log
+// here, with the dtrsm kernels OpenBLAS picks on an AMD Zen core).
 void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
-                     const std::vector<CorrectedPose>& single, bool with_stddev,
+                     const std::vector<CorrectedPose>& single, const Eigen::VectorXd& prior_sd,
                      double tolerance = kBatchRelativeTolerance) {
   ASSERT_EQ(batch.size(), single.size());
+  const bool with_stddev = prior_sd.size() > 0;
   const Eigen::Index m = static_cast<Eigen::Index>(batch.size());
   const Eigen::Index p = single.front().mean.size();
-  Eigen::MatrixXd pose_b(16, m), pose_s(16, m), mean_b(p, m), mean_s(p, m), sd_b(p, m),
-      sd_s(p, m);
+  Eigen::MatrixXd pose_b(16, m), pose_s(16, m), mean_b(p, m), mean_s(p, m);
+  double variance_error = 0.0;  // max over poses and outputs, relative to the prior variance
   for (Eigen::Index i = 0; i < m; ++i) {
     pose_b.col(i) = batch[i].X_meas_tool.matrix().reshaped();
     pose_s.col(i) = single[i].X_meas_tool.matrix().reshaped();
     mean_b.col(i) = batch[i].mean;
     mean_s.col(i) = single[i].mean;
     if (with_stddev) {
-      sd_b.col(i) = batch[i].stddev;
-      sd_s.col(i) = single[i].stddev;
+      ASSERT_EQ(batch[i].stddev.size(), p);
+      ASSERT_EQ(single[i].stddev.size(), p);
+      for (Eigen::Index o = 0; o < p; ++o) {
+        const double d = std::abs(batch[i].stddev(o) * batch[i].stddev(o) -
+                                  single[i].stddev(o) * single[i].stddev(o));
+        // No prior variance (a model without a GP): the variances must agree exactly.
+        const double prior = prior_sd(o) * prior_sd(o);
+        variance_error = std::max(variance_error, prior > 0.0 ? d / prior : (d > 0.0 ? 1.0 : 0.0));
+      }
     } else {
       EXPECT_EQ(batch[i].stddev.size(), 0);
     }
@@ -162,7 +183,7 @@ void ExpectSamePoses(const std::vector<CorrectedPose>& batch,
   EXPECT_LE(testing::RelativeDifference(pose_b, pose_s), tolerance);
   EXPECT_LE(testing::RelativeDifference(mean_b, mean_s), tolerance);
   if (with_stddev) {
-    EXPECT_LE(testing::RelativeDifference(sd_b, sd_s), tolerance);
+    EXPECT_LE(variance_error, tolerance);
   }
 }
 
@@ -180,8 +201,8 @@ TEST(BatchedPredictionTest, CalibratorAndSavedModelBatchEqualsOnePoseAtATime) {
     calibrator.FitOffline(log);
     std::vector<CorrectedPose> single;
     for (const Measurement& m : test) single.push_back(calibrator.Predict(m.q));
-    ExpectSamePoses(calibrator.PredictMany(Q), single, true);
-    ExpectSamePoses(calibrator.PredictMany(Q, PredictWhat::kMeanOnly), single, false);
+    ExpectSamePoses(calibrator.PredictMany(Q), single, PriorStddev(calibrator, Q.rows()));
+    ExpectSamePoses(calibrator.PredictMany(Q, PredictWhat::kMeanOnly), single, {});
 
     const std::string path = std::string(TWINCAL_BINARY_DIR) + "/batched_" + ToString(kind) +
                              ".yaml";
@@ -189,7 +210,7 @@ TEST(BatchedPredictionTest, CalibratorAndSavedModelBatchEqualsOnePoseAtATime) {
     const CorrectedModel loaded = CorrectedModel::Load(path);
     std::vector<CorrectedPose> loaded_single;
     for (const Measurement& m : test) loaded_single.push_back(loaded.Predict(m.q));
-    ExpectSamePoses(loaded.PredictMany(Q), loaded_single, true);
+    ExpectSamePoses(loaded.PredictMany(Q), loaded_single, PriorStddev(loaded, Q.rows()));
   }
 }
 
@@ -264,8 +285,8 @@ TEST(OfflineFitTest, InducingModelFileRoundTrip) {
                                "_" + ToString(sel) + ".yaml";
       SaveCorrectedModel(calibrator, path);
       const CorrectedModel loaded = CorrectedModel::Load(path);
-      ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q), true,
-                      kSaveLoadRelativeTolerance);
+      ExpectSamePoses(loaded.PredictMany(Q), calibrator.PredictMany(Q),
+                      PriorStddev(calibrator, Q.rows()), kSaveLoadRelativeTolerance);
       EXPECT_NE(kinematics::YamlReader::ReadFile(path).find(
                     sel == InducingSelection::kStrided
                         ? "gp: {approximation: inducing, inducing_points: 30}"
@@ -275,7 +296,7 @@ TEST(OfflineFitTest, InducingModelFileRoundTrip) {
       // Batched and one at a time agree as for the exact GP.
       std::vector<CorrectedPose> single;
       for (Eigen::Index j = 0; j < Q.cols(); ++j) single.push_back(calibrator.Predict(Q.col(j)));
-      ExpectSamePoses(calibrator.PredictMany(Q), single, true);
+      ExpectSamePoses(calibrator.PredictMany(Q), single, PriorStddev(calibrator, Q.rows()));
     }
   }
 }
