@@ -19,7 +19,7 @@ tc="$(realpath "$1")"
 src="$(realpath "$2")"
 work="$3"
 SKIP=77
-budget=20
+budget=100  # a 2R run of 100 takes about 1 s on an idle core: time to kill one halfway (3.)
 
 log() { echo "slurm_sweep_test: $*"; }
 skip() { log "SKIP: $*"; exit $SKIP; }
@@ -207,6 +207,9 @@ until [ "$(count)" -ge 2 ]; do
   [ $(($(date +%s) - t0)) -lt 120 ] || fail "task 2 wrote no measurements in 120 s"
   sleep 0.05
 done
+# SIGKILL straight to the task's process: through scancel alone the signal took longer to
+# land than an idle machine takes to finish the run. scancel then ends the job step.
+pkill -KILL -f "sweep-task $sweep 2\$" || true
 scancel --full --signal=KILL "$job"
 while squeue -h -j "$job" 2>/dev/null | grep -q .; do sleep 0.2; done
 n="$(count)"
