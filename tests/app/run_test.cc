@@ -395,15 +395,21 @@ std::string PlanarLog(int rows) {
   return os.str();
 }
 
+// `twincal calibrate --model hybrid` (plus `flags`) of a fresh 40-row PlanarLog in dir, the
+// model written to dir / out.
+Output CalibratePlanarLog(const fs::path& dir, const std::string& flags,
+                          const std::string& out = "cal") {
+  fs::create_directories(dir);
+  std::ofstream(dir / "log.csv") << PlanarLog(40);
+  return Twincal("calibrate --robot " + std::string(TWINCAL_SOURCE_DIR) +
+                 "/urdf/planar2r.dh.yaml --data " + (dir / "log.csv").string() +
+                 " --model hybrid " + flags + " --out " + (dir / out).string());
+}
+
 TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
   const fs::path dir = TempDir("calibrate");
-  fs::create_directories(dir);
-  std::ofstream(dir / "log.csv") << PlanarLog(40);
-  const std::string robot = std::string(TWINCAL_SOURCE_DIR) + "/urdf/planar2r.dh.yaml";
-  const Output out =
-      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
-              " --model hybrid --out " + (dir / "cal").string());
+  const Output out = CalibratePlanarLog(dir, "");
   ASSERT_EQ(out.code, 0) << out.text;
   const nlohmann::json j = nlohmann::json::parse(out.text);
   EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
@@ -424,16 +430,11 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
 }
 
 // --shared-kernel: one kernel for all six residual outputs of a pose log, recorded in the
-// summary and in the model file (one kernel entry, `shared: true`), which loads and predicts.
+// summary and in the model file (`shared: true`), which loads and predicts.
 TEST(CalibrateCommandTest, SharedKernelIsOneKernelInTheModelFile) {
   constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
   const fs::path dir = TempDir("calibrate_shared");
-  fs::create_directories(dir);
-  std::ofstream(dir / "log.csv") << PlanarLog(40);
-  const std::string robot = std::string(TWINCAL_SOURCE_DIR) + "/urdf/planar2r.dh.yaml";
-  const Output out =
-      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
-              " --model hybrid --shared-kernel --out " + (dir / "cal").string());
+  const Output out = CalibratePlanarLog(dir, "--shared-kernel");
   ASSERT_EQ(out.code, 0) << out.text;
   const nlohmann::json j = nlohmann::json::parse(out.text);
   EXPECT_EQ(j["gp"]["approximation"], "exact") << j["gp"].dump();
@@ -448,9 +449,7 @@ TEST(CalibrateCommandTest, SharedKernelIsOneKernelInTheModelFile) {
   const double x = 1.05 * std::cos(0.5) + 0.97 * std::cos(1.01);
   EXPECT_NEAR(p["position"][0].get<double>(), x, 1e-4);
 
-  const Output per_output =
-      Twincal("calibrate --robot " + robot + " --data " + (dir / "log.csv").string() +
-              " --model hybrid --out " + (dir / "cal2").string());
+  const Output per_output = CalibratePlanarLog(dir, "", "cal2");
   ASSERT_EQ(per_output.code, 0) << per_output.text;
   EXPECT_EQ(nlohmann::json::parse(per_output.text)["gp"]["shared_kernel"], false);
 }
@@ -462,13 +461,7 @@ TEST(CalibrateCommandTest, PredictFromStdinBatchesAndKeepsEarlierAnswers) {
   constexpr double kSamePrediction = 1e-12;  // m: batched and single GP prediction, rounding
   constexpr int kLines = 1200;               // more than one batch of 512
   const fs::path dir = TempDir("predict_batch");
-  fs::create_directories(dir);
-  std::ofstream(dir / "log.csv") << PlanarLog(40);
-  ASSERT_EQ(Twincal("calibrate --robot " + std::string(TWINCAL_SOURCE_DIR) +
-                    "/urdf/planar2r.dh.yaml --data " + (dir / "log.csv").string() +
-                    " --model hybrid --out " + (dir / "cal").string())
-                .code,
-            0);
+  ASSERT_EQ(CalibratePlanarLog(dir, "").code, 0);
   const std::string model = (dir / "cal/model.yaml").string();
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
