@@ -121,7 +121,9 @@ void BM_OfflineParametric(benchmark::State& state) { RunOffline(state, ModelKind
 // is the inducing-point one with m inducing rows (ResidualModelOptions::approximation);
 // 0: the exact GP. pivot = 1: the inducing rows by pivoted Cholesky
 // (ResidualModelOptions::inducing_selection), 0: strided. threads: fit.num_threads, the
-// threads over which the output groups are fitted and factorised (default 2).
+// threads over which the output groups are fitted and factorised (default 2). coarse:
+// fit.coarse_rows, the strided rows every start of that fit runs on first (default 300;
+// 0: every start on all fit_rows).
 void BM_OfflineHybridFitRows(benchmark::State& state) {
   const int rows = static_cast<int>(state.range(0));
   std::vector<Measurement> log = SyntheticLog(rows, kSeed);
@@ -147,6 +149,7 @@ void BM_OfflineHybridFitRows(benchmark::State& state) {
     o.residual.fit_max_rows = static_cast<int>(state.range(1));
     o.residual.gp.shared_kernel = state.range(2) != 0;
     o.residual.fit.num_threads = static_cast<int>(state.range(5));
+    o.residual.fit.coarse_rows = static_cast<int>(state.range(6));
     if (state.range(3) > 0) {
       o.residual.approximation = GpApproximation::kInducing;
       o.residual.inducing_points = static_cast<int>(state.range(3));
@@ -171,25 +174,27 @@ BENCHMARK(BM_OfflineParametric)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OfflineHybridFitRows)
-    ->ArgNames({"rows", "fit_rows", "shared", "inducing", "pivot", "threads"})
-    ->Args({1000, 1000, 0, 0, 0, 2})
-    ->Args({1000, 300, 0, 0, 0, 2})
-    ->Args({6477, 1000, 0, 0, 0, 2})
-    ->Args({6477, 1000, 0, 0, 0, 1})
-    ->Args({6477, 1000, 0, 1000, 0, 2})
-    ->Args({6477, 300, 0, 0, 0, 2})
-    ->Args({6477, 300, 0, 0, 0, 1})
-    ->Args({6477, 300, 0, 500, 0, 2})
-    ->Args({6477, 300, 0, 1000, 0, 2})
-    ->Args({6477, 300, 0, 1500, 0, 2})
-    ->Args({6477, 300, 0, 2000, 0, 2})
-    ->Args({6477, 300, 0, 3000, 0, 2})
-    ->Args({6477, 300, 0, 500, 1, 2})
-    ->Args({6477, 300, 0, 1000, 1, 2})
-    ->Args({6477, 300, 0, 1500, 1, 2})
-    ->Args({6477, 300, 0, 2000, 1, 2})
-    ->Args({6477, 1000, 1, 0, 0, 2})
-    ->Args({6477, 300, 1, 0, 0, 2})
+    ->ArgNames({"rows", "fit_rows", "shared", "inducing", "pivot", "threads", "coarse"})
+    ->Args({1000, 1000, 0, 0, 0, 2, 300})
+    ->Args({1000, 300, 0, 0, 0, 2, 300})
+    ->Args({6477, 1000, 0, 0, 0, 2, 300})
+    ->Args({6477, 1000, 0, 0, 0, 2, 0})
+    ->Args({6477, 1000, 0, 0, 0, 1, 300})
+    ->Args({6477, 1000, 0, 1000, 0, 2, 300})
+    ->Args({6477, 1000, 0, 1000, 0, 2, 0})
+    ->Args({6477, 300, 0, 0, 0, 2, 300})
+    ->Args({6477, 300, 0, 0, 0, 1, 300})
+    ->Args({6477, 300, 0, 500, 0, 2, 300})
+    ->Args({6477, 300, 0, 1000, 0, 2, 300})
+    ->Args({6477, 300, 0, 1500, 0, 2, 300})
+    ->Args({6477, 300, 0, 2000, 0, 2, 300})
+    ->Args({6477, 300, 0, 3000, 0, 2, 300})
+    ->Args({6477, 300, 0, 500, 1, 2, 300})
+    ->Args({6477, 300, 0, 1000, 1, 2, 300})
+    ->Args({6477, 300, 0, 1500, 1, 2, 300})
+    ->Args({6477, 300, 0, 2000, 1, 2, 300})
+    ->Args({6477, 1000, 1, 0, 0, 2, 300})
+    ->Args({6477, 300, 1, 0, 0, 2, 300})
     ->Iterations(1)
     ->Repetitions(1)
     ->Unit(benchmark::kMillisecond)

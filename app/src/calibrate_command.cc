@@ -214,10 +214,14 @@ int FitAndWrite(const CalibrateArgs& opt, const kinematics::RobotModel& robot,
   if (co.model != calib::ModelKind::kParametric) {
     const int n = static_cast<int>(measurements.size());
     const bool inducing = co.residual.approximation == calib::GpApproximation::kInducing;
+    const int fit_rows =
+        co.residual.fit_max_rows == 0 ? n : std::min(n, co.residual.fit_max_rows);
+    const int coarse = co.residual.fit.coarse_rows;  // the starts' rows (hyperparameter_fit.h)
     j["gp"] = {
         {"approximation", inducing ? "inducing" : "exact"},
         {"shared_kernel", co.residual.gp.shared_kernel},
-        {"fit_rows", co.residual.fit_max_rows == 0 ? n : std::min(n, co.residual.fit_max_rows)}};
+        {"fit_rows", fit_rows},
+        {"coarse_rows", coarse > 0 && fit_rows >= 3 * coarse ? coarse : 0}};
     if (inducing) {
       j["gp"]["inducing_points"] = std::min(n, co.residual.inducing_points);
       j["gp"]["inducing_selection"] = calib::ToString(co.residual.inducing_selection);
@@ -280,6 +284,10 @@ CommandRunner RegisterCalibrate(CLI::App* app) {
   cmd->add_option("--fit-rows", opt->residual.fit_max_rows,
                   "Most rows the hyperparameter fit uses, evenly strided (default 1000; 0: all, "
                   "exact GP only)")
+      ->check(IntegerIn(0, static_cast<long long>(calib::kMaxModelMeasurements)));
+  cmd->add_option("--coarse-rows", opt->residual.fit.coarse_rows,
+                  "With --fit-rows F >= 3 C, the hyperparameter fit's starts run on C strided "
+                  "rows first and F rows only polish each (default 300; 0: every start on F)")
       ->check(IntegerIn(0, static_cast<long long>(calib::kMaxModelMeasurements)));
   return [opt, cmd]() {
     opt->inducing_points_given = cmd->count("--inducing-points") > 0;

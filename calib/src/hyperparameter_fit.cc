@@ -13,6 +13,7 @@
 
 #include "parallel_tasks.h"
 #include "twincal/calib/dense_cholesky.h"
+#include "twincal/calib/inducing_gp.h"
 
 namespace twincal::calib {
 namespace {
@@ -130,6 +131,7 @@ bool HyperparameterFitOptions::IsValid(std::string* error) const {
     return fail("max_iterations must be >= 1, got " + std::to_string(max_iterations));
   }
   if (num_threads < 1) return fail("num_threads must be >= 1, got " + std::to_string(num_threads));
+  if (coarse_rows < 0) return fail("coarse_rows must be >= 0, got " + std::to_string(coarse_rows));
   const HyperparameterBounds& b = bounds;
   if (!(0.0 < b.lengthscale_min && b.lengthscale_min <= b.lengthscale_max) ||
       !(0.0 < b.signal_std_min && b.signal_std_min <= b.signal_std_max) ||
@@ -170,8 +172,39 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
 
   std::mt19937_64 rng(options.seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1)));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int n = static_cast<int>(X.cols());
+  const bool coarse = options.coarse_rows > 0 && n >= 3 * options.coarse_rows;
+  Eigen::MatrixXd X_coarse, Y_coarse;
+  if (coarse) {
+    const std::vector<int> rows = StridedRows(n, options.coarse_rows);
+    X_coarse.resize(X.rows(), static_cast<Eigen::Index>(rows.size()));
+    Y_coarse.resize(static_cast<Eigen::Index>(rows.size()), Y.cols());
+    for (size_t i = 0; i < rows.size(); ++i) {
+      X_coarse.col(static_cast<Eigen::Index>(i)) = X.col(rows[i]);
+      Y_coarse.row(static_cast<Eigen::Index>(i)) = Y.row(rows[i]);
+    }
+  }
+  // One minimisation from theta on (Xs, Ys); theta becomes the best point it saw. Returns the
+  // best value (infinite when no evaluation was finite).
+  auto minimise = [&](const Eigen::Ref<const Eigen::MatrixXd>& Xs,
+                      const Eigen::Ref<const Eigen::MatrixXd>& Ys, NlmlWorkspace* workspace,
+                      int s, Eigen::VectorXd* theta, int* evaluations) {
+    Objective objective(initial, Xs, Ys, options.gp, workspace);
+    double fx = 0.0;
+    Eigen::VectorXd x = *theta;
+    try {
+      result.iterations += solver.minimize(objective, x, fx, lo, hi);
+    } catch (const std::exception& e) {
+      ++result.failed_starts;
+      if (result.message.empty())
+        result.message = std::string("start ") + std::to_string(s) + ": " + e.what();
+    }
+    *evaluations += objective.evaluations();
+    if (std::isfinite(objective.best_value())) *theta = objective.best_theta();
+    return objective.best_value();
+  };
   double best = std::numeric_limits<double>::infinity();
-  NlmlWorkspace workspace;  // shared by the starts (run one after the other)
+  NlmlWorkspace workspace, coarse_workspace;  // shared by the starts (run one after the other)
   for (int s = 0; s < options.num_starts; ++s) {
     Eigen::VectorXd theta(initial.num_params());
     if (s == 0) {
@@ -179,26 +212,18 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
     } else {
       for (int j = 0; j < theta.size(); ++j) theta(j) = lo(j) + (hi(j) - lo(j)) * unit(rng);
     }
-    Objective objective(initial, X, Y, options.gp, &workspace);
-    double fx = 0.0;
-    try {
-      result.iterations += solver.minimize(objective, theta, fx, lo, hi);
-    } catch (const std::exception& e) {
-      ++result.failed_starts;
-      if (result.message.empty())
-        result.message = std::string("start ") + std::to_string(s) + ": " + e.what();
-    }
-    result.evaluations += objective.evaluations();
+    if (coarse) minimise(X_coarse, Y_coarse, &coarse_workspace, s, &theta, &result.coarse_evaluations);
+    const double value = minimise(X, Y, &workspace, s, &theta, &result.evaluations);
     if (s == 0) {
       Kernel k0 = initial;
       k0.set_log_params(initial.log_params().cwiseMax(lo).cwiseMin(hi));
       const NlmlEvaluation e0 = EvaluateNlml(k0, X, Y, false, options.gp, &workspace);
       result.initial_nlml = e0.ok ? e0.value : std::numeric_limits<double>::infinity();
     }
-    if (objective.best_value() < best) {
-      best = objective.best_value();
+    if (value < best) {
+      best = value;
       result.best_start = s;
-      result.kernel.set_log_params(objective.best_theta());
+      result.kernel.set_log_params(theta);
     }
   }
   result.ok = std::isfinite(best);

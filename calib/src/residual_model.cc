@@ -12,6 +12,7 @@ namespace twincal::calib {
 HyperparameterFitOptions ResidualFitDefaults() {
   HyperparameterFitOptions fit;
   fit.bounds.lengthscale_min = kResidualLengthscaleMin;
+  fit.coarse_rows = kResidualCoarseFitRows;
   return fit;
 }
 

@@ -420,6 +420,7 @@ TEST(CalibrateCommandTest, OfflineHybridFitsAndPredictReadsTheModel) {
   EXPECT_GT(j["fit"]["hyperparameter_fits"]["run"].get<int>(), 0);
   EXPECT_EQ(j["fit"]["hyperparameter_fits"]["failed"], 0);
   EXPECT_THAT(j["fit"]["message"].get<std::string>(), HasSubstr("40 rows"));
+  EXPECT_EQ(j["gp"]["coarse_rows"], 0) << j["gp"].dump();  // 40 rows < 3 x 300
   EXPECT_TRUE(fs::exists(dir / "cal/corrected.urdf"));
   const Output pred =
       Twincal("predict --model " + (dir / "cal/model.yaml").string() + " --q \"0.5 0.5\"");
@@ -452,6 +453,26 @@ TEST(CalibrateCommandTest, SharedKernelIsOneKernelInTheModelFile) {
   const Output per_output = CalibratePlanarLog(dir, "", "cal2");
   ASSERT_EQ(per_output.code, 0) << per_output.text;
   EXPECT_EQ(nlohmann::json::parse(per_output.text)["gp"]["shared_kernel"], false);
+}
+
+// --coarse-rows C: the hyperparameter starts run on C rows first when the fit has >= 3 C
+// rows, and the summary says which C was used; a negative C is refused before any fit.
+TEST(CalibrateCommandTest, CoarseRowsAreUsedFromThreeTimesTheirNumber) {
+  constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
+  const fs::path dir = TempDir("calibrate_coarse");
+  const Output coarse = CalibratePlanarLog(dir, "--coarse-rows 12");
+  ASSERT_EQ(coarse.code, 0) << coarse.text;
+  const nlohmann::json j = nlohmann::json::parse(coarse.text);
+  EXPECT_EQ(j["gp"]["fit_rows"], 40) << j["gp"].dump();
+  EXPECT_EQ(j["gp"]["coarse_rows"], 12) << j["gp"].dump();
+  EXPECT_EQ(j["fit"]["hyperparameter_fits"]["failed"], 0);
+  EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
+  const Output too_many = CalibratePlanarLog(dir, "--coarse-rows 14", "cal2");  // 42 > 40
+  ASSERT_EQ(too_many.code, 0) << too_many.text;
+  EXPECT_EQ(nlohmann::json::parse(too_many.text)["gp"]["coarse_rows"], 0);
+  const Output bad = CalibratePlanarLog(dir, "--coarse-rows -1", "cal3");
+  EXPECT_EQ(bad.code, 2) << bad.text;
+  EXPECT_THAT(bad.text, HasSubstr("--coarse-rows"));
 }
 
 // predict --q - takes the lines waiting on stdin in batches (one batched GP prediction each):

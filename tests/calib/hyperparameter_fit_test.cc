@@ -171,12 +171,47 @@ TEST(HyperparameterFitTest, SeededStartsAreReproducible) {
   EXPECT_EQ(a.nlml, b.nlml);
 }
 
+// Coarse-to-fine starts: every start minimised on coarse_rows strided points, then polished
+// on all of them, reaches the optimum the starts reach on all points, with fewer evaluations
+// on all of them; below 3 coarse_rows points nothing changes, to the bit.
+TEST(HyperparameterFitTest, CoarseStartsReachTheFullDataOptimum) {
+  constexpr double kTolSameOptimum = 1e-6;  // relative, on the NLML
+  constexpr int kN = 450, kCoarse = 150;
+  std::mt19937_64 rng(kSeed);
+  const Eigen::MatrixXd X = UniformInputs(3, kN, rng, 1.2);
+  const Eigen::MatrixXd Y = SmoothTargets(X, 1, 1e-5, rng) * 1e3;
+  HyperparameterFitOptions opt;
+  opt.num_starts = 3;
+  opt.seed = kSeed;
+  const Kernel start = Kernel::SquaredExponential(3, true);
+  const HyperparameterFitResult full = FitHyperparameters(start, X, Y, opt);
+  opt.coarse_rows = kCoarse;
+  const HyperparameterFitResult coarse = FitHyperparameters(start, X, Y, opt);
+  ASSERT_TRUE(full.ok && coarse.ok) << full.message << coarse.message;
+  EXPECT_EQ(full.coarse_evaluations, 0);
+  EXPECT_GT(coarse.coarse_evaluations, 0);
+  EXPECT_LT(coarse.evaluations, full.evaluations);
+  EXPECT_NEAR(coarse.nlml, full.nlml, kTolSameOptimum * std::abs(full.nlml));
+  EXPECT_EQ(coarse.initial_nlml, full.initial_nlml);  // on all points either way
+
+  opt.coarse_rows = kN / 3 + 1;  // 3 coarse_rows > N: off
+  const HyperparameterFitResult off = FitHyperparameters(start, X, Y, opt);
+  EXPECT_EQ(off.coarse_evaluations, 0);
+  EXPECT_EQ(off.kernel.log_params(), full.kernel.log_params());
+  EXPECT_EQ(off.nlml, full.nlml);
+}
+
 TEST(HyperparameterFitTest, BadOptionsThrow) {
   HyperparameterFitOptions opt;
   opt.num_starts = 0;
   std::string error;
   EXPECT_FALSE(opt.IsValid(&error));
   EXPECT_NE(error.find("num_starts"), std::string::npos);
+  opt.num_starts = 1;
+  opt.coarse_rows = -1;
+  EXPECT_FALSE(opt.IsValid(&error));
+  EXPECT_EQ(error, "coarse_rows must be >= 0, got -1");
+  opt.num_starts = 0;
   EXPECT_THROW(FitHyperparameters(Kernel::SquaredExponential(2), Eigen::MatrixXd::Zero(2, 3),
                                   Eigen::MatrixXd::Zero(3, 1), opt),
                std::invalid_argument);

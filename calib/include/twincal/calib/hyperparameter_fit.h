@@ -67,6 +67,13 @@ struct HyperparameterFitOptions {
   double gradient_tolerance = 1e-4;  ///< on the projected gradient (absolute, nats)
   double relative_decrease = 1e-7;   ///< stop when NLML decreases less than this (relative)
   int num_threads = 2;  ///< groups fitted, then refactorised, in parallel (MultiOutputGp overload)
+  /// Coarse-to-fine starts (>= 0; 0: off). With N >= 3 coarse_rows data points, every start
+  /// is first minimised on the coarse_rows evenly strided points StridedRows(N, coarse_rows)
+  /// (each evaluation (N / coarse_rows)^3 times cheaper), and each start's coarse optimum is
+  /// then the start of a minimisation on all N points. The random starts then explore at the
+  /// coarse cost and the full data only polishes; the result is one of the full data's
+  /// optima, not always the one the starts would find on the full data alone.
+  int coarse_rows = 0;
   HyperparameterBounds bounds;
   GpOptions gp;
   /// Returns false and fills error when a value is out of range.
@@ -83,6 +90,7 @@ struct HyperparameterFitResult {
   int evaluations = 0;    ///< NLML evaluations, summed over starts
   int failed_starts = 0;  ///< starts whose line search failed (their best point still counts)
   std::string message;
+  int coarse_evaluations = 0;  ///< NLML evaluations on the coarse points (coarse_rows), summed
 };
 
 /// One kernel fitted to X (d x N), Y (N x P). Throws std::invalid_argument on bad options/sizes.

@@ -47,7 +47,14 @@ Eigen::Isometry3d ApplyResidual(ResidualOutputs outputs, const Eigen::Isometry3d
 /// and 169 mm; with the floor at 0.3 rad they end at 7.9 and 9.0 mm (docs/calibration.md).
 inline constexpr double kResidualLengthscaleMin = 0.3;
 
-/// HyperparameterFitOptions with bounds.lengthscale_min = kResidualLengthscaleMin.
+/// Coarse points of the residual GPs' hyperparameter fits (HyperparameterFitOptions::
+/// coarse_rows): fits on 900 rows or more (offline logs; the online loop refits up to 200)
+/// run their starts on 300 strided rows first. On the 6477-row offline hybrid benchmark
+/// (fit on 1000 rows) this cut the fit from 10.5 s to 6.3 s; docs/performance.md.
+inline constexpr int kResidualCoarseFitRows = 300;
+
+/// HyperparameterFitOptions with bounds.lengthscale_min = kResidualLengthscaleMin and
+/// coarse_rows = kResidualCoarseFitRows.
 HyperparameterFitOptions ResidualFitDefaults();
 
 struct ResidualModelOptions {
