@@ -321,6 +321,7 @@ void NonlinearProblem::AddPriors() {
   prior_sigma_ = options_.priors.enabled
                      ? PriorSigma(nominal_, set_, bounds_, options_.priors, nphi_)
                      : Eigen::VectorXd::Constant(total(), kInf);
+  result.prior_stddev = prior_sigma_;
   if (!options_.priors.enabled) return;
   const int offsets[] = {0, P_, P_ + kFrameSize, P_ + kFrameSize + kMarkerSize, total()};
   for (int b = 0; b < 4; ++b) {

@@ -143,6 +143,9 @@ struct NonlinearCalibrationResult {
   Eigen::VectorXd all_values;
   Eigen::MatrixXd covariance;
   Eigen::VectorXd stddev;
+  /// The prior's standard deviation of every entry of all_values (+inf: no prior; all of
+  /// them without NonlinearCalibrationOptions::priors), in all_values' units.
+  Eigen::VectorXd prior_stddev;
 
   /// Predicted measured pose at commanded q reached from q_previous (nullptr: approached from
   /// below): X_meas_base * PhysicalToolPose, translation moved to the marker (m, measurement
