@@ -217,7 +217,16 @@ TEST(MapCalibration, RunsFromOneMeasurementWithinThePrior) {
     EXPECT_LE(r.covariance(i, i), prior_var * (1 + 1e-9)) << r.all_names[i];
     EXPECT_LT(std::abs(r.parameters[i] - r.nominal_parameters[i]), 4 * std::sqrt(prior_var))
         << r.all_names[i];
+    EXPECT_EQ(r.prior_stddev[i], std::sqrt(prior_var)) << r.all_names[i];
   }
+  // The result carries the prior it solved with, for every entry of all_values.
+  ASSERT_EQ(r.prior_stddev.size(), r.all_values.size());
+  EXPECT_EQ(r.prior_stddev[P], o.priors.X_meas_base_position_m);
+  EXPECT_EQ(r.prior_stddev[P + 3], o.priors.X_meas_base_rotation_rad);
+  EXPECT_EQ(r.prior_stddev[P + 6], o.priors.marker_m);
+  o.priors.enabled = false;
+  const NonlinearCalibrationResult plain = CalibrateNonlinear(wam, one, o);
+  EXPECT_TRUE(plain.prior_stddev.array().isInf().all());
 }
 
 TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
