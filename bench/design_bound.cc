@@ -18,11 +18,15 @@
 //           tr(S_x^-1 J_x Sigma A Sigma J_x^T) with S_x = J_x Sigma J_x^T + sigma^2 I and
 //           A = sum_t J_t^T J_t: the greedy I-optimal design, told the test set. No
 //           selection that does not know the test poses does better than it in this model,
-//           to the greedy's own gap from the optimum.
+//           to the greedy's own gap from the optimum. With --reference pool it is told
+//           256 pool candidates instead (ones the random design does not take), as ivr's
+//           default reference set: what an I-optimal selection that knows only the pool box
+//           reaches.
 // Both curves are exact for the linearised model; the measured runs add what it leaves out
 // (the fit's basins, the backlash side switching at a few test poses).
 //
 // Usage: design_bound SCENARIO [--seeds 10] [--first-seed 1] [--budget B] [--fit 300]
+//                     [--reference test|pool]
 // Prints, per seed and as medians, e at 25/50/75/100% of the budget for both designs and the
 // measurements each needs to reach 2, 1.5 and 1.1 e*, e* = the greedy design's median e at
 // the budget.
@@ -46,6 +50,8 @@
 #include "twincal/kinematics/robot_io.h"
 
 namespace {
+
+constexpr int kPoolReference = 256;  // R of --reference pool, as ivr's default reference_size
 
 using Eigen::Index;
 using Eigen::MatrixXd;
@@ -105,9 +111,10 @@ std::vector<double> Curve(const LinearModel& lm, const std::vector<int>& order) 
   return e;
 }
 
-std::vector<int> GreedyOrder(const LinearModel& lm, int budget) {
+// reference: 3 R x k Jacobians of the configurations whose e^2 the picks lower.
+std::vector<int> GreedyOrder(const LinearModel& lm, const MatrixXd& reference, int budget) {
   const Index M = lm.J_pool.rows() / 3;
-  const MatrixXd A = lm.J_test.transpose() * lm.J_test;
+  const MatrixXd A = reference.transpose() * reference;
   MatrixXd Lambda = lm.prior_precision.asDiagonal();
   std::vector<bool> taken(static_cast<size_t>(M), false);
   std::vector<int> order;
@@ -208,12 +215,23 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: design_bound SCENARIO [--seeds 10] [--first-seed 1] [--budget B] "
-                 "[--fit 300]\n");
+                 "[--fit 300] [--reference test|pool]\n");
     return 2;
   }
   int seeds = 10, first = 1, budget = 0, fit = 300;
+  bool told_test_set = true;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
+    if (flag == "--reference") {
+      const std::string v = argv[i + 1];
+      if (v != "test" && v != "pool") {
+        std::fprintf(stderr, "design_bound: --reference: expected test or pool, got '%s'\n",
+                     v.c_str());
+        return 2;
+      }
+      told_test_set = v == "test";
+      continue;
+    }
     const int value = std::atoi(argv[i + 1]);
     if (value < 1) {
       std::fprintf(stderr, "design_bound: %s: expected a positive integer, got '%s'\n",
@@ -243,8 +261,17 @@ int main(int argc, char** argv) {
       std::iota(order.begin(), order.end(), 0);
       std::mt19937_64 rng(s.StrategySeed());
       std::shuffle(order.begin(), order.end(), rng);
+      MatrixXd reference = lm.J_test;
+      if (!told_test_set) {  // R candidates of the pool that the random design does not take
+        if (order.size() < static_cast<size_t>(n + kPoolReference))
+          throw std::runtime_error("the pool is too small for --reference pool");
+        reference.resize(3 * kPoolReference, lm.J_test.cols());
+        for (int r = 0; r < kPoolReference; ++r)
+          reference.middleRows(3 * r, 3) =
+              lm.J_pool.middleRows(3 * order[static_cast<size_t>(n + r)], 3);
+      }
+      const std::vector<int> greedy = GreedyOrder(lm, reference, n);
       order.resize(static_cast<size_t>(n));
-      const std::vector<int> greedy = GreedyOrder(lm, n);
       random_curves.push_back(Curve(lm, order));
       greedy_curves.push_back(Curve(lm, greedy));
       const MatrixXd Lr = Information(lm, order), Lg = Information(lm, greedy);

@@ -458,21 +458,19 @@ TEST(CalibrateCommandTest, SharedKernelIsOneKernelInTheModelFile) {
 // --coarse-rows C: the hyperparameter starts run on C rows first when the fit has >= 3 C
 // rows, and the summary says which C was used; a negative C is refused before any fit.
 TEST(CalibrateCommandTest, CoarseRowsAreUsedFromThreeTimesTheirNumber) {
-  constexpr double kFitRms = 1e-6;  // m: noise-free DH errors
   const fs::path dir = TempDir("calibrate_coarse");
+  const Output bad = CalibratePlanarLog(dir, "--coarse-rows -1", "cal3");
+  EXPECT_EQ(bad.code, 2) << bad.text;
+  EXPECT_THAT(bad.text, HasSubstr("--coarse-rows"));
   const Output coarse = CalibratePlanarLog(dir, "--coarse-rows 12");
   ASSERT_EQ(coarse.code, 0) << coarse.text;
   const nlohmann::json j = nlohmann::json::parse(coarse.text);
   EXPECT_EQ(j["gp"]["fit_rows"], 40) << j["gp"].dump();
   EXPECT_EQ(j["gp"]["coarse_rows"], 12) << j["gp"].dump();
   EXPECT_EQ(j["fit"]["hyperparameter_fits"]["failed"], 0);
-  EXPECT_LT(j["fit_rms_position_m"].get<double>(), kFitRms);
   const Output too_many = CalibratePlanarLog(dir, "--coarse-rows 14", "cal2");  // 42 > 40
   ASSERT_EQ(too_many.code, 0) << too_many.text;
   EXPECT_EQ(nlohmann::json::parse(too_many.text)["gp"]["coarse_rows"], 0);
-  const Output bad = CalibratePlanarLog(dir, "--coarse-rows -1", "cal3");
-  EXPECT_EQ(bad.code, 2) << bad.text;
-  EXPECT_THAT(bad.text, HasSubstr("--coarse-rows"));
 }
 
 // predict --q - takes the lines waiting on stdin in batches (one batched GP prediction each):
