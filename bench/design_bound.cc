@@ -152,10 +152,8 @@ LinearModel BuildModel(const Scenario& s, int fit, MatrixXd* pool_q) {
       twincal::kinematics::LoadRobot(s.robot_file, s.load);
   std::unique_ptr<twincal::app::SimulatedSource> source = twincal::app::MakeSource(s, nominal);
   const twincal::app::HoldOutSet holdout = twincal::app::BuildHoldOutSet(s, nominal, *source);
-  const calib::CandidatePool pool =
-      calib::MakeCandidatePool(nominal, s.calibrator.pool, [&](const VectorXd& q) {
-        return source->IsSafe(q, nullptr);
-      });
+  const calib::CandidatePool pool = calib::MakeCandidatePool(
+      nominal, s.calibrator.pool, [&](const VectorXd& q) { return source->IsSafe(q, nullptr); });
   const Index M = pool.q.cols();
   if (fit > M) throw std::runtime_error("--fit exceeds the pool");
   // The linearisation point: the model fitted to the last `fit` candidates, measured.
@@ -173,7 +171,8 @@ LinearModel BuildModel(const Scenario& s, int fit, MatrixXd* pool_q) {
     if (est.covariance(i, i) > 0.0) estimated.push_back(i);
   const auto keep = [&](const MatrixXd& J) {
     MatrixXd out(J.rows(), static_cast<Index>(estimated.size()));
-    for (size_t c = 0; c < estimated.size(); ++c) out.col(static_cast<Index>(c)) = J.col(estimated[c]);
+    for (size_t c = 0; c < estimated.size(); ++c)
+      out.col(static_cast<Index>(c)) = J.col(estimated[c]);
     return out;
   };
   LinearModel lm;
@@ -187,7 +186,8 @@ LinearModel BuildModel(const Scenario& s, int fit, MatrixXd* pool_q) {
   *pool_q = pool.q.leftCols(M - fit);  // the candidates the designs choose from
   lm.J_pool = keep(est.PredictionJacobians(*pool_q, true));
   MatrixXd Qt(nominal.num_joints(), static_cast<Index>(holdout.set.q.size()));
-  for (size_t t = 0; t < holdout.set.q.size(); ++t) Qt.col(static_cast<Index>(t)) = holdout.set.q[t];
+  for (size_t t = 0; t < holdout.set.q.size(); ++t)
+    Qt.col(static_cast<Index>(t)) = holdout.set.q[t];
   lm.J_test = keep(est.PredictionJacobians(Qt, true));
   lm.line_begin = holdout.line_count > 0 ? holdout.line_begin : Qt.cols();
   std::fprintf(stderr, "  %zu estimated entries, %lld candidates, %lld test poses, sigma %.3g m\n",
@@ -238,10 +238,14 @@ int main(int argc, char** argv) {
                    flag.c_str(), argv[i + 1]);
       return 2;
     }
-    if (flag == "--seeds") seeds = value;
-    else if (flag == "--first-seed") first = value;
-    else if (flag == "--budget") budget = value;
-    else if (flag == "--fit") fit = value;
+    if (flag == "--seeds")
+      seeds = value;
+    else if (flag == "--first-seed")
+      first = value;
+    else if (flag == "--budget")
+      budget = value;
+    else if (flag == "--fit")
+      fit = value;
     else {
       std::fprintf(stderr, "design_bound: unknown flag %s\n", flag.c_str());
       return 2;
@@ -254,6 +258,7 @@ int main(int argc, char** argv) {
       s.seed = static_cast<std::uint64_t>(seed);
       s.ApplySeeds();
       const int n = budget > 0 ? budget : s.calibrator.budget;
+      if (n < 4) throw std::runtime_error("the budget must be >= 4, got " + std::to_string(n));
       std::fprintf(stderr, "seed %d\n", seed);
       MatrixXd pool_q;
       const LinearModel lm = BuildModel(s, fit, &pool_q);
@@ -276,18 +281,20 @@ int main(int argc, char** argv) {
       greedy_curves.push_back(Curve(lm, greedy));
       const MatrixXd Lr = Information(lm, order), Lg = Information(lm, greedy);
       const Index lb = lm.line_begin, nl = lm.J_test.rows() / 3 - lb;
-      std::printf("seed %d at n: random design %.2f um on the random test poses, %.2f on the "
-                  "line (%lld); greedy %.2f, %.2f\n",
-                  seed, 1e6 * ExpectedRms(lm, Lr, 0, lb), 1e6 * ExpectedRms(lm, Lr, lb, nl),
-                  static_cast<long long>(nl), 1e6 * ExpectedRms(lm, Lg, 0, lb),
-                  1e6 * ExpectedRms(lm, Lg, lb, nl));
+      std::printf(
+          "seed %d at n: random design %.2f um on the random test poses, %.2f on the "
+          "line (%lld); greedy %.2f, %.2f\n",
+          seed, 1e6 * ExpectedRms(lm, Lr, 0, lb), 1e6 * ExpectedRms(lm, Lr, lb, nl),
+          static_cast<long long>(nl), 1e6 * ExpectedRms(lm, Lg, 0, lb),
+          1e6 * ExpectedRms(lm, Lg, lb, nl));
       const auto& r = random_curves.back();
       const auto& g = greedy_curves.back();
-      std::printf("seed %d: e (um) at n/4, n/2, 3n/4, n: random %.2f %.2f %.2f %.2f  greedy %.2f "
-                  "%.2f %.2f %.2f  greedy/random at n %.3f; greedy reaches random's e(n) at %d\n",
-                  seed, 1e6 * r[n / 4 - 1], 1e6 * r[n / 2 - 1], 1e6 * r[3 * n / 4 - 1],
-                  1e6 * r[n - 1], 1e6 * g[n / 4 - 1], 1e6 * g[n / 2 - 1], 1e6 * g[3 * n / 4 - 1],
-                  1e6 * g[n - 1], g[n - 1] / r[n - 1], MeasurementsTo(g, r[n - 1]));
+      std::printf(
+          "seed %d: e (um) at n/4, n/2, 3n/4, n: random %.2f %.2f %.2f %.2f  greedy %.2f "
+          "%.2f %.2f %.2f  greedy/random at n %.3f; greedy reaches random's e(n) at %d\n",
+          seed, 1e6 * r[n / 4 - 1], 1e6 * r[n / 2 - 1], 1e6 * r[3 * n / 4 - 1], 1e6 * r[n - 1],
+          1e6 * g[n / 4 - 1], 1e6 * g[n / 2 - 1], 1e6 * g[3 * n / 4 - 1], 1e6 * g[n - 1],
+          g[n - 1] / r[n - 1], MeasurementsTo(g, r[n - 1]));
       std::fflush(stdout);
     }
     const size_t n = random_curves.front().size();
@@ -303,8 +310,7 @@ int main(int argc, char** argv) {
     }
     const double e_star = med_g.back();
     std::printf("\nmedians over %zu seeds, budget %zu: random %.2f um, greedy %.2f um (%.3f x)\n",
-                random_curves.size(), n, 1e6 * med_r.back(), 1e6 * e_star,
-                e_star / med_r.back());
+                random_curves.size(), n, 1e6 * med_r.back(), 1e6 * e_star, e_star / med_r.back());
     std::printf("| level | random | greedy | ratio |\n| --- | --- | --- | --- |\n");
     for (double f : {2.0, 1.5, 1.1}) {
       const int nr = MeasurementsTo(med_r, f * e_star), ng = MeasurementsTo(med_g, f * e_star);

@@ -212,7 +212,8 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
     } else {
       for (int j = 0; j < theta.size(); ++j) theta(j) = lo(j) + (hi(j) - lo(j)) * unit(rng);
     }
-    if (coarse) minimise(X_coarse, Y_coarse, &coarse_workspace, s, &theta, &result.coarse_evaluations);
+    if (coarse)
+      minimise(X_coarse, Y_coarse, &coarse_workspace, s, &theta, &result.coarse_evaluations);
     const double value = minimise(X, Y, &workspace, s, &theta, &result.evaluations);
     if (s == 0) {
       Kernel k0 = initial;
