@@ -169,12 +169,7 @@ LinearModel BuildModel(const Scenario& s, int fit, MatrixXd* pool_q) {
   std::vector<Index> estimated;
   for (Index i = 0; i < est.all_values.size(); ++i)
     if (est.covariance(i, i) > 0.0) estimated.push_back(i);
-  const auto keep = [&](const MatrixXd& J) {
-    MatrixXd out(J.rows(), static_cast<Index>(estimated.size()));
-    for (size_t c = 0; c < estimated.size(); ++c)
-      out.col(static_cast<Index>(c)) = J.col(estimated[c]);
-    return out;
-  };
+  const auto keep = [&](const MatrixXd& J) -> MatrixXd { return J(Eigen::all, estimated); };
   LinearModel lm;
   lm.sigma = measured.front().sigma_position;
   if (!(lm.sigma > 0.0)) throw std::runtime_error("the sensor has no position sigma");
@@ -220,8 +215,12 @@ int main(int argc, char** argv) {
   }
   int seeds = 10, first = 1, budget = 0, fit = 300;
   bool told_test_set = true;
-  for (int i = 2; i + 1 < argc; i += 2) {
+  for (int i = 2; i < argc; i += 2) {
     const std::string flag = argv[i];
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "design_bound: %s: expected a value after it\n", flag.c_str());
+      return 2;
+    }
     if (flag == "--reference") {
       const std::string v = argv[i + 1];
       if (v != "test" && v != "pool") {
@@ -232,9 +231,11 @@ int main(int argc, char** argv) {
       told_test_set = v == "test";
       continue;
     }
-    const int value = std::atoi(argv[i + 1]);
+    char* end = nullptr;
+    const long parsed = std::strtol(argv[i + 1], &end, 10);
+    const int value = *end == '\0' && parsed <= 1000000 ? static_cast<int>(parsed) : 0;
     if (value < 1) {
-      std::fprintf(stderr, "design_bound: %s: expected a positive integer, got '%s'\n",
+      std::fprintf(stderr, "design_bound: %s: expected an integer in 1..1000000, got '%s'\n",
                    flag.c_str(), argv[i + 1]);
       return 2;
     }
@@ -309,14 +310,24 @@ int main(int argc, char** argv) {
       med_g[k] = Median(b);
     }
     const double e_star = med_g.back();
-    std::printf("\nmedians over %zu seeds, budget %zu: random %.2f um, greedy %.2f um (%.3f x)\n",
-                random_curves.size(), n, 1e6 * med_r.back(), 1e6 * e_star, e_star / med_r.back());
+    double worst_r = 0.0, worst_g = 0.0;
+    for (size_t s = 0; s < random_curves.size(); ++s) {
+      worst_r = std::max(worst_r, random_curves[s].back());
+      worst_g = std::max(worst_g, greedy_curves[s].back());
+    }
+    std::printf(
+        "\nmedians over %zu seeds, budget %zu: random %.2f um (worst seed %.2f), greedy %.2f um "
+        "(worst seed %.2f; %.3f x random)\n",
+        random_curves.size(), n, 1e6 * med_r.back(), 1e6 * worst_r, 1e6 * e_star, 1e6 * worst_g,
+        e_star / med_r.back());
     std::printf("| level | random | greedy | ratio |\n| --- | --- | --- | --- |\n");
     for (double f : {2.0, 1.5, 1.1}) {
       const int nr = MeasurementsTo(med_r, f * e_star), ng = MeasurementsTo(med_g, f * e_star);
-      std::printf("| %.1f e* (%.2f um) | %s | %d | %s |\n", f, 1e6 * f * e_star,
-                  nr ? std::to_string(nr).c_str() : "> budget", ng,
-                  nr ? std::to_string(static_cast<double>(ng) / nr).substr(0, 5).c_str() : "-");
+      std::printf(
+          "| %.1f e* (%.2f um) | %s | %s | %s |\n", f, 1e6 * f * e_star,
+          nr ? std::to_string(nr).c_str() : "> budget",
+          ng ? std::to_string(ng).c_str() : "> budget",
+          nr && ng ? std::to_string(static_cast<double>(ng) / nr).substr(0, 5).c_str() : "-");
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "design_bound: %s\n", e.what());

@@ -177,12 +177,8 @@ HyperparameterFitResult FitHyperparameters(const Kernel& initial,
   Eigen::MatrixXd X_coarse, Y_coarse;
   if (coarse) {
     const std::vector<int> rows = StridedRows(n, options.coarse_rows);
-    X_coarse.resize(X.rows(), static_cast<Eigen::Index>(rows.size()));
-    Y_coarse.resize(static_cast<Eigen::Index>(rows.size()), Y.cols());
-    for (size_t i = 0; i < rows.size(); ++i) {
-      X_coarse.col(static_cast<Eigen::Index>(i)) = X.col(rows[i]);
-      Y_coarse.row(static_cast<Eigen::Index>(i)) = Y.row(rows[i]);
-    }
+    X_coarse = X(Eigen::all, rows);
+    Y_coarse = Y(rows, Eigen::all);
   }
   // One minimisation from theta on (Xs, Ys); theta becomes the best point it saw. Returns the
   // best value (infinite when no evaluation was finite).
