@@ -18,9 +18,11 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "twincal/calib/hyperparameter_fit.h"
+#include "twincal/calib/large_buffer.h"
 #include "twincal/calib/multi_output_gp.h"
 #include "twincal/calib/pool_posterior.h"
 
@@ -264,6 +266,7 @@ std::unique_ptr<MultiOutputGp> CompareGp(const Eigen::MatrixXd& X, const Eigen::
 struct UpdateTiming {
   double rebuild_s = 0.0;
   double update_s = 0.0;  // median of 5
+  double add_s = 0.0;     // of which GaussianProcess::Add, median of 5
   double maxerr = 0.0;    // pool's mean and variance against GaussianProcess::Predict, relative
 };
 
@@ -285,18 +288,22 @@ UpdateTiming TimeUpdates(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
   auto t0 = Clock::now();
   pool.Rebuild(*gp);
   out.rebuild_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  std::vector<double> times;
+  std::vector<double> times, add_times;
   std::mt19937_64 rng(kSeed);
   for (int r = 0; r < 5; ++r) {
     const Eigen::VectorXd x = r == 0 ? Eigen::VectorXd(X.col(n)) : Uniform(d, 1, rng, 2.0).col(0);
     const Eigen::VectorXd y = Y.row(n).transpose();
     t0 = Clock::now();
-    gp->Add(x, y);
+    gp->Add(x, y, /*num_threads=*/2);
+    const auto t1 = Clock::now();
     pool.Update(*gp);
     times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    add_times.push_back(std::chrono::duration<double>(t1 - t0).count());
   }
   std::sort(times.begin(), times.end());
+  std::sort(add_times.begin(), add_times.end());
   out.update_s = times[2];
+  out.add_s = add_times[2];
   // Agreement with a direct prediction on a subset, as a sanity check of what was timed.
   const MultiOutputPrediction direct = gp->Predict(pool_x.leftCols(200));
   const double mean_err = (direct.mean - pool.mean().topRows(200)).cwiseAbs().maxCoeff() /
@@ -305,6 +312,47 @@ UpdateTiming TimeUpdates(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
                          direct.variance.cwiseAbs().maxCoeff();
   out.maxerr = std::max(mean_err, var_err);
   return out;
+}
+
+// Sum of p[0, n) in 32 independent lanes (vectorisable without reassociation).
+template <typename T>
+__attribute__((target_clones("avx2", "default"))) T StreamSum(const T* p, std::size_t n) {
+  constexpr int kLanes = 32;
+  T lanes[kLanes] = {};
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (int k = 0; k < kLanes; ++k) lanes[k] += p[i + k];
+  for (; i < n; ++i) lanes[0] += p[i];
+  T s = 0;
+  for (T v : lanes) s += v;
+  return s;
+}
+
+// The machine's read ceiling for the update: wall time (median of 5) to read `count` values
+// of T once, contiguously, split over 2 threads, from a buffer as the pool allocates V
+// (LargeBuffer: 2 MiB aligned, transparent huge pages advised). No update can read its V
+// faster than this.
+template <typename T>
+double ReadCeilingSeconds(std::size_t count) {
+  using Clock = std::chrono::steady_clock;
+  LargeBuffer<T> buffer(count);
+  T* p = buffer.get();
+  for (std::size_t i = 0; i < count; ++i) p[i] = static_cast<T>(i % 7) * static_cast<T>(1e-3);
+  std::vector<double> times;
+  T sink = 0;
+  for (int r = 0; r < 5; ++r) {
+    T part[2] = {0, 0};
+    const std::size_t half = count / 2;
+    const auto t0 = Clock::now();
+    std::thread other([&] { part[1] = StreamSum(p + half, count - half); });
+    part[0] = StreamSum(p, half);
+    other.join();
+    times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    sink += part[0] + part[1];
+  }
+  if (!(sink >= 0)) std::printf("read ceiling: unexpected sum %g\n", static_cast<double>(sink));
+  std::sort(times.begin(), times.end());
+  return times[2];
 }
 
 // Same work as bench/gp_vs_sklearn does with scikit-learn, on its data: the update at N = n
@@ -320,6 +368,10 @@ int RunCompare(const std::string& dir, int n, int m, int d, int p) {
       ReadMatrix(dir + "/theta.bin", p, d + 2);  // log l.., log sf, log sn
   const UpdateTiming u64 = TimeUpdates(X, Y, theta, pool_x, n, PoolStorage::kFloat64);
   const UpdateTiming u32 = TimeUpdates(X, Y, theta, pool_x, n, PoolStorage::kFloat32);
+  // What the update reads per step: every group's V, P x (n + 2) x m values at the median step.
+  const std::size_t v_values = static_cast<std::size_t>(p) * (n + 2) * m;
+  const double read64 = ReadCeilingSeconds<double>(v_values);
+  const double read32 = ReadCeilingSeconds<float>(v_values);
   // Refit on exactly the n observations scikit-learn refits, from the same start, with
   // scipy's L-BFGS-B stopping rules as scikit-learn calls it: projected gradient (max norm)
   // <= 1e-5, relative decrease <= factr * eps = 1e7 * 2.2e-16.
@@ -343,8 +395,11 @@ int RunCompare(const std::string& dir, int n, int m, int d, int p) {
   std::printf(
       "cpp_rebuild_s: %.4f\ncpp_update_s: %.6f\ncpp_update_check_relerr: %.3g\n"
       "cpp_update_f32_s: %.6f\ncpp_update_f32_check_relerr: %.3g\n"
+      "cpp_update_add_s: %.6f\ncpp_update_f32_add_s: %.6f\n"
+      "cpp_read_ceiling_s: %.6f\ncpp_read_ceiling_f32_s: %.6f\n"
       "cpp_refit_s: %.4f\ncpp_refit_evaluations: %d\ncpp_refit_nlml_sum: %.6f\n",
-      u64.rebuild_s, u64.update_s, u64.maxerr, u32.update_s, u32.maxerr, refit, evals, nlml);
+      u64.rebuild_s, u64.update_s, u64.maxerr, u32.update_s, u32.maxerr, u64.add_s, u32.add_s,
+      read64, read32, refit, evals, nlml);
   return 0;
 }
 

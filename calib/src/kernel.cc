@@ -11,21 +11,6 @@ namespace twincal::calib {
 namespace {
 
 constexpr double kSqrt5 = 2.2360679774997896964;
-constexpr Eigen::Index kExpPadding = 8;  // doubles: a multiple of every packet size (AVX-512: 8)
-
-// Kernel profile at unit signal variance as a function of r2 (element-wise).
-Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
-  if (type == KernelType::kSquaredExponential) return (-0.5 * r2).exp();
-  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
-  return (1.0 + s + s.square() * (1.0 / 3.0)) * (-s).exp();
-}
-
-// h(r2) with dk/dlog l_k = sf^2 h(r2) D_k, D_k = (x_k - x'_k)^2 / l_k^2.
-Eigen::ArrayXd LengthscaleFactor(KernelType type, const Eigen::ArrayXd& r2) {
-  if (type == KernelType::kSquaredExponential) return (-0.5 * r2).exp();
-  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
-  return (5.0 / 3.0) * (1.0 + s) * (-s).exp();
-}
 
 // y[i] = exp(x[i]) for -708 <= x[i] <= 0, within 2 ulp: Cody-Waite reduction by ln 2 and a
 // degree-13 Taylor polynomial (remainder below 1e-17 on |r| <= ln2 / 2), scaled by 2^k built
@@ -74,6 +59,28 @@ __attribute__((target_clones("avx2", "default"))) void ExpNonPositive(const doub
 void ExpClamped(Eigen::ArrayXd& x, Eigen::ArrayXd& y, Eigen::Index n) {
   x.head(n) = x.head(n).max(-708.0);
   ExpNonPositive(x.data(), y.data(), n);
+}
+
+// exp(x) element-wise for x <= 0 (clamped at -708), by ExpNonPositive: every kernel value
+// (Gram, cross, single pair, gradient factor) takes its exponential from the same code.
+Eigen::ArrayXd ExpOfNonPositive(const Eigen::ArrayXd& x) {
+  Eigen::ArrayXd clamped = x.max(-708.0), y(x.size());
+  ExpNonPositive(clamped.data(), y.data(), x.size());
+  return y;
+}
+
+// Kernel profile at unit signal variance as a function of r2 (element-wise).
+Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
+  if (type == KernelType::kSquaredExponential) return ExpOfNonPositive(-0.5 * r2);
+  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
+  return (1.0 + s + s.square() * (1.0 / 3.0)) * ExpOfNonPositive(-s);
+}
+
+// h(r2) with dk/dlog l_k = sf^2 h(r2) D_k, D_k = (x_k - x'_k)^2 / l_k^2.
+Eigen::ArrayXd LengthscaleFactor(KernelType type, const Eigen::ArrayXd& r2) {
+  if (type == KernelType::kSquaredExponential) return ExpOfNonPositive(-0.5 * r2);
+  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
+  return (5.0 / 3.0) * (1.0 + s) * ExpOfNonPositive(-s);
 }
 
 std::string Size(Eigen::Index rows, Eigen::Index cols) {
@@ -195,19 +202,19 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
   // dimensions in their order for every pair: each value depends on its pair alone, not on
   // how many columns A has or where they sit (Eigen's column-wise norms vectorise by layout),
   // so a point's kernel values, and the means made of them, are the same in any batch.
-  // The profile runs on whole packets only: r2 is padded to a multiple of kExpPadding, since
-  // Eigen evaluates a trailing partial packet with the scalar exp, which may differ from the
-  // vectorised one in the last bit.
+  // Every profile goes through ExpNonPositive, whose elements all take the same operations
+  // (no partial-packet tail as in Eigen's exp, and 2.5 times its speed on AVX2: the kernel row
+  // was 8% of the pool update at M = 20000, 7 outputs).
   const Eigen::Index na = A.cols();
   const Eigen::MatrixXd AsT = A.transpose() * inv_lengthscales_.asDiagonal();
-  Eigen::ArrayXd r2((na + kExpPadding - 1) / kExpPadding * kExpPadding);
+  Eigen::ArrayXd r2(na);
   for (Eigen::Index j = 0; j < B.cols(); ++j) {
     r2.setZero();
     for (int k = 0; k < input_dim_; ++k) {
       const double b = inv_lengthscales_(k) * B(k, j);
-      r2.head(na) += (AsT.col(k).array() - b).square();
+      r2 += (AsT.col(k).array() - b).square();
     }
-    out.col(j) = signal_variance_ * Profile(type_, r2).head(na).matrix();
+    out.col(j) = signal_variance_ * Profile(type_, r2).matrix();
   }
 }
 

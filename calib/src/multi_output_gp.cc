@@ -101,7 +101,7 @@ FactorReport MultiOutputGp::Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
 }
 
 FactorReport MultiOutputGp::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                const Eigen::Ref<const Eigen::VectorXd>& y) {
+                                const Eigen::Ref<const Eigen::VectorXd>& y, int num_threads) {
   if (x.size() != input_dim() || y.size() != num_outputs_) {
     throw std::invalid_argument("MultiOutputGp::Add: expected x of size " +
                                 std::to_string(input_dim()) + " and y of size " +
@@ -109,12 +109,10 @@ FactorReport MultiOutputGp::Add(const Eigen::Ref<const Eigen::VectorXd>& x,
                                 " and " + std::to_string(y.size()));
   }
   const Eigen::VectorXd yn = ((y - normalizer_.mean).array() / normalizer_.scale.array()).matrix();
-  std::vector<FactorReport> reports;
-  if (options_.shared_kernel) {
-    reports.push_back(groups_[0].Add(x, yn));
-  } else {
-    for (int o = 0; o < num_outputs_; ++o) reports.push_back(groups_[o].Add(x, yn.segment(o, 1)));
-  }
+  if (options_.shared_kernel) return Merge({groups_[0].Add(x, yn)});
+  std::vector<FactorReport> reports(groups_.size());
+  internal::ForEachTask(num_groups(), num_threads,
+                        [&](int o) { reports[o] = groups_[o].Add(x, yn.segment(o, 1)); });
   return Merge(reports);
 }
 

@@ -13,7 +13,23 @@ namespace twincal::calib {
 namespace {
 
 constexpr Eigen::Index kRebuildBlock = 512;  // candidates per triangular solve
-constexpr Eigen::Index kUpdateChunk = 8192;  // candidates per accumulator (32 or 64 KiB, in L2)
+// Most candidates per accumulator chunk (96 KiB of doubles, in L2). A range is cut into equal
+// chunks: a short last chunk restarts the strided row streams of V too often (M = 20000 on 2
+// threads as 8192 + 1808 streamed about 15% slower than as one chunk of 10000).
+constexpr Eigen::Index kUpdateChunk = 12288;
+
+// Runs body(c0, w) over [begin, end) cut into the fewest chunks of at most kUpdateChunk
+// candidates, of equal width up to one.
+template <typename Body>
+void ForEachChunk(Eigen::Index begin, Eigen::Index end, Body body) {
+  const Eigen::Index total = end - begin;
+  if (total <= 0) return;
+  const Eigen::Index chunks = (total + kUpdateChunk - 1) / kUpdateChunk;
+  for (Eigen::Index k = 0; k < chunks; ++k) {
+    const Eigen::Index c0 = begin + total * k / chunks, c1 = begin + total * (k + 1) / chunks;
+    body(c0, c1 - c0);
+  }
+}
 
 // Runs body(begin, end) over [0, m) split in `threads` contiguous ranges.
 template <typename Body>
@@ -270,8 +286,7 @@ void PoolPosterior::RefreshFromV(const MultiOutputGp& gp, int g) {
   const Group& grp = groups_[g];
   ParallelRanges(candidates_.cols(), options_.num_threads, [&](Eigen::Index begin, Eigen::Index end) {
     Eigen::VectorXd v;
-    for (Eigen::Index c0 = begin; c0 < end; c0 += kUpdateChunk) {
-      const Eigen::Index w = std::min(kUpdateChunk, end - c0);
+    ForEachChunk(begin, end, [&](Eigen::Index c0, Eigen::Index w) {
       Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(w, beta.cols());
       Eigen::VectorXd var = Eigen::VectorXd::Constant(w, sf2);
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -289,7 +304,7 @@ void PoolPosterior::RefreshFromV(const MultiOutputGp& gp, int g) {
         mean_.col(o).segment(c0, w) = (mean.col(c).array() * s + norm.mean(o)).matrix();
         variance_.col(o).segment(c0, w) = var * (s * s);
       }
-    }
+    });
   });
 }
 
@@ -353,8 +368,7 @@ void PoolPosterior::AppendRow(const MultiOutputGp& gp) {
       const GaussianProcess& gpg = gp.group(g);
       const NewRow& r = rows[g];
       Group& grp = groups_[g];
-      for (Eigen::Index c0 = begin; c0 < end; c0 += kUpdateChunk) {
-        const Eigen::Index w = std::min(kUpdateChunk, end - c0);
+      ForEachChunk(begin, end, [&](Eigen::Index c0, Eigen::Index w) {
         auto a = acc.head(w);
         gpg.kernel().CrossInto(candidates_.middleCols(c0, w), r.x, a);
         if (f32) {
@@ -379,7 +393,7 @@ void PoolPosterior::AppendRow(const MultiOutputGp& gp) {
           mean_.col(o).segment(c0, w) += (s * r.b(c)) * a;
           variance_.col(o).segment(c0, w).array() -= (s * s) * a.array().square();
         }
-      }
+      });
     }
   });
   n_ = n + 1;

@@ -96,6 +96,11 @@ Eigen::VectorXd ResidualModel::Residual(int index) const {
 
 namespace {
 
+// Observations from which ResidualModel::Add appends the output groups on fit.num_threads
+// threads: one group's O(N^2) append takes 0.14 ms at N = 600 (bench/gp_vs_sklearn), so
+// about 25 us at 256, where it starts to outweigh starting a thread.
+constexpr int kParallelAddRows = 256;
+
 // Joint values (n x N) and residual targets (N x P) of the rows `rows` of ms, the model's own
 // measurements (a row's base pose depends on the row before it).
 void DataOf(const ResidualModel& model, const std::vector<Measurement>& ms,
@@ -161,7 +166,9 @@ FactorReport ResidualModel::Add(const Measurement& m) {
   measurements_.push_back(m);
   // Renormalise while the data set is tiny; afterwards append in O(N^2).
   if (!gp_ || size() <= 3) return FitAll();
-  return gp_->Add(m.q, Residual(size() - 1));
+  // The groups' O(N^2) appends in parallel once each outlasts starting a thread.
+  const int threads = size() >= kParallelAddRows ? options_.fit.num_threads : 1;
+  return gp_->Add(m.q, Residual(size() - 1), threads);
 }
 
 FactorReport ResidualModel::SetMeasurements(std::vector<Measurement> measurements, bool fit_gp) {

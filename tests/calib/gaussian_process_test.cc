@@ -214,8 +214,9 @@ TEST(MultiOutputGpTest, SharedKernelEqualsPerOutputWithEqualKernels) {
   EXPECT_LE((per.Predict(Xs).mean - shared.Predict(Xs).mean).cwiseAbs().maxCoeff(), 1e-14);
 }
 
-// The groups of a per-output GP factorised on several threads (Fit, SetKernels) give the
-// same bits as on one: each group's work is its own and BLAS runs single-threaded.
+// The groups of a per-output GP factorised or appended to on several threads (Fit, SetKernels,
+// Add) give the same bits as on one: each group's work is its own and BLAS runs
+// single-threaded.
 TEST(MultiOutputGpTest, GroupsOnSeveralThreadsGiveTheSameBits) {
   constexpr int kOutputs = 5;
   std::mt19937_64 rng(kSeed);
@@ -237,6 +238,22 @@ TEST(MultiOutputGpTest, GroupsOnSeveralThreadsGiveTheSameBits) {
   for (Kernel& k : kernels) k.SetLengthscale(1.7);
   ASSERT_TRUE(one.SetKernels(kernels, 1).ok);
   ASSERT_TRUE(three.SetKernels(kernels, 3).ok);
+  a = one.Predict(Xs);
+  b = three.Predict(Xs);
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.variance, b.variance);
+  // Appends (Add) with the groups on several threads: the same factor and targets.
+  const Eigen::MatrixXd Xa = UniformInputs(6, 10, rng);
+  const Eigen::MatrixXd Ya = SmoothTargets(Xa, kOutputs, 1e-5, rng);
+  for (int j = 0; j < Xa.cols(); ++j) {
+    ASSERT_TRUE(one.Add(Xa.col(j), Ya.row(j).transpose(), 1).ok);
+    ASSERT_TRUE(three.Add(Xa.col(j), Ya.row(j).transpose(), 3).ok);
+  }
+  ASSERT_EQ(three.size(), 90);
+  for (int o = 0; o < kOutputs; ++o) {
+    EXPECT_EQ(one.group(o).cholesky(), three.group(o).cholesky()) << "output " << o;
+    EXPECT_EQ(one.group(o).beta(), three.group(o).beta()) << "output " << o;
+  }
   a = one.Predict(Xs);
   b = three.Predict(Xs);
   EXPECT_EQ(a.mean, b.mean);

@@ -152,6 +152,32 @@ TEST(PoolPosteriorFloatTest, Float32StorageStaysClose) {
   ExpectMatchesDirect(pool, gp, kTolPoolFloat * s, kTolPoolFloat * s * s);
 }
 
+// A pool wider than one accumulator chunk (12288 candidates): each thread's range is cut into
+// several equal chunks, and every candidate of every chunk follows the appends (a skipped or
+// overlapping chunk would leave candidates at the previous posterior, far beyond kTolPool).
+TEST(PoolPosteriorChunkTest, WidePoolsAreCutIntoChunksThatAllFollowTheAppends) {
+  constexpr int kWidePool = 27001;  // 3 chunks on one thread, 2 on each of two
+  constexpr int kN = 12, kWideAdds = 6;
+  std::mt19937_64 rng(kSeed);
+  const Eigen::MatrixXd X = UniformInputs(kDim, kN + kWideAdds, rng);
+  const Eigen::MatrixXd Y = SmoothTargets(X, kOutputs, 1e-5, rng);
+  const Eigen::MatrixXd candidates = UniformInputs(kDim, kWidePool, rng);
+  for (int threads : {1, 2}) {
+    MultiOutputGp gp(Kernel::SquaredExponential(kDim, true), kOutputs);
+    ASSERT_TRUE(gp.Fit(X.leftCols(kN), Y.topRows(kN)).ok);
+    PoolPosteriorOptions popt;
+    popt.num_threads = threads;
+    PoolPosterior pool(candidates, popt);
+    ASSERT_TRUE(pool.Update(gp).rebuilt);
+    for (int j = kN; j < kN + kWideAdds; ++j) {
+      ASSERT_TRUE(gp.Add(X.col(j), Y.row(j).transpose()).ok);
+      ASSERT_FALSE(pool.Update(gp).rebuilt);
+    }
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    ExpectMatchesDirect(pool, gp, kTolPool, kTolPool);
+  }
+}
+
 TEST(PoolPosteriorFloatTest, AddingANewPointBeyondCapacityGrows) {
   const Fixture f = MakeData();
   MultiOutputGp gp(Kernel::SquaredExponential(kDim), kOutputs);

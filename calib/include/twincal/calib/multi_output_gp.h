@@ -74,9 +74,11 @@ class MultiOutputGp {
   FactorReport Fit(const Eigen::Ref<const Eigen::MatrixXd>& X,
                    const Eigen::Ref<const Eigen::MatrixXd>& Y, const std::vector<Kernel>& kernels,
                    int num_threads = 1);
-  /// One observation: x size d, y size P. O(N^2) per group.
+  /// One observation: x size d, y size P. O(N^2) per group, the groups on up to num_threads
+  /// threads (the result does not depend on the count; worth it from a few hundred
+  /// observations, where one group's append takes longer than starting a thread).
   FactorReport Add(const Eigen::Ref<const Eigen::VectorXd>& x,
-                   const Eigen::Ref<const Eigen::VectorXd>& y);
+                   const Eigen::Ref<const Eigen::VectorXd>& y, int num_threads = 1);
   /// Room for `capacity` observations in every group (GaussianProcess::Reserve).
   void Reserve(Eigen::Index capacity);
   /// Posterior at Xs (d x M), every column in one batched call per group.
