@@ -203,8 +203,8 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
   // how many columns A has or where they sit (Eigen's column-wise norms vectorise by layout),
   // so a point's kernel values, and the means made of them, are the same in any batch.
   // Every profile goes through ExpNonPositive, whose elements all take the same operations
-  // (no partial-packet tail as in Eigen's exp, and 2.5 times its speed on AVX2: the kernel row
-  // was 8% of the pool update at M = 20000, 7 outputs).
+  // (no partial-packet tail as in Eigen's exp, and 2.4 times its speed on AVX2, above). With
+  // Eigen's exp the kernel row was 8% of the pool update at M = 20000, 7 outputs.
   const Eigen::Index na = A.cols();
   const Eigen::MatrixXd AsT = A.transpose() * inv_lengthscales_.asDiagonal();
   Eigen::ArrayXd r2(na);

@@ -14,8 +14,9 @@ namespace {
 
 constexpr Eigen::Index kRebuildBlock = 512;  // candidates per triangular solve
 // Most candidates per accumulator chunk (96 KiB of doubles, in L2). A range is cut into equal
-// chunks: a short last chunk restarts the strided row streams of V too often (M = 20000 on 2
-// threads as 8192 + 1808 streamed about 15% slower than as one chunk of 10000).
+// chunks: a short chunk restarts the strided row streams of V too often. M = 20000 on 2
+// threads used to stream as 8192 + 1808 per thread; a microbenchmark of this loop streamed
+// 2048-wide chunks at 33 GB/s and 8192-wide ones at 56 GB/s (docs/performance.md).
 constexpr Eigen::Index kUpdateChunk = 12288;
 
 // Runs body(c0, w) over [begin, end) cut into the fewest chunks of at most kUpdateChunk

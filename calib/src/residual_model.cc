@@ -97,8 +97,9 @@ Eigen::VectorXd ResidualModel::Residual(int index) const {
 namespace {
 
 // Observations from which ResidualModel::Add appends the output groups on fit.num_threads
-// threads: one group's O(N^2) append takes 0.14 ms at N = 600 (bench/gp_vs_sklearn), so
-// about 25 us at 256, where it starts to outweigh starting a thread.
+// threads. One group's O(N^2) append takes 0.14 ms at N = 600 (bench/gp_vs_sklearn), so about
+// 25 us at 256; starting and joining a thread takes about 35 us on the 2-core machine. From
+// 256 rows, splitting seven groups over two threads saves time; below, the thread costs more.
 constexpr int kParallelAddRows = 256;
 
 // Joint values (n x N) and residual targets (N x P) of the rows `rows` of ms, the model's own
