@@ -63,9 +63,9 @@ void ExpClamped(Eigen::ArrayXd& x, Eigen::ArrayXd& y, Eigen::Index n) {
 
 // exp(x) element-wise for x <= 0 (clamped at -708), by ExpNonPositive: every kernel value
 // (Gram, cross, single pair, gradient factor) takes its exponential from the same code.
-Eigen::ArrayXd ExpOfNonPositive(const Eigen::ArrayXd& x) {
-  Eigen::ArrayXd clamped = x.max(-708.0), y(x.size());
-  ExpNonPositive(clamped.data(), y.data(), x.size());
+Eigen::ArrayXd ExpOfNonPositive(Eigen::ArrayXd x) {
+  Eigen::ArrayXd y(x.size());
+  ExpClamped(x, y, x.size());
   return y;
 }
 
