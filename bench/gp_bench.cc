@@ -266,7 +266,7 @@ std::unique_ptr<MultiOutputGp> CompareGp(const Eigen::MatrixXd& X, const Eigen::
 struct UpdateTiming {
   double rebuild_s = 0.0;
   double update_s = 0.0;  // median of 5
-  double add_s = 0.0;     // of which GaussianProcess::Add, median of 5
+  double add_s = 0.0;     // of which MultiOutputGp::Add (7 groups, 2 threads), median of 5
   double maxerr = 0.0;    // pool's mean and variance against GaussianProcess::Predict, relative
 };
 
