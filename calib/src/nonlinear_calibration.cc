@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "calibration_checks.h"
 #include "measurement_cost_internal.h"
@@ -56,7 +57,8 @@ Eigen::Isometry3d NonlinearCalibrationResult::PredictMeasurement(
 }
 
 Eigen::MatrixXd NonlinearCalibrationResult::PredictionJacobians(const Eigen::MatrixXd& Q,
-                                                                bool position_only) const {
+                                                                bool position_only,
+                                                                bool expected_side) const {
   const int K = static_cast<int>(all_values.size());
   const int P = static_cast<int>(parameters.size());
   const int n = nominal.num_joints();
@@ -71,14 +73,19 @@ Eigen::MatrixXd NonlinearCalibrationResult::PredictionJacobians(const Eigen::Mat
   double frame[kFrameSize];
   FrameToVector(X_meas_base, frame);
   const double* x[] = {parameters.data(), frame, p_tool_marker.data(), physics.data()};
+  const int payload = P + kFrameSize + kMarkerSize + PhysicalLayout{n}.payload(0);
+  const bool spread = expected_side && covariance.rows() == K;
+  const Eigen::Matrix4d payload_covariance =
+      spread ? Eigen::Matrix4d(covariance.block<4, 4>(payload, payload)) : Eigen::Matrix4d::Zero();
   for (Eigen::Index j = 0; j < M; ++j) {
     Measurement m;  // measured = predicted: the Jacobian at zero error, unit weights
     m.q = Q.col(j);
     m.X_meas_tool = PredictMeasurement(m.q);
     m.position_only = position_only;
     m.sigma_position = m.sigma_rotation = 1.0;
-    MeasurementCost cost(&shared, &beams, m,
-                         ComputeLoads(load_model, beams, m.q, gravity_base, nullptr, &nominal));
+    PoseLoads loads = ComputeLoads(load_model, beams, m.q, gravity_base, nullptr, &nominal);
+    if (spread) loads.tau_sd = TorqueStddev(loads, payload_covariance);
+    MeasurementCost cost(&shared, &beams, m, std::move(loads));
     cost.set_identification(true);
     Eigen::VectorXd r;
     const RowMajorMatrix row = cost.EvaluateStacked(x, &r);

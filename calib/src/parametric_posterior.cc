@@ -7,6 +7,11 @@
 
 namespace twincal::calib {
 
+namespace {
+// J of the mean prediction over the torque's uncertainty near a backlash switch (file comment).
+constexpr bool kExpectedSide = true;
+}  // namespace
+
 void ParametricPosterior::Reset(const ParametricEstimate& estimate,
                                 const Eigen::MatrixXd& candidates, int rows) {
   if (rows != 3 && rows != 6)
@@ -37,7 +42,7 @@ void ParametricPosterior::AddCandidates(const Eigen::MatrixXd& candidates) {
   variance_.conservativeResize(old + M, rows_);
   variance_.bottomRows(M).setZero();
   if (empty()) return;
-  const Eigen::MatrixXd J = estimate_.PredictionJacobians(candidates, rows_ == 3);
+  const Eigen::MatrixXd J = estimate_.PredictionJacobians(candidates, rows_ == 3, kExpectedSide);
   J_position_.conservativeResize(3 * (old + M), sigma_.cols());
   J_position_.bottomRows(3 * M) = J.topRows(3 * M);
   if (rows_ == 6) {
@@ -49,7 +54,8 @@ void ParametricPosterior::AddCandidates(const Eigen::MatrixXd& candidates) {
 
 void ParametricPosterior::Observe(const Measurement& m) {
   if (empty()) return;
-  const Eigen::MatrixXd J = estimate_.PredictionJacobians(m.q, m.position_only || rows_ == 3);
+  const Eigen::MatrixXd J =
+      estimate_.PredictionJacobians(m.q, m.position_only || rows_ == 3, kExpectedSide);
   Eigen::VectorXd noise(J.rows());
   noise.head(3).setConstant(m.sigma_position * m.sigma_position);
   if (J.rows() == 6) noise.tail(3).setConstant(m.sigma_rotation * m.sigma_rotation);
@@ -83,7 +89,7 @@ Eigen::VectorXd ParametricPosterior::IntegratedReduction(
   if (reference_q_.rows() != reference.rows() || reference_q_.cols() != R ||
       reference_q_ != reference || reference_weights_ != weights ||
       reference_values_.size() != values_at_J_.size() || reference_values_ != values_at_J_) {
-    const Eigen::MatrixXd J = estimate_.PredictionJacobians(reference, rows_ == 3);
+    const Eigen::MatrixXd J = estimate_.PredictionJacobians(reference, rows_ == 3, kExpectedSide);
     reference_A_ = Eigen::MatrixXd::Zero(K, K);
     for (int b = 0; b < rows_ / 3; ++b) {  // position rows, then rotation rows
       for (Eigen::Index j = 0; j < R; ++j) {

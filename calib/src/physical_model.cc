@@ -2,6 +2,7 @@
 #include "twincal/calib/physical_model.h"
 
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace twincal::calib {
@@ -172,6 +173,11 @@ std::vector<PoseLoads> ComputeSequenceLoads(const RobotModel& nominal,
   return out;
 }
 
+Eigen::VectorXd TorqueStddev(const PoseLoads& loads, const Eigen::Matrix4d& payload_covariance) {
+  const Eigen::MatrixXd AS = loads.A_tau * payload_covariance;  // n x 4
+  return AS.cwiseProduct(loads.A_tau).rowwise().sum().cwiseMax(0.0).cwiseSqrt();
+}
+
 Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometry& beams,
                                    const PoseLoads& loads,
                                    const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -194,9 +200,17 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
       side[j] = loads.play_side[j];
       dside[j] = 0.0;
     } else {
-      const double t = std::tanh(tau[j] / kBacklashTorqueScale);
-      side[j] = t;
-      dside[j] = (1 - t * t) / kBacklashTorqueScale;
+      const double sd = loads.tau_sd.size() == n ? loads.tau_sd[j] : 0.0;
+      if (sd > kBacklashTorqueScale) {
+        // E[sign tau] for tau ~ N(tau, sd^2) and its derivative: 2 Phi(z) - 1, 2 phi(z) / sd.
+        const double z = tau[j] / sd;
+        side[j] = std::erf(z / std::sqrt(2.0));
+        dside[j] = std::sqrt(2.0 / std::numbers::pi) / sd * std::exp(-0.5 * z * z);
+      } else {
+        const double t = std::tanh(tau[j] / kBacklashTorqueScale);
+        side[j] = t;
+        dside[j] = (1 - t * t) / kBacklashTorqueScale;
+      }
     }
   }
   Eigen::VectorXd q_eff(n);

@@ -225,22 +225,36 @@ class Ivr : public AcquisitionStrategy {
   // On the whole posterior (ctx.parametric): the GP's reduction, its denominator including
   // the parametric variance, plus the parametric part's own reduction over the same reference
   // set (I-optimality, ParametricPosterior::IntegratedReduction), both in normalised units.
+  // A parametric model (ctx.parametric_only) predicts without the GP: its own reduction alone,
+  // with the sensor's noise, in units of the sensor's variance.
   Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
     Synced(ctx);
     const MultiOutputGp& gp = *ctx.model->gp();
     if (ctx.parametric == nullptr || ctx.extra_variance == nullptr)
       return ivr_->Scores(gp, *ctx.posterior);
-    Eigen::VectorXd score = ivr_->Scores(gp, *ctx.posterior, ctx.extra_variance);
     const Eigen::VectorXd s = gp.normalizer().scale;
     const Eigen::Index rows = ctx.extra_variance->cols();
-    Eigen::MatrixXd gp_variance = ctx.posterior->variance();  // M x P, output units^2
+    Eigen::VectorXd weights = s.head(rows).cwiseAbs2().cwiseInverse();
+    // The rest of a candidate's variance: the GP's noise estimate plus its variance; for a
+    // parametric model the sensor's noise where it is known (the GP's noise estimate also
+    // holds the model's own error), in units of the sensor's variance.
+    Eigen::MatrixXd other(ctx.posterior->variance().rows(), rows);  // M x rows, output units^2
     for (Eigen::Index o = 0; o < rows; ++o) {
+      const double known = ctx.noise_variance.size() == rows ? ctx.noise_variance[o] : 0.0;
       const double noise = gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset();
-      gp_variance.col(o).array() += noise * s[o] * s[o];
+      if (ctx.parametric_only && known > 0) {
+        other.col(o).setConstant(known);
+        weights[o] = 1.0 / known;
+      } else {
+        other.col(o).setConstant(noise * s[o] * s[o]);
+      }
     }
-    const Eigen::VectorXd weights = s.head(rows).cwiseAbs2().cwiseInverse();
-    score += ctx.parametric->IntegratedReduction(ivr_->reference(), weights,
-                                                 gp_variance.leftCols(rows));
+    if (ctx.parametric_only) {
+      return ctx.parametric->IntegratedReduction(ivr_->reference(), weights, other);
+    }
+    other += ctx.posterior->variance().leftCols(rows);
+    Eigen::VectorXd score = ivr_->Scores(gp, *ctx.posterior, ctx.extra_variance);
+    score += ctx.parametric->IntegratedReduction(ivr_->reference(), weights, other);
     return score;
   }
 

@@ -7,9 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <random>
 
 #include "parametric_test_util.h"
+#include "twincal/calib/physical_model.h"
+#include "twincal/calib/pool_posterior.h"
+#include "twincal/calib/residual_model.h"
+#include "twincal/calib/strategy.h"
 #include "twincal/kinematics/pose.h"
 
 namespace twincal::calib {
@@ -96,6 +103,63 @@ TEST(ParametricPosterior, PredictionJacobianMatchesCentralDifferences) {
   }
 }
 
+// Near a backlash switch (a gravity torque within its spread of zero) the selection's J sees
+// that the side is uncertain: the position variance there grows by the play's share; far from
+// every switch J is the MAP prediction's.
+TEST(ParametricPosterior, SideUncertaintyNearABacklashSwitch) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  ParametricEstimate e = Estimate(wam);
+  const int P = static_cast<int>(e.parameters.size());
+  const PhysicalLayout lay{7};
+  const int payload = P + 9 + lay.payload(0);
+  for (int j : {0, 4, 5, 6}) {  // not there, not estimated
+    e.physics[lay.backlash(j)] = 0.0;
+    e.covariance.row(P + 9 + lay.backlash(j)).setZero();
+    e.covariance.col(P + 9 + lay.backlash(j)).setZero();
+  }
+  e.all_values.tail(lay.size()) = e.physics;
+  const Eigen::Matrix4d S_pi = e.covariance.block<4, 4>(payload, payload);
+  std::mt19937_64 rng(10);
+  // Joint 2's torque relative to its spread, over random poses: keep the nearest to a switch
+  // and the farthest from any. Play on joints 2 to 4 only, as on scenarios/wam7_real.yaml.
+  const BeamGeometry beams = BeamGeometry::Of(e.load_model);
+  double near_z = 1e300, far_z = 0;
+  Eigen::VectorXd q_near, q_far;
+  for (const Eigen::VectorXd& q : RandomConfigurations(wam, 400, rng)) {
+    const PoseLoads loads = ComputeLoads(e.load_model, beams, q, e.gravity_base, nullptr, &wam);
+    const Eigen::VectorXd sd = TorqueStddev(loads, S_pi);
+    const Eigen::VectorXd tau = loads.tau0 + loads.A_tau * e.physics.segment<4>(lay.payload(0));
+    const double z = std::abs(tau[1]) / sd[1];
+    double z_min = 1e300;
+    for (int j = 1; j < 4; ++j) z_min = std::min(z_min, std::abs(tau[j]) / sd[j]);
+    if (z < near_z) near_z = z, q_near = q;
+    if (z_min > far_z) far_z = z_min, q_far = q;
+  }
+  ASSERT_LT(near_z, 0.5);
+  ASSERT_GT(far_z, 8.0);
+  const Eigen::MatrixXd Q = Columns({q_near, q_far});
+  const Eigen::MatrixXd J_map = e.PredictionJacobians(Q, true, false);
+  const Eigen::MatrixXd J_mean = e.PredictionJacobians(Q, true, true);
+  auto trace = [&](const Eigen::MatrixXd& J, int j) {
+    const Eigen::MatrixXd Jj = J.middleRows(3 * j, 3);
+    return (Jj * e.covariance * Jj.transpose()).trace();
+  };
+  // The side's variance 4 phi(z)^2 (linearised) times the play's effect (beta J_2)^2, up to
+  // the payload's correlations with the other terms.
+  const int beta2 = P + 9 + lay.backlash(1);
+  const PoseLoads loads = ComputeLoads(e.load_model, beams, q_near, e.gravity_base, nullptr, &wam);
+  const double side = std::tanh(
+      (loads.tau0 + loads.A_tau * e.physics.segment<4>(lay.payload(0)))[1] / kBacklashTorqueScale);
+  const double lever = J_map.block(0, beta2, 3, 1).norm() / std::abs(side);  // |J_2|, m/rad
+  const double phi = std::exp(-0.5 * near_z * near_z) / std::sqrt(2 * std::numbers::pi);
+  const double expected = std::pow(e.physics[lay.backlash(1)] * lever * 2 * phi, 2);
+  const double grown = trace(J_mean, 0) - trace(J_map, 0);
+  EXPECT_GT(grown, 0.5 * expected);
+  EXPECT_LT(grown, 2.0 * expected);
+  EXPECT_GT(trace(J_mean, 0), 10 * trace(J_map, 0));
+  EXPECT_NEAR(trace(J_mean, 1), trace(J_map, 1), kRelativeTol * trace(J_map, 1));
+}
+
 TEST(ParametricPosterior, ObservationMatchesTheBatchPosterior) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   const ParametricEstimate e = Estimate(wam);
@@ -111,7 +175,7 @@ TEST(ParametricPosterior, ObservationMatchesTheBatchPosterior) {
   m.sigma_position = 1e-5;
   post.Observe(m);
   // Batch form: (Sigma^-1 + J^T R^-1 J)^-1 with J at the observed pose, on the other poses.
-  const Eigen::MatrixXd J = e.PredictionJacobians(Q, true);
+  const Eigen::MatrixXd J = e.PredictionJacobians(Q, true, /*expected_side=*/true);
   const Eigen::MatrixXd J0 = J.topRows(3);
   const Eigen::MatrixXd S = e.covariance;
   const Eigen::MatrixXd G = J0 * S * J0.transpose() +
@@ -165,8 +229,8 @@ TEST(ParametricPosterior, IntegratedReductionIsTheDropOfTheReferenceVariance) {
   Eigen::MatrixXd other(6, 3);
   for (int i = 0; i < 6; ++i) other.row(i) = Eigen::RowVector3d(1e-10, 2e-10, 4e-10) * (i + 1);
   const Eigen::VectorXd got = post.IntegratedReduction(R, weights, other);
-  const Eigen::MatrixXd Jc = e.PredictionJacobians(C, true);
-  const Eigen::MatrixXd Jr = e.PredictionJacobians(R, true);
+  const Eigen::MatrixXd Jc = e.PredictionJacobians(C, true, /*expected_side=*/true);
+  const Eigen::MatrixXd Jr = e.PredictionJacobians(R, true, /*expected_side=*/true);
   const Eigen::MatrixXd& S = e.covariance;
   auto weighted_variance = [&](const Eigen::MatrixXd& Sigma) {
     double sum = 0;
@@ -193,6 +257,55 @@ TEST(ParametricPosterior, IntegratedReductionIsTheDropOfTheReferenceVariance) {
   // Without a covariance there is nothing to reduce.
   post.Reset(NominalEstimate(wam, ParametricStepOptions{}), C, 3);
   EXPECT_EQ(post.IntegratedReduction(R, weights, other).maxCoeff(), 0.0);
+}
+
+// ivr on a parametric model (SelectionContext::parametric_only): the GP plays no part in the
+// prediction, so it plays none in the score. The acquisition is the drop of the parametric
+// reference variance a measurement with the sensor's noise would bring, in units of that noise,
+// whatever the GP has learnt.
+TEST(ParametricPosterior, IvrOnAParametricModelScoresTheParametricReductionAlone) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const ParametricEstimate e = Estimate(wam);
+  constexpr double kSigma = 1e-5;  // m, the sensor's
+  std::mt19937_64 rng(11);
+  const Eigen::MatrixXd C = Columns(RandomConfigurations(wam, 12, rng));  // candidates
+  StrategyOptions so;
+  so.name = "ivr";
+  so.ivr.reference = Columns(RandomConfigurations(wam, 5, rng));
+  ParametricPosterior post;
+  post.Reset(e, C, 3);
+  ResidualModelOptions ro;
+  ro.outputs = ResidualOutputs::kPosition;
+  testing::SensorSetup sensor;
+  sensor.position_only = true;
+  sensor.sigma_position = kSigma;
+  const std::vector<Measurement> ms =
+      testing::Measure(wam, RandomConfigurations(wam, 20, rng), sensor, rng);
+  std::vector<bool> taken(C.cols(), false);
+  auto scores = [&](int num_measurements, bool parametric_only) {
+    ResidualModel model(wam, ro);
+    for (int i = 0; i < num_measurements; ++i) model.Add(ms[i]);
+    PoolPosterior pool(C);
+    EXPECT_TRUE(pool.Update(*model.gp()).ok);
+    SelectionContext ctx;
+    ctx.model = &model;
+    ctx.posterior = &pool;
+    ctx.pool = &C;
+    ctx.taken = &taken;
+    ctx.extra_variance = &post.variance();
+    ctx.parametric = &post;
+    ctx.parametric_only = parametric_only;
+    ctx.noise_variance = Eigen::Vector3d::Constant(kSigma * kSigma);
+    return *MakeStrategy(so)->Acquisition(ctx);
+  };
+  const Eigen::VectorXd few = scores(4, true), more = scores(20, true);
+  EXPECT_TRUE(few.isApprox(more, kRelativeTol));
+  const Eigen::MatrixXd other = Eigen::MatrixXd::Constant(12, 3, kSigma * kSigma);
+  const Eigen::VectorXd expected = post.IntegratedReduction(
+      so.ivr.reference, Eigen::Vector3d::Constant(1.0 / (kSigma * kSigma)), other);
+  EXPECT_TRUE(few.isApprox(expected, kRelativeTol));
+  // A hybrid's score counts the GP's variance and reduction: not the same.
+  EXPECT_FALSE(scores(4, false).isApprox(few, 1e-3));
 }
 
 }  // namespace

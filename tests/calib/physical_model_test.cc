@@ -3,11 +3,13 @@
 // closed forms (zero terms = rigid FK, loads = GravityTorques), every analytic Jacobian
 // against central differences (the physical block and every cost block of the nonlinear
 // calibrator: geometry, tracker frame, marker, physics), the last-move side of an unloaded
-// joint, and the posterior covariance against its closed form.
+// joint, the expected side under a torque spread, and the posterior covariance against its
+// closed form.
 #include "twincal/calib/physical_model.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "parametric_test_util.h"
@@ -109,6 +111,67 @@ TEST(PhysicalModel, JacobianMatchesCentralDifferences) {
           << "pose " << k << ", parameter " << PhysicalParameterNames(wam)[c];
     }
   }
+}
+
+// With the torque's spread given (PoseLoads::tau_sd), the side of a loaded joint is
+// E[sign tau] = 2 Phi(tau / sd) - 1: half the play at tau = 0 is the midpoint, and at one sd
+// the side is erf(1 / sqrt 2) = 0.6827. Its Jacobian (with the payload column's d side /
+// d tau) matches central differences of that prediction.
+TEST(PhysicalModel, ExpectedSideUnderATorqueSpread) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const BeamGeometry beams = BeamGeometry::Of(wam);
+  const PhysicalLayout lay{7};
+  std::mt19937_64 rng(6);
+  const Eigen::VectorXd q = RandomConfigurations(wam, 1, rng)[0];
+  PoseLoads loads = ComputeLoads(wam, beams, q, kGravity);
+  Eigen::VectorXd phi = Eigen::VectorXd::Zero(lay.size());
+  phi[lay.backlash(1)] = 5e-4;
+  const double tau1 = loads.tau0[1];
+  loads.tau_sd = Eigen::VectorXd::Constant(7, std::abs(tau1));  // joint 2 at one sd
+  Eigen::VectorXd q_eff;
+  PhysicalToolPose(wam, beams, loads, q, phi, nullptr, &q_eff);
+  EXPECT_NEAR(q_eff[1] - q[1], 5e-4 * std::copysign(std::erf(1 / std::sqrt(2.0)), tau1), kFkTol);
+  // A spread below the model's own scale leaves the model's side.
+  PoseLoads sharp = loads;
+  sharp.tau_sd.setConstant(0.5 * kBacklashTorqueScale);
+  PhysicalToolPose(wam, beams, sharp, q, phi, nullptr, &q_eff);
+  EXPECT_NEAR(q_eff[1] - q[1], 5e-4 * std::tanh(tau1 / kBacklashTorqueScale), kFkTol);
+
+  // The Jacobian near a switch: every joint's torque within 1.5 sd of zero.
+  phi = SomePhysics(wam, rng);
+  for (int trial = 0; trial < 4; ++trial) {
+    const Eigen::VectorXd qk = RandomConfigurations(wam, 1, rng)[0];
+    PoseLoads lk = ComputeLoads(wam, beams, qk, kGravity);
+    lk.tau_sd = (lk.tau0.cwiseAbs() / 1.5).cwiseMax(2 * kBacklashTorqueScale);
+    Eigen::MatrixXd J;
+    PhysicalToolPose(wam, beams, lk, qk, phi, &J);
+    for (int c = 0; c < phi.size(); ++c) {
+      Eigen::VectorXd p = phi, m = phi;
+      p[c] += kDiffStep;
+      m[c] -= kDiffStep;
+      const Eigen::Matrix<double, 6, 1> numeric =
+          kinematics::PoseError(PhysicalToolPose(wam, beams, lk, qk, p),
+                                PhysicalToolPose(wam, beams, lk, qk, m)) /
+          (2 * kDiffStep);
+      EXPECT_LE((J.col(c) - numeric).norm(), kJacobianRelTol * std::max(1.0, numeric.norm()))
+          << "pose " << trial << ", parameter " << PhysicalParameterNames(wam)[c];
+    }
+  }
+}
+
+// The torque spread from the payload's covariance is sqrt(diag(A_tau Sigma A_tau^T)); for a
+// mass-only uncertainty, |d tau / d m| times the mass's sd.
+TEST(PhysicalModel, TorqueSpreadFromThePayloadCovariance) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const BeamGeometry beams = BeamGeometry::Of(wam);
+  std::mt19937_64 rng(7);
+  const PoseLoads loads = ComputeLoads(wam, beams, RandomConfigurations(wam, 1, rng)[0], kGravity);
+  Eigen::Matrix4d S = Eigen::Matrix4d::Zero();
+  S(0, 0) = 0.2 * 0.2;  // 0.2 kg
+  const Eigen::VectorXd sd = TorqueStddev(loads, S);
+  ASSERT_EQ(sd.size(), 7);
+  for (int j = 0; j < 7; ++j) EXPECT_NEAR(sd[j], 0.2 * std::abs(loads.A_tau(j, 0)), kFkTol);
+  EXPECT_EQ(TorqueStddev(loads, Eigen::Matrix4d::Zero()).maxCoeff(), 0.0);
 }
 
 // Central differences of the whitened residual with respect to one block.

@@ -157,8 +157,12 @@ struct NonlinearCalibrationResult {
   /// when !position_only rows 3 M + 3 j.. its rotation vector (rad, the identification
   /// Jacobian of the left rotation error). (3 M or 6 M) x all_values.size(), exact for the
   /// model with the loads held (the geometry columns are the bent chain's). Empty when
-  /// all_values is.
-  Eigen::MatrixXd PredictionJacobians(const Eigen::MatrixXd& Q, bool position_only) const;
+  /// all_values is. With expected_side, each loaded joint's free-play side is its expectation
+  /// under the torque spread the payload's covariance leaves (TorqueStddev, PoseLoads::tau_sd):
+  /// the Jacobian of the mean prediction over that uncertainty, which selection uses
+  /// (parametric_posterior.h), instead of the MAP prediction's.
+  Eigen::MatrixXd PredictionJacobians(const Eigen::MatrixXd& Q, bool position_only,
+                                      bool expected_side = false) const;
 };
 
 NonlinearCalibrationResult CalibrateNonlinear(const kinematics::RobotModel& nominal,

@@ -7,6 +7,16 @@
 // (a GP with explicit basis functions, Rasmussen and Williams section 2.7, linearised at the
 // MAP). The strategies add its diagonal to the GP's variance (strategy.h).
 //
+// Backlash: at a pose whose gravity torque is within its uncertainty of zero, which side of
+// the free play the arm takes is uncertain, and a wrong side costs the whole play (1 mrad on
+// the WAM: up to 1 mm at the tool). The MAP prediction's side tanh(tau / 0.01 N m) is flat a
+// few hundredths of a N m from a switch, so its J says nothing about that. J here is the
+// Jacobian of the mean prediction over the torque's spread that the payload's covariance
+// leaves (sd_i = sqrt(A_tau,i Sigma_pi A_tau,i^T)): side E[sign tau] = 2 Phi(tau / sd) - 1,
+// whose derivative 2 phi(tau / sd) / sd (PredictionJacobians with expected_side) gives the
+// payload a large share of C(q) at poses near a switch, and a measurement there a large pull
+// on the payload (physical_model.h).
+//
 // Between identifications a new measurement at q with noise R = diag(sigma^2) conditions Sigma
 // as one Gauss-Newton step on that measurement would (a Kalman update):
 //     Sigma <- Sigma - Sigma J^T (J Sigma J^T + R)^-1 J Sigma,

@@ -27,7 +27,10 @@
 // carries gravity, and for a joint whose axis is parallel to gravity (no static load) the
 // side its last move left it on: -1 after the command increased (and for a pose with no
 // history: approached from below), +1 after it decreased, unchanged when it repeated. This is
-// the backlash behaviour of the twin (docs/twin_options.md).
+// the backlash behaviour of the twin (docs/twin_options.md). For selection (PoseLoads::tau_sd),
+// where the torque's sign is uncertain the side is its expectation instead: 2 Phi(tau / sd) - 1
+// for tau ~ N(tau, sd^2), whose derivative 2 phi(tau / sd) / sd spreads over the torques that
+// uncertainty spans rather than over kBacklashTorqueScale.
 //
 // Jacobian. d X_base_tool / d phi is exact for this model (loads are constants of q except
 // through pi): columns are twists of the joints and of the two hinge axes of each link on the
@@ -83,7 +86,15 @@ struct PoseLoads {
   Eigen::MatrixXd A_M;         ///< 2n x 4, row 2 i + a
   Eigen::VectorXd play_side;   ///< n: the last-move side (+-1) of joints with no static load
   std::vector<bool> unloaded;  ///< n: axis parallel to gravity
+  /// Empty, or n standard deviations of tau (N m, TorqueStddev): PhysicalToolPose then takes
+  /// the side of a loaded joint whose sd exceeds kBacklashTorqueScale as its expectation
+  /// E[sign tau] = erf(tau / (sqrt(2) sd)) for tau ~ N(tau, sd^2) (see the file comment).
+  Eigen::VectorXd tau_sd;
 };
+
+/// sqrt(diag(A_tau Sigma_pi A_tau^T)) (n, N m): the spread of the gravity torques that the
+/// payload's uncertainty (covariance Sigma_pi of pi, 4 x 4, kg and kg m) leaves.
+Eigen::VectorXd TorqueStddev(const PoseLoads& loads, const Eigen::Matrix4d& payload_covariance);
 
 /// Beam geometry of the nominal model, shared by every configuration.
 struct BeamGeometry {

@@ -63,6 +63,12 @@ struct SelectionContext {
   /// The parametric part's posterior (with extra_variance): ivr adds its integrated
   /// reduction over the reference set to the GP's; null: the GP's alone.
   const ParametricPosterior* parametric = nullptr;
+  /// With `parametric`: the model predicts with the parametric part alone (model: parametric),
+  /// so the GP's variance and its reduction do not count (ivr).
+  bool parametric_only = false;
+  /// With parametric_only: the sensor's noise variance per output of `parametric` (output
+  /// units^2; 0 or empty: unknown, the GP's noise estimate stands in).
+  Eigen::VectorXd noise_variance;
 };
 
 class Strategy {
