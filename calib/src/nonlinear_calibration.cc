@@ -4,6 +4,7 @@
 #include <ceres/ceres.h>
 #include <ceres/normal_prior.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -318,6 +319,14 @@ void NonlinearProblem::Constrain() {
       problem_.SetParameterUpperBound(geometry_.data(), i,
                                       result.nominal_parameters[i] + bounds_.upper_delta[i]);
     }
+  }
+  // The payload's mass is not negative. Unbounded, a fit whose measurements sit near backlash
+  // switches can settle in a mirror basin the data do not rule out (a lander seed: -10.6 kg,
+  // with a first moment to match).
+  const int mass = PhysicalLayout{n_}.payload(0);
+  if (estimated_[P_ + kFrameSize + kMarkerSize + mass]) {
+    physics_[mass] = std::max(physics_[mass], 0.0);
+    problem_.SetParameterLowerBound(physics_.data(), mass, 0.0);
   }
 }
 

@@ -292,6 +292,51 @@ TEST(MapCalibration, RunsFromOneMeasurementWithinThePrior) {
   EXPECT_TRUE(plain.prior_stddev.array().isInf().all());
 }
 
+// The payload's mass is not negative: the MAP fit keeps it >= 0. Started from a negative mass
+// (the mirror basin a fit near backlash switches can fall into), it ends where a start at the
+// true payload ends, within 3 sd of the truth.
+TEST(MapCalibration, PayloadMassStaysNonNegative) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const BeamGeometry beams = BeamGeometry::Of(wam);
+  const PhysicalLayout lay{7};
+  std::mt19937_64 rng(9);
+  Eigen::VectorXd truth = SomePhysics(wam, rng);
+  for (int j = 0; j < 7; ++j) {  // bending and the payload only
+    truth[lay.joint_compliance(j)] = 0.0;
+    truth[lay.backlash(j)] = 0.0;
+  }
+  const std::vector<Eigen::VectorXd> qs = RandomConfigurations(wam, 60, rng);
+  std::normal_distribution<double> noise(0.0, 1e-5);
+  std::vector<Measurement> ms;
+  const Eigen::VectorXd home = Eigen::VectorXd::Zero(7);
+  for (size_t k = 0; k < qs.size(); ++k) {
+    const PoseLoads loads = ComputeLoads(wam, beams, qs[k], kGravity, PreviousCommand(qs, k, home));
+    Measurement m;
+    m.q = qs[k];
+    m.position_only = true;
+    m.sigma_position = 1e-5;
+    m.X_meas_tool = PhysicalToolPose(wam, beams, loads, qs[k], truth);
+    m.X_meas_tool.translation() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    ms.push_back(m);
+  }
+  auto fit = [&](double mass_initial) {
+    NonlinearCalibrationOptions o;
+    o.priors.enabled = true;
+    o.gravity_base = kGravity;
+    o.physics.link_bending = o.physics.payload = true;
+    o.physics_initial = Eigen::VectorXd::Zero(lay.size());
+    o.physics_initial[lay.payload(0)] = mass_initial;  // kg
+    return CalibrateNonlinear(wam, ms, o);
+  };
+  const NonlinearCalibrationResult r = fit(-10.0), from_truth = fit(truth[lay.payload(0)]);
+  ASSERT_TRUE(r.summary.IsSolutionUsable()) << r.summary.BriefReport();
+  EXPECT_GE(r.physics[lay.payload(0)], 0.0);
+  const int mass = static_cast<int>(r.parameters.size()) + 9 + lay.payload(0);
+  EXPECT_NEAR(r.all_values[mass], from_truth.all_values[mass], 1e-3 * r.stddev[mass]);
+  EXPECT_NEAR(r.all_values[mass], truth[lay.payload(0)], 3 * r.stddev[mass]);
+  EXPECT_LT(r.summary.rms_position, 3 * 1e-5);
+}
+
 TEST(MapCalibration, PosteriorCovarianceIsTheGaussNewtonClosedForm) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   std::mt19937_64 rng(8);

@@ -11,12 +11,14 @@ namespace {
 
 const std::vector<int> kSeeds = {1, 2, 3, 4, 5};
 
-// Measured 2026-12-16 (budget 50, pool 2000, 100 + 50 hold-out poses, GP-UCB): 30.9 46.5 37.9
-// 11.9 11.1 um, median 30.9 um. A model without the physical terms stops near 1 mm, the loads
-// on the nominal geometry near 0.1 to 0.4 mm (docs/calibration.md). Thresholds: about 2x the
-// median and 2x the worst seed.
-constexpr double kRealMaxMedianM = 60e-6;
-constexpr double kRealMaxWorstM = 100e-6;
+// Measured 2026-12-22 (budget 50, pool 2000, 100 + 50 hold-out poses, GP-UCB): 14.1 11.9 16.3
+// 8.3 9.1 um, median 11.9 um. Before the backlash side's uncertainty entered the selection
+// posterior (parametric_posterior.h) and the payload mass was bounded at 0: 11.3 25.7 33.4
+// 16.4 31.6 um, median 25.7 (2026-12-16: 30.9). A model without the physical terms stops near
+// 1 mm, the loads on the nominal geometry near 0.1 to 0.4 mm (docs/calibration.md).
+// Thresholds: about 2x the median and 2x the worst seed.
+constexpr double kRealMaxMedianM = 25e-6;
+constexpr double kRealMaxWorstM = 35e-6;
 
 TEST(Wam7RealRegression, PhysicalModelReachesTensOfMicrometresAt50) {
   const RunSpec spec{"scenarios/wam7_real.yaml", "gp-ucb", 50, 2000, 100};

@@ -20,7 +20,7 @@
 // by rank analysis. mu is the nominal geometry, the initial frame and marker, zero physical
 // terms (payload: physics_prior_mean). The posterior covariance is the Gauss-Newton
 // (J^T W J + Sigma_0^-1)^-1 at the solution over the estimated entries (zero rows and
-// columns for the fixed ones).
+// columns for the fixed ones). The payload's mass is bounded below by 0 (kg).
 #pragma once
 
 #include <Eigen/Core>
