@@ -42,6 +42,26 @@ Eigen::VectorXd SomePhysics(const kinematics::RobotModel& model, std::mt19937_64
   return phi;
 }
 
+// d X_base_tool / d phi of PhysicalToolPose against central differences, loads held.
+void ExpectJacobianMatchesCentralDifferences(const kinematics::RobotModel& model,
+                                             const BeamGeometry& beams, const PoseLoads& loads,
+                                             const Eigen::VectorXd& q, const Eigen::VectorXd& phi,
+                                             int pose) {
+  Eigen::MatrixXd J;
+  PhysicalToolPose(model, beams, loads, q, phi, &J);
+  for (int c = 0; c < phi.size(); ++c) {
+    Eigen::VectorXd p = phi, m = phi;
+    p[c] += kDiffStep;
+    m[c] -= kDiffStep;
+    const Eigen::Matrix<double, 6, 1> numeric =
+        kinematics::PoseError(PhysicalToolPose(model, beams, loads, q, p),
+                              PhysicalToolPose(model, beams, loads, q, m)) /
+        (2 * kDiffStep);
+    EXPECT_LE((J.col(c) - numeric).norm(), kJacobianRelTol * std::max(1.0, numeric.norm()))
+        << "pose " << pose << ", parameter " << PhysicalParameterNames(model)[c];
+  }
+}
+
 TEST(PhysicalModel, ZeroTermsGiveTheRigidForwardKinematics) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   const BeamGeometry beams = BeamGeometry::Of(wam);
@@ -97,19 +117,7 @@ TEST(PhysicalModel, JacobianMatchesCentralDifferences) {
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(wam, 6, rng);
   for (size_t k = 1; k < qs.size(); ++k) {
     const PoseLoads loads = ComputeLoads(wam, beams, qs[k], kGravity, &qs[k - 1]);
-    Eigen::MatrixXd J;
-    PhysicalToolPose(wam, beams, loads, qs[k], phi, &J);
-    for (int c = 0; c < phi.size(); ++c) {
-      Eigen::VectorXd p = phi, m = phi;
-      p[c] += kDiffStep;
-      m[c] -= kDiffStep;
-      const Eigen::Matrix<double, 6, 1> numeric =
-          kinematics::PoseError(PhysicalToolPose(wam, beams, loads, qs[k], p),
-                                PhysicalToolPose(wam, beams, loads, qs[k], m)) /
-          (2 * kDiffStep);
-      EXPECT_LE((J.col(c) - numeric).norm(), kJacobianRelTol * std::max(1.0, numeric.norm()))
-          << "pose " << k << ", parameter " << PhysicalParameterNames(wam)[c];
-    }
+    ExpectJacobianMatchesCentralDifferences(wam, beams, loads, qs[k], phi, static_cast<int>(k));
   }
 }
 
@@ -143,19 +151,7 @@ TEST(PhysicalModel, ExpectedSideUnderATorqueSpread) {
     const Eigen::VectorXd qk = RandomConfigurations(wam, 1, rng)[0];
     PoseLoads lk = ComputeLoads(wam, beams, qk, kGravity);
     lk.tau_sd = (lk.tau0.cwiseAbs() / 1.5).cwiseMax(2 * kBacklashTorqueScale);
-    Eigen::MatrixXd J;
-    PhysicalToolPose(wam, beams, lk, qk, phi, &J);
-    for (int c = 0; c < phi.size(); ++c) {
-      Eigen::VectorXd p = phi, m = phi;
-      p[c] += kDiffStep;
-      m[c] -= kDiffStep;
-      const Eigen::Matrix<double, 6, 1> numeric =
-          kinematics::PoseError(PhysicalToolPose(wam, beams, lk, qk, p),
-                                PhysicalToolPose(wam, beams, lk, qk, m)) /
-          (2 * kDiffStep);
-      EXPECT_LE((J.col(c) - numeric).norm(), kJacobianRelTol * std::max(1.0, numeric.norm()))
-          << "pose " << trial << ", parameter " << PhysicalParameterNames(wam)[c];
-    }
+    ExpectJacobianMatchesCentralDifferences(wam, beams, lk, qk, phi, trial);
   }
 }
 
