@@ -132,7 +132,8 @@ TEST(ParametricPosterior, SideUncertaintyNearABacklashSwitch) {
     const double z = std::abs(tau[1]) / sd[1];
     double z_min = 1e300;
     for (int j = 1; j < 4; ++j) z_min = std::min(z_min, std::abs(tau[j]) / sd[j]);
-    if (z < near_z) near_z = z, q_near = q;
+    // Near: within the spread, but outside the MAP side's own rounding (where its tanh is flat).
+    if (z < near_z && std::abs(tau[1]) > 5 * kBacklashTorqueScale) near_z = z, q_near = q;
     if (z_min > far_z) far_z = z_min, q_far = q;
   }
   ASSERT_LT(near_z, 0.5);
