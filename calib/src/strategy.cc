@@ -228,7 +228,14 @@ class Ivr : public AcquisitionStrategy {
   // A parametric model (ctx.parametric_only) predicts without the GP: its own reduction alone,
   // with the sensor's noise, in units of the sensor's variance.
   Eigen::VectorXd Scores(const SelectionContext& ctx) const override {
-    Synced(ctx);
+    const bool parametric_only =
+        ctx.parametric != nullptr && ctx.extra_variance != nullptr && ctx.parametric_only;
+    // A parametric model's score reads only the reference set: the GP's cache is not kept.
+    if (parametric_only) {
+      WithReference(ctx);
+    } else {
+      Synced(ctx);
+    }
     const MultiOutputGp& gp = *ctx.model->gp();
     if (ctx.parametric == nullptr || ctx.extra_variance == nullptr)
       return ivr_->Scores(gp, *ctx.posterior);
@@ -242,14 +249,14 @@ class Ivr : public AcquisitionStrategy {
     for (Eigen::Index o = 0; o < rows; ++o) {
       const double known = ctx.noise_variance.size() == rows ? ctx.noise_variance[o] : 0.0;
       const double noise = gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset();
-      if (ctx.parametric_only && known > 0) {
+      if (parametric_only && known > 0) {
         other.col(o).setConstant(known);
         weights[o] = 1.0 / known;
       } else {
         other.col(o).setConstant(noise * s[o] * s[o]);
       }
     }
-    if (ctx.parametric_only) {
+    if (parametric_only) {
       return ctx.parametric->IntegratedReduction(ivr_->reference(), weights, other);
     }
     other += ctx.posterior->variance().leftCols(rows);
@@ -260,10 +267,13 @@ class Ivr : public AcquisitionStrategy {
 
  private:
   // The cache is not the strategy's state (its choices depend only on the model): mutable.
-  void Synced(const SelectionContext& ctx) const {
+  void WithReference(const SelectionContext& ctx) const {
     if (!ivr_) {
       ivr_.emplace(IvrReferenceSet(options_, *ctx.pool), options_.ivr.extra_covariance);
     }
+  }
+  void Synced(const SelectionContext& ctx) const {
+    WithReference(ctx);
     ivr_->Sync(*ctx.model->gp(), *ctx.posterior);
   }
   mutable std::optional<IntegratedVariance> ivr_;
