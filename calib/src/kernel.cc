@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/kernel.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -11,6 +12,7 @@ namespace twincal::calib {
 namespace {
 
 constexpr double kSqrt5 = 2.2360679774997896964;
+constexpr Eigen::Index kCrossBlock = 192;  // columns of A per block in CrossInto
 
 // y[i] = exp(x[i]) for -708 <= x[i] <= 0, within 2 ulp: Cody-Waite reduction by ln 2 and a
 // degree-13 Taylor polynomial (remainder below 1e-17 on |r| <= ln2 / 2), scaled by 2^k built
@@ -74,6 +76,23 @@ Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
   if (type == KernelType::kSquaredExponential) return ExpOfNonPositive(-0.5 * r2);
   const Eigen::ArrayXd s = (5.0 * r2).sqrt();
   return (1.0 + s + s.square() * (1.0 / 3.0)) * ExpOfNonPositive(-s);
+}
+
+// The profile of r2(0:n) into prof(0:n), by the same operations as Profile; r2 and arg are
+// overwritten (scratch), all three hold at least n values.
+void ProfileInto(KernelType type, Eigen::Index n, Eigen::ArrayXd* r2, Eigen::ArrayXd* arg,
+                 Eigen::ArrayXd* prof) {
+  auto r = r2->head(n);
+  if (type == KernelType::kSquaredExponential) {
+    arg->head(n) = -0.5 * r;
+    ExpClamped(*arg, *prof, n);
+    return;
+  }
+  r = (5.0 * r).sqrt();  // s
+  arg->head(n) = -r;
+  ExpClamped(*arg, *prof, n);
+  auto p = prof->head(n);
+  p = (1.0 + r + r.square() * (1.0 / 3.0)) * p;
 }
 
 // h(r2) with dk/dlog l_k = sf^2 h(r2) D_k, D_k = (x_k - x'_k)^2 / l_k^2.
@@ -205,16 +224,26 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
   // Every profile goes through ExpNonPositive, whose elements all take the same operations
   // (no partial-packet tail as in Eigen's exp, and 2.4 times its speed on AVX2, above). With
   // Eigen's exp the kernel row was 8% of the pool update at M = 20000, 7 outputs.
+  // A is taken kCrossBlock columns at a time: the scaled block (9 KiB at d = 6), r2 and the
+  // profile (1.5 KiB each) stay in L1, where whole-length arrays made several passes through
+  // memory (the update's kernel row, 6 x 10000 x 1: 49 -> 39 us, bits unchanged).
   const Eigen::Index na = A.cols();
-  const Eigen::MatrixXd AsT = A.transpose() * inv_lengthscales_.asDiagonal();
-  Eigen::ArrayXd r2(na);
-  for (Eigen::Index j = 0; j < B.cols(); ++j) {
-    r2.setZero();
-    for (int k = 0; k < input_dim_; ++k) {
-      const double b = inv_lengthscales_(k) * B(k, j);
-      r2 += (AsT.col(k).array() - b).square();
+  const Eigen::Index block = std::min(na, kCrossBlock);
+  Eigen::MatrixXd AsT(block, input_dim_);
+  Eigen::ArrayXd r2(block), arg(block), prof(block);
+  for (Eigen::Index i0 = 0; i0 < na; i0 += block) {
+    const Eigen::Index w = std::min(block, na - i0);
+    AsT.topRows(w) = A.middleCols(i0, w).transpose() * inv_lengthscales_.asDiagonal();
+    for (Eigen::Index j = 0; j < B.cols(); ++j) {
+      auto r = r2.head(w);
+      r.setZero();
+      for (int k = 0; k < input_dim_; ++k) {
+        const double b = inv_lengthscales_(k) * B(k, j);
+        r += (AsT.col(k).head(w).array() - b).square();
+      }
+      ProfileInto(type_, w, &r2, &arg, &prof);
+      out.col(j).segment(i0, w) = signal_variance_ * prof.head(w).matrix();
     }
-    out.col(j) = signal_variance_ * Profile(type_, r2).matrix();
   }
 }
 
@@ -273,17 +302,8 @@ void Kernel::GramLowerInto(const Eigen::Ref<const Eigen::MatrixXd>& X, Eigen::Ma
       const double b = inv_lengthscales_(k) * X(k, j);
       r += (XsT.col(k).tail(tail).array() - b).square();
     }
-    auto p = prof.head(tail);
-    if (type_ == KernelType::kSquaredExponential) {
-      arg.head(tail) = -0.5 * r;
-      ExpClamped(arg, prof, tail);
-    } else {
-      r = (5.0 * r).sqrt();  // s
-      arg.head(tail) = -r;
-      ExpClamped(arg, prof, tail);
-      p = (1.0 + r + r.square() * (1.0 / 3.0)) * p;
-    }
-    K->col(j).tail(tail) = signal_variance_ * p.matrix();
+    ProfileInto(type_, tail, &r2, &arg, &prof);
+    K->col(j).tail(tail) = signal_variance_ * prof.head(tail).matrix();
     (*K)(j, j) += noise_variance_;
   }
 }
