@@ -138,7 +138,7 @@ const std::vector<PendingPose>& ActiveSession::Ask(int k) {
     ctx.extra_variance = &parametric_posterior_.variance();
     ctx.parametric = &parametric_posterior_;
     ctx.parametric_only = o.model == ModelKind::kParametric;
-    if (ctx.parametric_only && !result_.measurements.empty()) {
+    if (!result_.measurements.empty()) {
       const Measurement& last = result_.measurements.back();
       ctx.noise_variance = Eigen::VectorXd::Constant(ParametricRows(), last.sigma_rotation);
       ctx.noise_variance.head(3).setConstant(last.sigma_position);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "twincal/calib/integrated_variance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -27,6 +28,27 @@ Eigen::VectorXd Reduction(const Eigen::MatrixXd& cross, const Eigen::VectorXd& v
                           double noise) {
   const Eigen::ArrayXd denom = variance.array().max(0.0) + noise;
   return (cross.colwise().squaredNorm().transpose().array() / denom).matrix();
+}
+
+// A block's normalised variance plus the other term's (output units^2, M x P, may be null):
+// for a block of the whole group (output -1) the mean over the group's outputs, normalised.
+Eigen::VectorXd WithOther(const MultiOutputGp& gp, int g, int output, Eigen::VectorXd variance,
+                          const Eigen::MatrixXd* other) {
+  if (other == nullptr) return variance;
+  Eigen::VectorXd extra = Eigen::VectorXd::Zero(variance.size());
+  int count = 0;
+  for (int o = 0; o < gp.num_outputs(); ++o) {
+    if (gp.group_of(o) != g || (output >= 0 && o != output)) continue;
+    const double s = gp.normalizer().scale(o);
+    extra += other->col(o) / (s * s);
+    ++count;
+  }
+  return variance + extra / std::max(count, 1);
+}
+
+void CheckOther(const MultiOutputGp& gp, const PoolPosterior& pool, const Eigen::MatrixXd& other) {
+  TWINCAL_CHECK(other.rows() == pool.num_candidates() && other.cols() == gp.num_outputs(),
+                other.rows(), other.cols(), pool.num_candidates(), gp.num_outputs());
 }
 
 }  // namespace
@@ -121,39 +143,27 @@ std::vector<IntegratedVariance::Block> IntegratedVariance::Blocks(const MultiOut
 Eigen::VectorXd IntegratedVariance::Scores(const MultiOutputGp& gp, const PoolPosterior& pool,
                                            const Eigen::MatrixXd* other_variance) const {
   Eigen::VectorXd score = Eigen::VectorXd::Zero(pool.num_candidates());
-  if (other_variance != nullptr) {
-    TWINCAL_CHECK(other_variance->rows() == pool.num_candidates() &&
-                      other_variance->cols() == gp.num_outputs(),
-                  other_variance->rows(), other_variance->cols(), pool.num_candidates(),
-                  gp.num_outputs());
-  }
+  if (other_variance != nullptr) CheckOther(gp, pool, *other_variance);
   if (!extra_) {  // no copies of the cross-covariances
     for (int g = 0; g < gp.num_groups(); ++g) {
-      Eigen::VectorXd variance = NormalisedVariance(gp, pool, g);
-      if (other_variance != nullptr) {
-        // The group's outputs share one reduction: their mean extra variance, normalised.
-        Eigen::VectorXd extra = Eigen::VectorXd::Zero(variance.size());
-        int count = 0;
-        for (int o = 0; o < gp.num_outputs(); ++o) {
-          if (gp.group_of(o) != g) continue;
-          const double s = gp.normalizer().scale(o);
-          extra += other_variance->col(o) / (s * s);
-          ++count;
-        }
-        variance += extra / std::max(count, 1);
-      }
+      const Eigen::VectorXd variance =
+          WithOther(gp, g, -1, NormalisedVariance(gp, pool, g), other_variance);
       score += OutputsOf(gp) * Reduction(cross_[g], variance, gp.group(g).diagonal_offset());
     }
   } else {
-    for (const Block& b : Blocks(gp, pool))
-      score += b.weight * Reduction(b.cross, b.variance, b.noise);
+    for (const Block& b : Blocks(gp, pool)) {
+      score += b.weight * Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance,
+                                                       other_variance),
+                                    b.noise);
+    }
   }
   return score / static_cast<double>(reference_.cols());
 }
 
 std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
                                                  const PoolPosterior& pool,
-                                                 const std::vector<bool>& taken, int k) const {
+                                                 const std::vector<bool>& taken, int k,
+                                                 IvrParametricTerm* parametric) const {
   const Eigen::Index M = pool.num_candidates();
   // One taken flag per candidate, after a Sync with this GP.
   TWINCAL_CHECK(static_cast<Eigen::Index>(taken.size()) == M && m_ == M && n_ == gp.size(),
@@ -169,7 +179,7 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
   };
   std::vector<int> out;
   if (k <= 0) return out;
-  if (k == 1) {
+  if (k == 1 && parametric == nullptr) {
     const int j = best_of(Scores(gp, pool));
     if (j >= 0) out.push_back(j);
     return out;
@@ -178,15 +188,38 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
   std::vector<Eigen::MatrixXd> V(gp.num_groups());
   for (int g = 0; g < gp.num_groups(); ++g) V[g] = PoolV(pool, g);
   std::vector<std::vector<Eigen::VectorXd>> u(blocks.size());  // fantasy conditioning vectors
-  const double inv_r = 1.0 / static_cast<double>(reference_.cols());
+  const double R = static_cast<double>(reference_.cols());
+  ParametricPosterior* par = parametric != nullptr ? parametric->posterior : nullptr;
+  const Eigen::VectorXd& s = gp.normalizer().scale;
+  // The parametric reduction's other variance (output units^2, M x P): the GP's noise plus its
+  // variance, as a single pick computes it (strategy.h), conditioned with the blocks below.
+  Eigen::MatrixXd other;
+  if (par != nullptr) {
+    CheckOther(gp, pool, par->variance());
+    other.resize(M, gp.num_outputs());
+    for (int o = 0; o < gp.num_outputs(); ++o) {
+      other.col(o).setConstant(gp.group(gp.group_of(o)).diagonal_offset() * s[o] * s[o]);
+    }
+    other += pool.variance();
+  }
   for (int step = 0; step < k; ++step) {
     Eigen::VectorXd score = Eigen::VectorXd::Zero(M);
-    for (const Block& b : blocks) score += b.weight * Reduction(b.cross, b.variance, b.noise);
-    const int j = best_of(score * inv_r);
+    const Eigen::MatrixXd* pv = par != nullptr ? &par->variance() : nullptr;
+    for (const Block& b : blocks) {
+      score += b.weight * Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance, pv),
+                                    b.noise);
+    }
+    score /= R;
+    if (par != nullptr) score += par->IntegratedReduction(reference_, parametric->weights, other);
+    const int j = best_of(score);
     if (j < 0) break;
     out.push_back(j);
     out_mask[j] = true;
     if (step + 1 == k) break;
+    if (par != nullptr) {
+      parametric->fantasy.q = pool.candidates().col(j);
+      par->Observe(parametric->fantasy);
+    }
     for (size_t bi = 0; bi < blocks.size(); ++bi) {
       Block& b = blocks[bi];
       const Eigen::MatrixXd xj = pool.candidates().col(j);
@@ -199,6 +232,12 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
       const Eigen::VectorXd cr = b.cross.col(j);
       b.cross.noalias() -= cr * (c.transpose() / d);
       b.variance -= c.cwiseAbs2() / d;
+      if (par != nullptr) {
+        for (int o = 0; o < gp.num_outputs(); ++o) {
+          if (gp.group_of(o) != b.group || (b.output >= 0 && o != b.output)) continue;
+          other.col(o) -= (s[o] * s[o] / d) * c.cwiseAbs2();
+        }
+      }
       u[bi].push_back(c / std::sqrt(d));
     }
   }

@@ -215,10 +215,33 @@ class Ivr : public AcquisitionStrategy {
   bool supports_batches() const override { return true; }
   std::vector<int> Select(const SelectionContext& ctx, int k) override {
     if (!HasData(ctx)) return RandomPicks(ctx, k);
-    // One pick: the whole posterior's score. A batch: fantasies condition the GP part only.
-    if (k == 1 && ctx.parametric != nullptr) return TopUntaken(Scores(ctx), *ctx.taken, 1);
-    Synced(ctx);
-    return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k);
+    if (ctx.parametric == nullptr || ctx.extra_variance == nullptr) {
+      Synced(ctx);
+      return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k);
+    }
+    // On the whole posterior: one pick by Scores; a batch conditions a copy of the parametric
+    // posterior on each fantasised pick (and, for a hybrid, the GP part as well).
+    if (k == 1) return TopUntaken(Scores(ctx), *ctx.taken, 1);
+    const ParametricTerms terms = Terms(ctx);
+    ParametricPosterior work = *ctx.parametric;
+    IvrParametricTerm term{&work, terms.weights, Fantasy(ctx)};
+    if (!ctx.parametric_only) {
+      Synced(ctx);
+      return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k, &term);
+    }
+    WithReference(ctx);
+    std::vector<int> out;
+    for (int step = 0; step < k; ++step) {
+      const int j = ArgMaxUntaken(work.IntegratedReduction(ivr_->reference(), terms.weights,
+                                                           terms.other),
+                                  *ctx.taken, out);
+      if (j < 0) break;
+      out.push_back(j);
+      if (step + 1 == k) break;
+      term.fantasy.q = ctx.pool->col(j);
+      work.Observe(term.fantasy);
+    }
+    return out;
   }
 
  protected:
@@ -239,33 +262,65 @@ class Ivr : public AcquisitionStrategy {
     const MultiOutputGp& gp = *ctx.model->gp();
     if (ctx.parametric == nullptr || ctx.extra_variance == nullptr)
       return ivr_->Scores(gp, *ctx.posterior);
-    const Eigen::VectorXd s = gp.normalizer().scale;
-    const Eigen::Index rows = ctx.extra_variance->cols();
-    Eigen::VectorXd weights = s.head(rows).cwiseAbs2().cwiseInverse();
-    // The rest of a candidate's variance: the GP's noise estimate plus its variance; for a
-    // parametric model the sensor's noise where it is known (the GP's noise estimate also
-    // holds the model's own error), in units of the sensor's variance.
-    Eigen::MatrixXd other(ctx.posterior->variance().rows(), rows);  // M x rows, output units^2
-    for (Eigen::Index o = 0; o < rows; ++o) {
-      const double known = ctx.noise_variance.size() == rows ? ctx.noise_variance[o] : 0.0;
-      const double noise = gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset();
-      if (parametric_only && known > 0) {
-        other.col(o).setConstant(known);
-        weights[o] = 1.0 / known;
-      } else {
-        other.col(o).setConstant(noise * s[o] * s[o]);
-      }
-    }
+    const ParametricTerms terms = Terms(ctx);
     if (parametric_only) {
-      return ctx.parametric->IntegratedReduction(ivr_->reference(), weights, other);
+      return ctx.parametric->IntegratedReduction(ivr_->reference(), terms.weights, terms.other);
     }
-    other += ctx.posterior->variance().leftCols(rows);
     Eigen::VectorXd score = ivr_->Scores(gp, *ctx.posterior, ctx.extra_variance);
-    score += ctx.parametric->IntegratedReduction(ivr_->reference(), weights, other);
+    score += ctx.parametric->IntegratedReduction(ivr_->reference(), terms.weights, terms.other);
     return score;
   }
 
  private:
+  // The parametric reduction's weights (size rows, output units^-2) and the rest of each
+  // candidate's variance (M x rows, output units^2): the GP's noise estimate plus its
+  // variance; for a parametric model the sensor's noise where it is known (the GP's noise
+  // estimate also holds the model's own error), in units of the sensor's variance.
+  struct ParametricTerms {
+    Eigen::VectorXd weights;
+    Eigen::MatrixXd other;
+  };
+  static ParametricTerms Terms(const SelectionContext& ctx) {
+    const MultiOutputGp& gp = *ctx.model->gp();
+    const Eigen::VectorXd s = gp.normalizer().scale;
+    const Eigen::Index rows = ctx.extra_variance->cols();
+    ParametricTerms t;
+    t.weights = s.head(rows).cwiseAbs2().cwiseInverse();
+    t.other.resize(ctx.posterior->variance().rows(), rows);
+    for (Eigen::Index o = 0; o < rows; ++o) {
+      const double known = Known(ctx, o);
+      const double noise = gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset();
+      if (ctx.parametric_only && known > 0) {
+        t.other.col(o).setConstant(known);
+        t.weights[o] = 1.0 / known;
+      } else {
+        t.other.col(o).setConstant(noise * s[o] * s[o]);
+      }
+    }
+    if (!ctx.parametric_only) t.other += ctx.posterior->variance().leftCols(rows);
+    return t;
+  }
+  // The sensor's noise variance of output o (output units^2), 0 when unknown.
+  static double Known(const SelectionContext& ctx, Eigen::Index o) {
+    return ctx.noise_variance.size() == ctx.extra_variance->cols() ? ctx.noise_variance[o] : 0.0;
+  }
+  // A fantasised measurement as the sensor would take it (its q is set per pick): the sensor's
+  // noise where known, else the GP's noise estimate (output units).
+  static Measurement Fantasy(const SelectionContext& ctx) {
+    const MultiOutputGp& gp = *ctx.model->gp();
+    const Eigen::Index rows = ctx.extra_variance->cols();
+    auto sigma = [&](Eigen::Index o) {
+      const double known = Known(ctx, o);
+      if (known > 0) return std::sqrt(known);
+      const double s = gp.normalizer().scale(static_cast<int>(o));
+      return std::sqrt(gp.group(gp.group_of(static_cast<int>(o))).diagonal_offset()) * s;
+    };
+    Measurement m;
+    m.position_only = rows == 3;
+    m.sigma_position = sigma(0);
+    if (rows == 6) m.sigma_rotation = sigma(3);
+    return m;
+  }
   // The cache is not the strategy's state (its choices depend only on the model): mutable.
   void WithReference(const SelectionContext& ctx) const {
     if (!ivr_) {

@@ -31,6 +31,10 @@ constexpr double kRelativeTol = 1e-9;  // a product with the same factors
 // Kalman update against the batch posterior: both subtract nearly equal terms of a covariance
 // whose entries span 10 orders of magnitude (prior-held against measured directions).
 constexpr double kUpdateTol = 1e-4;
+// A batch conditioned on its picks leaves at most this fraction of the variance that three
+// copies of one pose leave (IvrBatchConditionsOnEachPick: 0.63 on the parametric model and
+// 0.57 on the hybrid; 1.0 and 1.1 with the conditioning removed).
+constexpr double kBatchGain = 0.8;
 
 // A MAP estimate of the WAM with joint compliance, payload and backlash, from 30 position
 // measurements of a perturbed arm.
@@ -307,6 +311,84 @@ TEST(ParametricPosterior, IvrOnAParametricModelScoresTheParametricReductionAlone
   EXPECT_TRUE(few.isApprox(expected, kRelativeTol));
   // A hybrid's score counts the GP's variance and reduction: not the same.
   EXPECT_FALSE(scores(4, false).isApprox(few, 1e-3));
+}
+
+// A batch of ivr picks on the whole posterior (ctx.parametric): the first is the single pick,
+// and each later one is scored after the parametric posterior (and, for a hybrid, the GP) has
+// been conditioned on the earlier ones. With every configuration offered three times, the
+// single-pick ranking puts three copies of one pose first; the batch leaves less parametric
+// variance over the reference set, and on a parametric model takes three distinct poses.
+TEST(ParametricPosterior, IvrBatchConditionsOnEachPick) {
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const ParametricEstimate e = Estimate(wam);
+  constexpr double kSigma = 1e-5;  // m, the sensor's
+  constexpr int kBases = 8, kCopies = 3, kBatch = 3;
+  constexpr double kCopyOffset = 1e-6;  // rad between copies of a pose
+  std::mt19937_64 rng(13);
+  const Eigen::MatrixXd bases = Columns(RandomConfigurations(wam, kBases, rng));
+  Eigen::MatrixXd C(bases.rows(), kBases * kCopies);  // candidate c is a copy of base c / kCopies
+  for (int c = 0; c < C.cols(); ++c) {
+    C.col(c) = bases.col(c / kCopies).array() + kCopyOffset * (c % kCopies);
+  }
+  StrategyOptions so;
+  so.name = "ivr";
+  so.ivr.reference = Columns(RandomConfigurations(wam, 5, rng));
+  ParametricPosterior post;
+  post.Reset(e, C, 3);
+  ResidualModelOptions ro;
+  ro.outputs = ResidualOutputs::kPosition;
+  testing::SensorSetup sensor;
+  sensor.position_only = true;
+  sensor.sigma_position = kSigma;
+  ResidualModel model(wam, ro);
+  for (const Measurement& m : testing::Measure(wam, RandomConfigurations(wam, 6, rng), sensor, rng))
+    model.Add(m);
+  PoolPosterior pool(C);
+  ASSERT_TRUE(pool.Update(*model.gp()).ok);
+  std::vector<bool> taken(C.cols(), false);
+  // What is left of the parametric variance over the reference set after measuring `picks`,
+  // in units of the sensor's variance.
+  auto left_after = [&](const std::vector<int>& picks) {
+    ParametricPosterior ref;
+    ref.Reset(e, so.ivr.reference, 3);
+    Measurement m;
+    m.position_only = true;
+    m.sigma_position = kSigma;
+    for (int j : picks) {
+      m.q = C.col(j);
+      ref.Observe(m);
+    }
+    return ref.variance().sum() / (kSigma * kSigma);
+  };
+  for (bool parametric_only : {true, false}) {
+    SCOPED_TRACE(parametric_only ? "parametric model" : "hybrid model");
+    SelectionContext ctx;
+    ctx.model = &model;
+    ctx.posterior = &pool;
+    ctx.pool = &C;
+    ctx.taken = &taken;
+    ctx.extra_variance = &post.variance();
+    ctx.parametric = &post;
+    ctx.parametric_only = parametric_only;
+    ctx.noise_variance = Eigen::Vector3d::Constant(kSigma * kSigma);
+    const Eigen::VectorXd score = *MakeStrategy(so)->Acquisition(ctx);
+    std::vector<int> top(C.cols());
+    for (int c = 0; c < C.cols(); ++c) top[c] = c;
+    std::sort(top.begin(), top.end(), [&](int a, int b) { return score[a] > score[b]; });
+    top.resize(kBatch);
+    // The design of the test: the single-pick ranking's best three are copies of one pose.
+    ASSERT_EQ(top[0] / kCopies, top[kBatch - 1] / kCopies);
+    const std::vector<int> batch = MakeStrategy(so)->Select(ctx, kBatch);
+    ASSERT_EQ(batch.size(), static_cast<size_t>(kBatch));
+    EXPECT_EQ(batch[0], MakeStrategy(so)->Select(ctx, 1).at(0));
+    EXPECT_EQ(batch[0], top[0]);
+    EXPECT_LT(left_after(batch), kBatchGain * left_after(top));
+    if (!parametric_only) continue;  // a GP with a large noise estimate may repeat a pose
+    std::vector<int> poses;
+    for (int j : batch) poses.push_back(j / kCopies);
+    std::sort(poses.begin(), poses.end());
+    EXPECT_EQ(std::unique(poses.begin(), poses.end()) - poses.begin(), kBatch);
+  }
 }
 
 }  // namespace

@@ -23,6 +23,11 @@
 // conditioned on a fantasised observation at j (the variance does not depend on its value):
 //     C -= C(:, j) c_j^T / d,  v -= c_j^2 / d,  d = v(j) + sigma_n^2,
 // with c_j the current posterior covariance between the candidates and x_j (O(N M) from V_C).
+// With a parametric term (a hybrid model, IvrParametricTerm), each pick's score is a single
+// pick's (strategy.h: the GP's reduction over the GP's plus the parametric variance, plus the
+// parametric reduction over the GP's variance and noise), and after it the parametric
+// posterior is conditioned on the fantasised measurement too (ParametricPosterior::Observe:
+// O(K^2 + M K^2 rows) per pick).
 //
 // Extra covariance (one hook, for the parametric part of a hybrid model, J(q) Sigma J(q)^T):
 // a function giving, per output, the covariance of an independent additive term between two
@@ -34,7 +39,9 @@
 #include <functional>
 #include <vector>
 
+#include "twincal/calib/measurement.h"
 #include "twincal/calib/multi_output_gp.h"
+#include "twincal/calib/parametric_posterior.h"
 #include "twincal/calib/pool_posterior.h"
 
 namespace twincal::calib {
@@ -47,6 +54,14 @@ struct ExtraCovariance {
 /// (output o, a: d x A, b: d x B configurations in rad) -> the extra covariance of output o.
 using ExtraCovarianceFn = std::function<ExtraCovariance(
     int output, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b)>;
+
+/// The parametric part of a hybrid model in a batch (file comment).
+struct IvrParametricTerm {
+  ParametricPosterior* posterior = nullptr;  ///< a working copy: conditioned on each pick
+  Eigen::VectorXd weights;  ///< size rows, output units^-2 (IntegratedReduction's weights)
+  /// position_only and sigmas of a fantasised measurement; its q is set to each pick.
+  Measurement fantasy;
+};
 
 struct IvrSyncReport {
   bool rebuilt = false;  ///< the cross-covariances were recomputed in O(N M R)
@@ -73,9 +88,11 @@ class IntegratedVariance {
                          const Eigen::MatrixXd* other_variance = nullptr) const;
 
   /// Up to k distinct candidates not in `taken` (size M), greedily by IVR with fantasised
-  /// observations between picks. Sync first.
+  /// observations between picks; with `parametric`, on the whole posterior, conditioning
+  /// *parametric->posterior as well (its rows must be the GP's outputs). Sync first.
   std::vector<int> SelectBatch(const MultiOutputGp& gp, const PoolPosterior& pool,
-                               const std::vector<bool>& taken, int k) const;
+                               const std::vector<bool>& taken, int k,
+                               IvrParametricTerm* parametric = nullptr) const;
 
   const Eigen::MatrixXd& reference() const { return reference_; }
   /// Posterior cross-covariance of group g's latent function, R x M (normalised units^2).

@@ -66,8 +66,9 @@ struct SelectionContext {
   /// With `parametric`: the model predicts with the parametric part alone (model: parametric),
   /// so the GP's variance and its reduction do not count (ivr).
   bool parametric_only = false;
-  /// With parametric_only: the sensor's noise variance per output of `parametric` (output
-  /// units^2; 0 or empty: unknown, the GP's noise estimate stands in).
+  /// With `parametric`: the sensor's noise variance per output of `parametric` (output
+  /// units^2; 0 or empty: unknown, the GP's noise estimate stands in). ivr scores a
+  /// parametric model in it, and its batches fantasise measurements with it.
   Eigen::VectorXd noise_variance;
 };
 
