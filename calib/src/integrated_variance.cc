@@ -152,16 +152,15 @@ Eigen::VectorXd IntegratedVariance::Scores(const MultiOutputGp& gp, const PoolPo
     }
   } else {
     for (const Block& b : Blocks(gp, pool)) {
-      score += b.weight * Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance,
-                                                       other_variance),
-                                    b.noise);
+      score +=
+          b.weight *
+          Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance, other_variance), b.noise);
     }
   }
   return score / static_cast<double>(reference_.cols());
 }
 
-std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
-                                                 const PoolPosterior& pool,
+std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp, const PoolPosterior& pool,
                                                  const std::vector<bool>& taken, int k,
                                                  IvrParametricTerm* parametric) const {
   const Eigen::Index M = pool.num_candidates();
@@ -206,8 +205,8 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp,
     Eigen::VectorXd score = Eigen::VectorXd::Zero(M);
     const Eigen::MatrixXd* pv = par != nullptr ? &par->variance() : nullptr;
     for (const Block& b : blocks) {
-      score += b.weight * Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance, pv),
-                                    b.noise);
+      score +=
+          b.weight * Reduction(b.cross, WithOther(gp, b.group, b.output, b.variance, pv), b.noise);
     }
     score /= R;
     if (par != nullptr) score += par->IntegratedReduction(reference_, parametric->weights, other);

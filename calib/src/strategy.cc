@@ -232,9 +232,8 @@ class Ivr : public AcquisitionStrategy {
     WithReference(ctx);
     std::vector<int> out;
     for (int step = 0; step < k; ++step) {
-      const int j = ArgMaxUntaken(work.IntegratedReduction(ivr_->reference(), terms.weights,
-                                                           terms.other),
-                                  *ctx.taken, out);
+      const int j = ArgMaxUntaken(
+          work.IntegratedReduction(ivr_->reference(), terms.weights, terms.other), *ctx.taken, out);
       if (j < 0) break;
       out.push_back(j);
       if (step + 1 == k) break;
