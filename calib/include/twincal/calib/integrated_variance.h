@@ -27,8 +27,9 @@
 // pick's (strategy.h: the GP's reduction over the GP's plus the parametric variance, plus the
 // parametric reduction over the GP's variance and noise), and after it the parametric
 // posterior is conditioned on the fantasised measurement too (ParametricPosterior::Observe,
-// O(M K^2 rows) per pick; its IntegratedReduction is O(M K^2 rows) per pick as well: about
-// 0.15 s per pick at M = 5000, K = 100, position rows, on this machine's one core).
+// O(M K^2 rows) per pick, as its IntegratedReduction is). Measured on wam7_real (M = 5000,
+// position rows), model parametric: 100 picks take 7.8 s in rounds of 5 and 4.4 s one by
+// one (selection time, median over 10 seeds).
 //
 // Extra covariance (one hook, for the parametric part of a hybrid model, J(q) Sigma J(q)^T):
 // a function giving, per output, the covariance of an independent additive term between two
