@@ -78,6 +78,19 @@ Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
   return (1.0 + s + s.square() * (1.0 / 3.0)) * ExpOfNonPositive(-s);
 }
 
+// r2(0:w) = sum_k (XsT(:, k) - inv_l_k x_k)^2 over the dimensions in their order, for the w
+// scaled points in the rows of XsT (w x d) and the point x (d, unscaled).
+void ScaledSquaredDistances(const Eigen::Ref<const Eigen::MatrixXd>& XsT,
+                            const Eigen::VectorXd& inv_l,
+                            const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::ArrayXd* r2) {
+  auto r = r2->head(XsT.rows());
+  r.setZero();
+  for (Eigen::Index k = 0; k < XsT.cols(); ++k) {
+    const double b = inv_l(k) * x(k);
+    r += (XsT.col(k).array() - b).square();
+  }
+}
+
 // The profile of r2(0:n) into prof(0:n), by the same operations as Profile; r2 and arg are
 // overwritten (scratch), all three hold at least n values.
 void ProfileInto(KernelType type, Eigen::Index n, Eigen::ArrayXd* r2, Eigen::ArrayXd* arg,
@@ -235,12 +248,7 @@ void Kernel::CrossInto(const Eigen::Ref<const Eigen::MatrixXd>& A,
     const Eigen::Index w = std::min(block, na - i0);
     AsT.topRows(w) = A.middleCols(i0, w).transpose() * inv_lengthscales_.asDiagonal();
     for (Eigen::Index j = 0; j < B.cols(); ++j) {
-      auto r = r2.head(w);
-      r.setZero();
-      for (int k = 0; k < input_dim_; ++k) {
-        const double b = inv_lengthscales_(k) * B(k, j);
-        r += (AsT.col(k).head(w).array() - b).square();
-      }
+      ScaledSquaredDistances(AsT.topRows(w), inv_lengthscales_, B.col(j), &r2);
       ProfileInto(type_, w, &r2, &arg, &prof);
       out.col(j).segment(i0, w) = signal_variance_ * prof.head(w).matrix();
     }
@@ -296,12 +304,7 @@ void Kernel::GramLowerInto(const Eigen::Ref<const Eigen::MatrixXd>& X, Eigen::Ma
   Eigen::ArrayXd r2(n), arg(n), prof(n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const Eigen::Index tail = n - j;
-    auto r = r2.head(tail);
-    r.setZero();
-    for (int k = 0; k < input_dim_; ++k) {
-      const double b = inv_lengthscales_(k) * X(k, j);
-      r += (XsT.col(k).tail(tail).array() - b).square();
-    }
+    ScaledSquaredDistances(XsT.bottomRows(tail), inv_lengthscales_, X.col(j), &r2);
     ProfileInto(type_, tail, &r2, &arg, &prof);
     K->col(j).tail(tail) = signal_variance_ * prof.head(tail).matrix();
     (*K)(j, j) += noise_variance_;

@@ -36,13 +36,19 @@ constexpr double kUpdateTol = 1e-4;
 // 0.57 on the hybrid; 1.0 and 1.1 with the conditioning removed).
 constexpr double kBatchGain = 0.8;
 
+// A position-only sensor with noise sigma (m) per axis.
+testing::SensorSetup PositionSensor(double sigma) {
+  testing::SensorSetup sensor;
+  sensor.position_only = true;
+  sensor.sigma_position = sigma;
+  return sensor;
+}
+
 // A MAP estimate of the WAM with joint compliance, payload and backlash, from 30 position
 // measurements of a perturbed arm.
 ParametricEstimate Estimate(const kinematics::RobotModel& wam) {
   std::mt19937_64 rng(5);
-  testing::SensorSetup sensor;
-  sensor.position_only = true;
-  sensor.sigma_position = 1e-5;
+  const testing::SensorSetup sensor = PositionSensor(1e-5);
   const std::vector<Measurement> ms =
       testing::Measure(wam, RandomConfigurations(wam, 30, rng), sensor, rng);
   ParametricStepOptions step;
@@ -66,6 +72,38 @@ Eigen::MatrixXd Columns(const std::vector<Eigen::VectorXd>& qs) {
   Eigen::MatrixXd Q(qs.front().size(), static_cast<Eigen::Index>(qs.size()));
   for (size_t j = 0; j < qs.size(); ++j) Q.col(static_cast<Eigen::Index>(j)) = qs[j];
   return Q;
+}
+
+// ivr over a given reference set (n x R configurations, rad).
+StrategyOptions IvrOptions(const Eigen::MatrixXd& reference) {
+  StrategyOptions so;
+  so.name = "ivr";
+  so.ivr.reference = reference;
+  return so;
+}
+
+// A residual model of the position outputs.
+ResidualModelOptions PositionResiduals() {
+  ResidualModelOptions ro;
+  ro.outputs = ResidualOutputs::kPosition;
+  return ro;
+}
+
+// What ivr sees with a parametric part: the whole posterior of `post` over the candidates C,
+// the model a hybrid (or, with parametric_only, a parametric one), a sensor of noise sigma (m).
+SelectionContext IvrContext(const ResidualModel& model, const PoolPosterior& pool,
+                            const Eigen::MatrixXd& C, const std::vector<bool>& taken,
+                            const ParametricPosterior& post, bool parametric_only, double sigma) {
+  SelectionContext ctx;
+  ctx.model = &model;
+  ctx.posterior = &pool;
+  ctx.pool = &C;
+  ctx.taken = &taken;
+  ctx.extra_variance = &post.variance();
+  ctx.parametric = &post;
+  ctx.parametric_only = parametric_only;
+  ctx.noise_variance = Eigen::Vector3d::Constant(sigma * sigma);
+  return ctx;
 }
 
 // The prediction with entry i of all_values moved by h.
@@ -274,16 +312,11 @@ TEST(ParametricPosterior, IvrOnAParametricModelScoresTheParametricReductionAlone
   constexpr double kSigma = 1e-5;  // m, the sensor's
   std::mt19937_64 rng(11);
   const Eigen::MatrixXd C = Columns(RandomConfigurations(wam, 12, rng));  // candidates
-  StrategyOptions so;
-  so.name = "ivr";
-  so.ivr.reference = Columns(RandomConfigurations(wam, 5, rng));
+  const StrategyOptions so = IvrOptions(Columns(RandomConfigurations(wam, 5, rng)));
   ParametricPosterior post;
   post.Reset(e, C, 3);
-  ResidualModelOptions ro;
-  ro.outputs = ResidualOutputs::kPosition;
-  testing::SensorSetup sensor;
-  sensor.position_only = true;
-  sensor.sigma_position = kSigma;
+  const ResidualModelOptions ro = PositionResiduals();
+  const testing::SensorSetup sensor = PositionSensor(kSigma);
   const std::vector<Measurement> ms =
       testing::Measure(wam, RandomConfigurations(wam, 20, rng), sensor, rng);
   std::vector<bool> taken(C.cols(), false);
@@ -292,15 +325,7 @@ TEST(ParametricPosterior, IvrOnAParametricModelScoresTheParametricReductionAlone
     for (int i = 0; i < num_measurements; ++i) model.Add(ms[i]);
     PoolPosterior pool(C);
     EXPECT_TRUE(pool.Update(*model.gp()).ok);
-    SelectionContext ctx;
-    ctx.model = &model;
-    ctx.posterior = &pool;
-    ctx.pool = &C;
-    ctx.taken = &taken;
-    ctx.extra_variance = &post.variance();
-    ctx.parametric = &post;
-    ctx.parametric_only = parametric_only;
-    ctx.noise_variance = Eigen::Vector3d::Constant(kSigma * kSigma);
+    const SelectionContext ctx = IvrContext(model, pool, C, taken, post, parametric_only, kSigma);
     return *MakeStrategy(so)->Acquisition(ctx);
   };
   const Eigen::VectorXd few = scores(4, true), more = scores(20, true);
@@ -330,16 +355,11 @@ TEST(ParametricPosterior, IvrBatchConditionsOnEachPick) {
   for (int c = 0; c < C.cols(); ++c) {
     C.col(c) = bases.col(c / kCopies).array() + kCopyOffset * (c % kCopies);
   }
-  StrategyOptions so;
-  so.name = "ivr";
-  so.ivr.reference = Columns(RandomConfigurations(wam, 5, rng));
+  const StrategyOptions so = IvrOptions(Columns(RandomConfigurations(wam, 5, rng)));
   ParametricPosterior post;
   post.Reset(e, C, 3);
-  ResidualModelOptions ro;
-  ro.outputs = ResidualOutputs::kPosition;
-  testing::SensorSetup sensor;
-  sensor.position_only = true;
-  sensor.sigma_position = kSigma;
+  const ResidualModelOptions ro = PositionResiduals();
+  const testing::SensorSetup sensor = PositionSensor(kSigma);
   ResidualModel model(wam, ro);
   for (const Measurement& m : testing::Measure(wam, RandomConfigurations(wam, 6, rng), sensor, rng))
     model.Add(m);
@@ -362,15 +382,7 @@ TEST(ParametricPosterior, IvrBatchConditionsOnEachPick) {
   };
   for (bool parametric_only : {true, false}) {
     SCOPED_TRACE(parametric_only ? "parametric model" : "hybrid model");
-    SelectionContext ctx;
-    ctx.model = &model;
-    ctx.posterior = &pool;
-    ctx.pool = &C;
-    ctx.taken = &taken;
-    ctx.extra_variance = &post.variance();
-    ctx.parametric = &post;
-    ctx.parametric_only = parametric_only;
-    ctx.noise_variance = Eigen::Vector3d::Constant(kSigma * kSigma);
+    const SelectionContext ctx = IvrContext(model, pool, C, taken, post, parametric_only, kSigma);
     const Eigen::VectorXd score = *MakeStrategy(so)->Acquisition(ctx);
     std::vector<int> top(C.cols());
     for (int c = 0; c < C.cols(); ++c) top[c] = c;
