@@ -71,13 +71,6 @@ Eigen::ArrayXd ExpOfNonPositive(Eigen::ArrayXd x) {
   return y;
 }
 
-// Kernel profile at unit signal variance as a function of r2 (element-wise).
-Eigen::ArrayXd Profile(KernelType type, const Eigen::ArrayXd& r2) {
-  if (type == KernelType::kSquaredExponential) return ExpOfNonPositive(-0.5 * r2);
-  const Eigen::ArrayXd s = (5.0 * r2).sqrt();
-  return (1.0 + s + s.square() * (1.0 / 3.0)) * ExpOfNonPositive(-s);
-}
-
 // r2(0:w) = sum_k (XsT(:, k) - inv_l_k x_k)^2 over the dimensions in their order, for the w
 // scaled points in the rows of XsT (w x d) and the point x (d, unscaled).
 void ScaledSquaredDistances(const Eigen::Ref<const Eigen::MatrixXd>& XsT,
@@ -91,7 +84,7 @@ void ScaledSquaredDistances(const Eigen::Ref<const Eigen::MatrixXd>& XsT,
   }
 }
 
-// The profile of r2(0:n) into prof(0:n), by the same operations as Profile; r2 and arg are
+// The kernel profile at unit signal variance of r2(0:n) into prof(0:n); r2 and arg are
 // overwritten (scratch), all three hold at least n values.
 void ProfileInto(KernelType type, Eigen::Index n, Eigen::ArrayXd* r2, Eigen::ArrayXd* arg,
                  Eigen::ArrayXd* prof) {
@@ -106,6 +99,14 @@ void ProfileInto(KernelType type, Eigen::Index n, Eigen::ArrayXd* r2, Eigen::Arr
   ExpClamped(*arg, *prof, n);
   auto p = prof->head(n);
   p = (1.0 + r + r.square() * (1.0 / 3.0)) * p;
+}
+
+// Kernel profile at unit signal variance as a function of r2 (element-wise).
+Eigen::ArrayXd Profile(KernelType type, Eigen::ArrayXd r2) {
+  const Eigen::Index n = r2.size();
+  Eigen::ArrayXd arg(n), prof(n);
+  ProfileInto(type, n, &r2, &arg, &prof);
+  return prof;
 }
 
 // h(r2) with dk/dlog l_k = sf^2 h(r2) D_k, D_k = (x_k - x'_k)^2 / l_k^2.
