@@ -190,16 +190,12 @@ std::vector<int> IntegratedVariance::SelectBatch(const MultiOutputGp& gp, const 
   const double R = static_cast<double>(reference_.cols());
   ParametricPosterior* par = parametric != nullptr ? parametric->posterior : nullptr;
   const Eigen::VectorXd& s = gp.normalizer().scale;
-  // The parametric reduction's other variance (output units^2, M x P): the GP's noise plus its
-  // variance, as a single pick computes it (strategy.h), conditioned with the blocks below.
+  // The parametric reduction's other variance, conditioned with the blocks below.
   Eigen::MatrixXd other;
   if (par != nullptr) {
     CheckOther(gp, pool, par->variance());
-    other.resize(M, gp.num_outputs());
-    for (int o = 0; o < gp.num_outputs(); ++o) {
-      other.col(o).setConstant(gp.group(gp.group_of(o)).diagonal_offset() * s[o] * s[o]);
-    }
-    other += pool.variance();
+    CheckOther(gp, pool, parametric->other);
+    other = parametric->other;
   }
   for (int step = 0; step < k; ++step) {
     Eigen::VectorXd score = Eigen::VectorXd::Zero(M);

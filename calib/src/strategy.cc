@@ -224,7 +224,7 @@ class Ivr : public AcquisitionStrategy {
     if (k == 1) return TopUntaken(Scores(ctx), *ctx.taken, 1);
     const ParametricTerms terms = Terms(ctx);
     ParametricPosterior work = *ctx.parametric;
-    IvrParametricTerm term{&work, terms.weights, Fantasy(ctx)};
+    IvrParametricTerm term{&work, terms.weights, terms.other, Fantasy(ctx)};
     if (!ctx.parametric_only) {
       Synced(ctx);
       return ivr_->SelectBatch(*ctx.model->gp(), *ctx.posterior, *ctx.taken, k, &term);

@@ -61,6 +61,9 @@ using ExtraCovarianceFn = std::function<ExtraCovariance(
 struct IvrParametricTerm {
   ParametricPosterior* posterior = nullptr;  ///< a working copy: conditioned on each pick
   Eigen::VectorXd weights;  ///< size rows, output units^-2 (IntegratedReduction's weights)
+  /// M x rows: the rest of each candidate's variance before the batch, the GP's noise plus
+  /// its variance (output units^2, IntegratedReduction's other_variance of a single pick).
+  Eigen::MatrixXd other;
   /// position_only and sigmas of a fantasised measurement; its q is set to each pick.
   Measurement fantasy;
 };
