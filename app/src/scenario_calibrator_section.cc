@@ -85,6 +85,9 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                "a non-negative Huber scale (whitened units, 0: squared loss)", kNonNegative);
   if (const YAML::Node ph = ca["physics"]) BindPhysics(ph, c, &p.physics);
   if (const YAML::Node pr = ca["priors"]) BindPriors(pr, ctx, &p);
+  c.BindNumber(ca, kCp, "payload_radius", &p.payload_radius_m,
+               "a positive distance in m (the payload's centre of mass from the tool frame)",
+               kPositive);
   if (const YAML::Node pg = ca["payload_guess"]) {
     c.BindFields(
         pg, kCp + ".payload_guess",
@@ -92,6 +95,13 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
          RenamedField("com", Vector3Field("p_tool_com", &p.payload_guess_p_tool_com,
                                           "a position in m (tool frame)")),
          Vector3Field("p_tool_com", &p.payload_guess_p_tool_com, "a position in m (tool frame)")});
+    const double r = p.payload_guess_p_tool_com.norm();
+    if (p.physics.payload && p.payload_guess_mass > 0 && r > p.payload_radius_m) {
+      std::ostringstream why;
+      why << "the centre is " << r << " m from the tool frame, beyond calibrator.payload_radius ("
+          << p.payload_radius_m << " m)";
+      c.Error(pg, kCp + ".payload_guess.p_tool_com", why.str());
+    }
   }
 }
 
@@ -200,7 +210,8 @@ void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                    "parametric_method",
                    "physics",
                    "priors",
-                   "payload_guess"}))
+                   "payload_guess",
+                   "payload_radius"}))
     return;
   using calib::ModelKind;
   using calib::ResidualOutputs;

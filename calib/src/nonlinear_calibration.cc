@@ -36,6 +36,8 @@ bool NonlinearCalibrationOptions::IsValid(std::string* error) const {
     os << "sparse_threshold must be >= 0";
   else if (!gravity_base.allFinite())
     os << "gravity_base must be finite";
+  else if (!(payload_radius_m > 0))
+    os << "payload_radius_m must be > 0 (+inf: no bound), got " << payload_radius_m;
   else if (!identifiability.IsValid(&sub))
     os << sub;
   if (os.str().empty()) return true;
@@ -99,6 +101,45 @@ Eigen::MatrixXd NonlinearCalibrationResult::PredictionJacobians(const Eigen::Mat
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// How far (kg m) the payload's first moment may stray past the radius bound for one unit of
+// whitened cost, as much as one measurement's sigma: a violation of 1e-5 kg m is 1e-5 m on a
+// 1 kg payload, far below every posterior sd of the moments seen (1e-3 to 5e-3 kg m).
+constexpr double kPayloadRadiusToleranceKgM = 1e-5;
+
+// The payload's centre of mass lies within `radius` (m) of the tool frame's origin:
+// |pi_moment| <= radius pi_mass (kg m), pi = [m; m p_tool_com] at physics[mass..mass+3]. One
+// residual, (|pi_moment| - radius pi_mass) / tolerance where positive, else 0: a squared
+// hinge, continuously differentiable, zero wherever the constraint holds.
+class PayloadRadiusCost : public ceres::CostFunction {
+ public:
+  PayloadRadiusCost(int nphi, int mass, double radius, double tolerance)
+      : mass_(mass), radius_(radius), tolerance_(tolerance) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(nphi);
+  }
+  bool Evaluate(double const* const* x, double* residual, double** jacobians) const override {
+    const double* phi = x[0];
+    const Eigen::Map<const Eigen::Vector3d> moment(phi + mass_ + 1);
+    const double norm = moment.norm();
+    const double excess = norm - radius_ * phi[mass_];
+    const bool active = excess > 0 && norm > 0;
+    residual[0] = active ? excess / tolerance_ : 0.0;
+    if (jacobians && jacobians[0]) {
+      const int nphi = parameter_block_sizes()[0];
+      std::fill(jacobians[0], jacobians[0] + nphi, 0.0);
+      if (active) {
+        jacobians[0][mass_] = -radius_ / tolerance_;
+        for (int k = 0; k < 3; ++k) jacobians[0][mass_ + 1 + k] = moment[k] / (norm * tolerance_);
+      }
+    }
+    return true;
+  }
+
+ private:
+  int mass_;
+  double radius_, tolerance_;
+};
 
 // One nonlinear calibration, step by step: the options checked against the model, the
 // parameter blocks and their candidate entries, the Ceres problem, the identifiability
@@ -327,6 +368,12 @@ void NonlinearProblem::Constrain() {
   if (estimated_[P_ + kFrameSize + kMarkerSize + mass]) {
     physics_[mass] = std::max(physics_[mass], 0.0);
     problem_.SetParameterLowerBound(physics_.data(), mass, 0.0);
+    // A user who knows where the payload can be bounds its centre too (payload_radius_m).
+    if (std::isfinite(options_.payload_radius_m)) {
+      problem_.AddResidualBlock(
+          new PayloadRadiusCost(nphi_, mass, options_.payload_radius_m, kPayloadRadiusToleranceKgM),
+          nullptr, physics_.data());
+    }
   }
 }
 

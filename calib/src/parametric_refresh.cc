@@ -80,6 +80,12 @@ bool ParametricStepOptions::IsValid(std::string* why) const {
            !payload_guess_p_tool_com.allFinite())
     os << "the payload guess must have a finite mass >= 0 and a finite centre, got mass "
        << payload_guess_mass;
+  else if (!(payload_radius_m > 0))
+    os << "payload_radius_m must be > 0 (+inf: no bound), got " << payload_radius_m;
+  else if (physics.payload && payload_guess_mass > 0 &&
+           payload_guess_p_tool_com.norm() > payload_radius_m)
+    os << "the payload guess's centre is " << payload_guess_p_tool_com.norm()
+       << " m from the tool frame, beyond payload_radius_m = " << payload_radius_m;
   else if (!gravity_base.allFinite())
     os << "gravity_base must be finite";
   else if (!std::all_of(std::begin(sigmas), std::end(sigmas), [](double s) { return s > 0; }))
@@ -151,6 +157,7 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
   o.estimate_X_meas_base = options.estimate_X_meas_base;
   o.estimate_p_tool_marker = options.estimate_p_tool_marker;
   o.huber_delta = options.huber_delta;
+  o.payload_radius_m = options.payload_radius_m;
   o.max_iterations = 50;
   o.physics = options.physics;
   o.gravity_base = options.gravity_base;
@@ -225,6 +232,20 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
     ParametricEstimate again = CalibrateNonlinear(nominal, measurements, o);
     if (!again.summary.IsSolutionUsable()) break;
     r = std::move(again);
+  }
+  // The warm start carries the basin of the physical terms from refresh to refresh, and an
+  // early fit on few poses can pick a distant one (a lander run: 0.04 kg of payload with first
+  // moments of 0.2 kg m from measurement 20 on, where the arm carries none; 111 um hold-out
+  // error). Solve once more from the same geometry with the physical terms at their prior
+  // mean, on the same loads; keep the lower MAP cost.
+  if (o.physics.any() && options.restart_physics) {
+    o.geometry_initial = r.parameters;
+    o.X_meas_base_initial = r.X_meas_base;
+    o.p_tool_marker_initial = r.p_tool_marker;
+    o.physics_initial = PhysicsPriorMean(nominal, options);
+    ParametricEstimate again = CalibrateNonlinear(nominal, measurements, o);
+    if (again.summary.IsSolutionUsable() && again.summary.final_cost < r.summary.final_cost)
+      r = std::move(again);
   }
   if (ok) *ok = true;
   return r;

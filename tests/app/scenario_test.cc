@@ -2,6 +2,7 @@
 #include "scenario.h"
 
 #include <filesystem>
+#include <limits>
 
 #include "scenario_problems.h"
 #include "test_support.h"
@@ -187,6 +188,27 @@ TEST(ScenarioTest, CrossFieldChecks) {
                                     "simulator: bullet")));
   EXPECT_THAT(p, Contains("s.yaml:8: calibrator.outputs: a position-only sensor needs outputs: "
                           "position"));
+}
+
+// calibrator.payload_radius: unbounded by default, parsed, positive, and no payload guess
+// beyond it when the payload is estimated.
+TEST(ScenarioTest, PayloadRadiusParsedAndChecked) {
+  const auto radius = [](const std::string& calibrator) {
+    return LoadScenarioString(Base() + calibrator, "s.yaml", kUrdfDir)
+        .calibrator.parametric.payload_radius_m;
+  };
+  EXPECT_EQ(radius(""), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(radius("calibrator: {payload_radius: 0.3}\n"), 0.3);
+  EXPECT_THAT(Problems(Base() + "calibrator: {payload_radius: 0}\n"),
+              Contains("s.yaml:7: calibrator.payload_radius: expected a positive distance in m "
+                       "(the payload's centre of mass from the tool frame), got \"0\""));
+  const auto p = Problems(Base() +
+                          "calibrator:\n"                                            // 7
+                          "  physics: [payload]\n"                                   // 8
+                          "  payload_radius: 0.2\n"                                  // 9
+                          "  payload_guess: {mass: 1, p_tool_com: [0, 0.3, 0]}\n");  // 10
+  EXPECT_THAT(p, Contains("s.yaml:10: calibrator.payload_guess.p_tool_com: the centre is 0.3 m "
+                          "from the tool frame, beyond calibrator.payload_radius (0.2 m)"));
 }
 
 TEST(ScenarioTest, PoolRefinementIsOffByDefaultAndParsed) {

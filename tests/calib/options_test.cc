@@ -69,6 +69,19 @@ TEST(OptionsTest, CalibratorOptionsNameTheFieldAndValue) {
   EXPECT_EQ(Why(o),
             "CalibratorOptions: ParametricStepOptions: huber_delta must be >= 0 (0: squared "
             "loss), got -1");
+  o = {};
+  o.parametric.payload_radius_m = 0;
+  EXPECT_EQ(Why(o),
+            "CalibratorOptions: ParametricStepOptions: payload_radius_m must be > 0 (+inf: no "
+            "bound), got 0");
+  o = {};
+  o.parametric.physics.payload = true;
+  o.parametric.payload_radius_m = 0.2;
+  o.parametric.payload_guess_mass = 1.0;
+  o.parametric.payload_guess_p_tool_com = Eigen::Vector3d(0, 0.3, 0);
+  EXPECT_EQ(Why(o),
+            "CalibratorOptions: ParametricStepOptions: the payload guess's centre is 0.3 m from "
+            "the tool frame, beyond payload_radius_m = 0.2");
 }
 
 TEST(OptionsTest, PoolOptions) {

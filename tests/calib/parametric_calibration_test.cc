@@ -462,6 +462,10 @@ TEST(NonlinearCalibration, RejectsBadInput) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("huber_delta"), std::string::npos);
   EXPECT_THROW(CalibrateNonlinear(nominal, {m}, options), std::invalid_argument);
+  options = {};
+  options.payload_radius_m = -0.5;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("payload_radius_m must be > 0"), std::string::npos) << error;
   LinearCalibrationOptions lin;
   lin.mask.assign(3, true);
   EXPECT_THROW(CalibrateLinearized(nominal, {m}, lin), std::invalid_argument);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "parametric_test_util.h"
@@ -216,6 +217,55 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   EXPECT_LT(rms, 4 * kHoldoutRmsM);
   EXPECT_GT(rms_nominal_loads, 3 * rms);
   (void)fit_nominal_loads;
+}
+
+// The payload's centre bound (payload_radius_m): the lander arm with bending links and no
+// payload, where the fit lets a few grams of payload carry first moments that stand for the
+// bending the model does not capture, a centre metres from the flange. With the bound the
+// centre stays within it.
+TEST(PhysicalRecovery, FittedPayloadCentreStaysWithinTheRadius) {
+  const kinematics::RobotModel arm = LoadDhArm("oceanwaters6");
+  twin::TwinOptions o = PositionSensor();
+  for (const auto& [body, k] : {std::pair{2, 2e4}, {3, 2e4}, {4, 1e4}}) {
+    twin::LinkBending b;
+    b.link = arm.bodies()[body].name;
+    b.stiffness = k;
+    o.bending.push_back(b);
+  }
+  twin::Twin twin(arm, o, 31);
+  std::mt19937_64 rng(32);
+  std::vector<Measurement> ms;
+  for (const Eigen::VectorXd& q : RandomConfigurations(arm, kMeasurements, rng)) {
+    Measurement m;
+    m.q = q;
+    m.X_meas_tool = twin.Measure(q).X_meas_marker_measured;
+    m.position_only = true;
+    m.sigma_position = kSensorSigma;
+    ms.push_back(m);
+  }
+  ParametricStepOptions step;
+  step.physics.link_bending = step.physics.payload = step.physics.backlash = true;
+  step.gravity_base = o.simulation.gravity;
+  step.use_priors = true;
+  const PhysicalLayout lay{arm.num_joints()};
+  auto fit = [&](double radius_m) {
+    step.payload_radius_m = radius_m;
+    bool ok = false;
+    const ParametricEstimate e = IdentifyParametric(arm, NominalEstimate(arm, step), ms, step, &ok);
+    EXPECT_TRUE(ok);
+    const double mass = e.physics[lay.payload(0)];
+    const double moment = e.physics.segment<3>(lay.payload(1)).norm();
+    std::printf("radius %g m: payload %.3g kg, |moment| %.3g kg m, fit RMS %.3g m\n", radius_m,
+                mass, moment, e.summary.rms_position);
+    return std::make_pair(mass, moment);
+  };
+  constexpr double kRadiusM = 1.0;
+  constexpr double kSlackKgM = 1e-4;  // the hinge's tolerance is 1e-5 kg m per unit of cost
+  const auto [mass_free, moment_free] = fit(std::numeric_limits<double>::infinity());
+  EXPECT_GT(moment_free, 2 * kRadiusM * mass_free) << "unbounded, the centre should stray";
+  const auto [mass, moment] = fit(kRadiusM);
+  EXPECT_LE(moment, kRadiusM * mass + kSlackKgM);
+  EXPECT_GE(mass, 0.0);
 }
 
 }  // namespace

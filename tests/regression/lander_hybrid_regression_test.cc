@@ -3,6 +3,8 @@
 // hybrid model, GP-UCB, reduced to 40 measurements, a pool of 2000 and 100 hold-out poses:
 // compliant links sagging under gravity (scenarios/lander_bending.yaml) and a position-only
 // laser tracker at an unknown placement with encoder offsets (scenarios/lander_tracker.yaml).
+// Then the bending links again with the physical model, ivr in batches of 5
+// (tests/regression/scenarios/lander_bending_physical.yaml).
 #include <algorithm>
 #include <iostream>
 
@@ -43,6 +45,21 @@ void ExpectWithin(const std::string& tag, const RunSpec& spec, double max_median
 TEST(LanderHybridRegression, BendingLinks) {
   ExpectWithin("lander_bending", {"scenarios/lander_bending.yaml", "gp-ucb", 40, 2000, 100},
                kMaxBendingMedianM, kMaxBendingWorstM);
+}
+
+// Bending with the physical model, 60 measurements, the scenario's pool and hold-out set.
+// Measured 2026-12-22, seeds 1-5: 6.34 5.92 5.40 3.80 8.77 um, median 5.92 um. Before each
+// refresh restarted the physical terms from the prior (parametric_refresh.h): 5.26 8.25 111.4
+// 6.14 5.87 um, seed 3's fit holding 0.04 kg with first moments of 0.2 kg m from measurement
+// 20 on. Thresholds about 2x the median and 2.3x the worst.
+const std::vector<int> kPhysicalSeeds = {1, 2, 3, 4, 5};
+constexpr double kMaxPhysicalMedianM = 12e-6;
+constexpr double kMaxPhysicalWorstM = 20e-6;
+
+TEST(LanderHybridRegression, BendingLinksPhysicalModelIvrBatches) {
+  const RunSpec spec{"tests/regression/scenarios/lander_bending_physical.yaml", "ivr"};
+  const std::vector<double> v = FinalPositionRms("lander_bending_physical", spec, kPhysicalSeeds);
+  ExpectMedianAndWorst(v, kMaxPhysicalMedianM, kMaxPhysicalWorstM);
 }
 
 TEST(LanderHybridRegression, PositionOnlyTracker) {

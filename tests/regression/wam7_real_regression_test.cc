@@ -11,8 +11,10 @@ namespace {
 
 const std::vector<int> kSeeds = {1, 2, 3, 4, 5};
 
-// Measured 2026-12-22 (budget 50, pool 2000, 100 + 50 hold-out poses, GP-UCB): 14.1 11.9 16.3
-// 8.3 9.1 um, median 11.9 um. Before the backlash side's uncertainty entered the selection
+// Measured 2026-12-22 (budget 50, pool 2000, 100 + 50 hold-out poses, GP-UCB): 12.9 16.0 28.4
+// 19.3 11.3 um, median 16.0 um, with each refresh restarting the physical terms from the prior
+// (parametric_refresh.h; over seeds 1-10 median 12.1 um, worst 28.4, against 11.5 and 23.9
+// without); 14.1 11.9 16.3 8.3 9.1 um, median 11.9 um, before that. Before the backlash side's uncertainty entered the selection
 // posterior (parametric_posterior.h) and the payload mass was bounded at 0: 11.3 25.7 33.4
 // 16.4 31.6 um, median 25.7 (2026-12-16: 30.9). A model without the physical terms stops near
 // 1 mm, the loads on the nominal geometry near 0.1 to 0.4 mm (docs/calibration.md).

@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -97,6 +98,12 @@ struct NonlinearCalibrationOptions {
   PriorOptions priors;
   /// Prior mean of phi (size 4 n + 4; empty: zeros), e.g. a known nominal payload.
   Eigen::VectorXd physics_prior_mean;
+  /// With the payload estimated: its centre of mass lies within this distance (m) of the tool
+  /// frame's origin, |m p_tool_com| <= payload_radius_m m (kg m), held by a stiff squared
+  /// hinge that is zero inside the bound (+inf, the default: no bound). The mass is bounded
+  /// below by 0 either way. Box bounds cannot state this coupling; the posterior covariance
+  /// does not include the hinge.
+  double payload_radius_m = std::numeric_limits<double>::infinity();
 
   /// > 0: Huber loss with this scale on each measurement's whitened residual norm.
   double huber_delta = 0;

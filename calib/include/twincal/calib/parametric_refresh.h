@@ -4,6 +4,7 @@
 // measurements so far.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,10 @@ struct ParametricStepOptions {
   /// Solves again with the loads on the geometry just found, at most this many times, until
   /// no geometric parameter moves by more than 1e-5 (m or rad) between passes (>= 0).
   int max_load_passes = 2;
+  /// With physical terms (kNonlinear): after the warm-started fit, solve once more from its
+  /// geometry with the physical terms at their prior mean and keep the lower MAP cost, so
+  /// that a distant basin an early fit fell into is not carried to every later refresh.
+  bool restart_physics = true;
   /// Maximum a posteriori (kNonlinear): Gaussian priors on every estimated entry, so that the
   /// step runs from the first measurement. Off (the default): least squares with rank
   /// analysis, skipped while there are fewer residuals than twice the unknowns. Off by
@@ -43,13 +48,17 @@ struct ParametricStepOptions {
   /// part of the loads when the payload is not estimated.
   double payload_guess_mass = 0.0;
   Eigen::Vector3d payload_guess_p_tool_com = Eigen::Vector3d::Zero();
+  /// The estimated payload's centre of mass lies within this distance of the tool frame's
+  /// origin (m; NonlinearCalibrationOptions::payload_radius_m; +inf: no bound).
+  double payload_radius_m = std::numeric_limits<double>::infinity();
   /// A urdf/*.bounds.yaml file for the geometry priors (sigma b / sqrt(3)); read by the
   /// Calibrator into priors.bounds.
   std::string prior_bounds_file;
   Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
 
-  /// max_load_passes >= 0, huber_delta >= 0, a payload guess of finite mass >= 0 and finite
-  /// centre, finite gravity, prior sigmas > 0; else false with *why.
+  /// max_load_passes >= 0, huber_delta >= 0, payload_radius_m > 0, a payload guess of finite
+  /// mass >= 0 and finite centre within the radius, finite gravity, prior sigmas > 0; else
+  /// false with *why.
   bool IsValid(std::string* why) const;
 };
 
