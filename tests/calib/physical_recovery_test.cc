@@ -35,6 +35,21 @@ struct Recovery {
   double holdout_rms = 0, rigid_rms = 0;  // m
 };
 
+// Position-only measurements of `twin` at qs, taken in that order.
+std::vector<Measurement> MeasureInSequence(twin::Twin& twin,
+                                           const std::vector<Eigen::VectorXd>& qs) {
+  std::vector<Measurement> ms;
+  for (const Eigen::VectorXd& q : qs) {
+    Measurement m;
+    m.q = q;
+    m.X_meas_tool = twin.Measure(q).X_meas_marker_measured;
+    m.position_only = true;
+    m.sigma_position = kSensorSigma;
+    ms.push_back(m);
+  }
+  return ms;
+}
+
 // Measures kMeasurements poses in sequence with `twin`, fits with `options` (the geometry
 // held at the nominal: only the physical terms are estimated), and scores kHoldout new
 // poses, each approached from below (as the model predicts a pose with no history).
@@ -42,16 +57,8 @@ Recovery Recover(const kinematics::RobotModel& wam, const twin::TwinOptions& twi
                  NonlinearCalibrationOptions options) {
   twin::Twin twin(wam, twin_options, 11);
   std::mt19937_64 rng(12);
-  std::vector<Measurement> ms;
-  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kMeasurements, rng)) {
-    const twin::Measurement t = twin.Measure(q);
-    Measurement m;
-    m.q = q;
-    m.X_meas_tool = t.X_meas_marker_measured;
-    m.position_only = true;
-    m.sigma_position = kSensorSigma;
-    ms.push_back(m);
-  }
+  std::vector<Measurement> ms =
+      MeasureInSequence(twin, RandomConfigurations(wam, kMeasurements, rng));
   options.mask.assign(NumGeometricParameters(wam, ParameterSet::kDh), false);
   options.estimate_encoder_offsets = false;
   options.priors.enabled = true;
@@ -176,15 +183,7 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   o.payload.p_tool_com = Eigen::Vector3d(0, 0, 0.1);
   twin::Twin twin(wam, o, 21);
   std::mt19937_64 rng(22);
-  std::vector<Measurement> ms;
-  for (const Eigen::VectorXd& q : RandomConfigurations(wam, 150, rng)) {
-    Measurement m;
-    m.q = q;
-    m.X_meas_tool = twin.Measure(q).X_meas_marker_measured;
-    m.position_only = true;
-    m.sigma_position = kSensorSigma;
-    ms.push_back(m);
-  }
+  const std::vector<Measurement> ms = MeasureInSequence(twin, RandomConfigurations(wam, 150, rng));
   std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
   std::vector<Eigen::Vector3d> p_true;
   for (const Eigen::VectorXd& q : holdout) {
@@ -234,15 +233,8 @@ TEST(PhysicalRecovery, FittedPayloadCentreStaysWithinTheRadius) {
   }
   twin::Twin twin(arm, o, 31);
   std::mt19937_64 rng(32);
-  std::vector<Measurement> ms;
-  for (const Eigen::VectorXd& q : RandomConfigurations(arm, kMeasurements, rng)) {
-    Measurement m;
-    m.q = q;
-    m.X_meas_tool = twin.Measure(q).X_meas_marker_measured;
-    m.position_only = true;
-    m.sigma_position = kSensorSigma;
-    ms.push_back(m);
-  }
+  const std::vector<Measurement> ms =
+      MeasureInSequence(twin, RandomConfigurations(arm, kMeasurements, rng));
   ParametricStepOptions step;
   step.physics.link_bending = step.physics.payload = step.physics.backlash = true;
   step.gravity_base = o.simulation.gravity;

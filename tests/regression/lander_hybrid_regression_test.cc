@@ -31,9 +31,9 @@ constexpr double kMaxTrackerMedianM = 30e-6;
 constexpr double kMaxTrackerWorstM = 40e-6;
 
 // Median and worst seed of one scenario, printed per seed (mm) for the record.
-void ExpectWithin(const std::string& tag, const RunSpec& spec, double max_median_m,
-                  double max_worst_m) {
-  const std::vector<double> v = FinalPositionRms(tag, spec, kSeeds);
+void ExpectWithin(const std::string& tag, const RunSpec& spec, const std::vector<int>& seeds,
+                  double max_median_m, double max_worst_m) {
+  const std::vector<double> v = FinalPositionRms(tag, spec, seeds);
   std::cout << tag << " per seed (mm):";
   for (double x : v) std::cout << " " << x * 1e3;
   const double med = Median(v), worst = *std::max_element(v.begin(), v.end());
@@ -43,7 +43,7 @@ void ExpectWithin(const std::string& tag, const RunSpec& spec, double max_median
 }
 
 TEST(LanderHybridRegression, BendingLinks) {
-  ExpectWithin("lander_bending", {"scenarios/lander_bending.yaml", "gp-ucb", 40, 2000, 100},
+  ExpectWithin("lander_bending", {"scenarios/lander_bending.yaml", "gp-ucb", 40, 2000, 100}, kSeeds,
                kMaxBendingMedianM, kMaxBendingWorstM);
 }
 
@@ -57,13 +57,13 @@ constexpr double kMaxPhysicalMedianM = 12e-6;
 constexpr double kMaxPhysicalWorstM = 20e-6;
 
 TEST(LanderHybridRegression, BendingLinksPhysicalModelIvrBatches) {
-  const RunSpec spec{"tests/regression/scenarios/lander_bending_physical.yaml", "ivr"};
-  const std::vector<double> v = FinalPositionRms("lander_bending_physical", spec, kPhysicalSeeds);
-  ExpectMedianAndWorst(v, kMaxPhysicalMedianM, kMaxPhysicalWorstM);
+  ExpectWithin("lander_bending_physical",
+               {"tests/regression/scenarios/lander_bending_physical.yaml", "ivr"}, kPhysicalSeeds,
+               kMaxPhysicalMedianM, kMaxPhysicalWorstM);
 }
 
 TEST(LanderHybridRegression, PositionOnlyTracker) {
-  ExpectWithin("lander_tracker", {"scenarios/lander_tracker.yaml", "gp-ucb", 40, 2000, 100},
+  ExpectWithin("lander_tracker", {"scenarios/lander_tracker.yaml", "gp-ucb", 40, 2000, 100}, kSeeds,
                kMaxTrackerMedianM, kMaxTrackerWorstM);
 }
 
