@@ -368,7 +368,7 @@ void NonlinearProblem::Constrain() {
   if (estimated_[P_ + kFrameSize + kMarkerSize + mass]) {
     physics_[mass] = std::max(physics_[mass], 0.0);
     problem_.SetParameterLowerBound(physics_.data(), mass, 0.0);
-    // A user who knows where the payload can be bounds its centre too (payload_radius_m).
+    // With a finite payload_radius_m the centre of mass is bounded too (PayloadRadiusCost).
     if (std::isfinite(options_.payload_radius_m)) {
       problem_.AddResidualBlock(
           new PayloadRadiusCost(nphi_, mass, options_.payload_radius_m, kPayloadRadiusToleranceKgM),
