@@ -85,6 +85,7 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                "a non-negative Huber scale (whitened units, 0: squared loss)", kNonNegative);
   if (const YAML::Node ph = ca["physics"]) BindPhysics(ph, c, &p.physics);
   if (const YAML::Node pr = ca["priors"]) BindPriors(pr, ctx, &p);
+  c.BindBool(ca, kCp, "restart_physics", &p.restart_physics);
   c.BindNumber(ca, kCp, "payload_radius", &p.payload_radius_m,
                "a positive distance in m (the payload's centre of mass from the tool frame)",
                kPositive);
@@ -211,7 +212,8 @@ void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                    "physics",
                    "priors",
                    "payload_guess",
-                   "payload_radius"}))
+                   "payload_radius",
+                   "restart_physics"}))
     return;
   using calib::ModelKind;
   using calib::ResidualOutputs;

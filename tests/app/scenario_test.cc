@@ -191,14 +191,18 @@ TEST(ScenarioTest, CrossFieldChecks) {
 }
 
 // calibrator.payload_radius: unbounded by default, parsed, positive, and no payload guess
-// beyond it when the payload is estimated.
-TEST(ScenarioTest, PayloadRadiusParsedAndChecked) {
+// beyond it when the payload is estimated; calibrator.restart_physics: on by default.
+TEST(ScenarioTest, PayloadRadiusAndRestartParsedAndChecked) {
   const auto radius = [](const std::string& calibrator) {
     return LoadScenarioString(Base() + calibrator, "s.yaml", kUrdfDir)
         .calibrator.parametric.payload_radius_m;
   };
   EXPECT_EQ(radius(""), std::numeric_limits<double>::infinity());
   EXPECT_EQ(radius("calibrator: {payload_radius: 0.3}\n"), 0.3);
+  EXPECT_TRUE(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.parametric.restart_physics);
+  EXPECT_FALSE(
+      LoadScenarioString(Base() + "calibrator: {restart_physics: false}\n", "s.yaml", kUrdfDir)
+          .calibrator.parametric.restart_physics);
   EXPECT_THAT(Problems(Base() + "calibrator: {payload_radius: 0}\n"),
               Contains("s.yaml:7: calibrator.payload_radius: expected a positive distance in m "
                        "(the payload's centre of mass from the tool frame), got \"0\""));
