@@ -36,12 +36,44 @@ void BindGeometricValues(const YAML::Node& vals, const std::string& gp, SectionC
   }
 }
 
+// distortions.geometric.origin: {length, angle}, half-widths of uniform errors in every joint
+// origin's x y z (m) and roll pitch yaw (rad) and in the tool transform's, for any robot (the
+// twin's `parameters: origin` with bounds of size 7 n + 6). The joints' angle offsets are not
+// drawn: encoder_offsets gives those.
+void BindOriginBounds(const YAML::Node& o, const std::string& gp, SectionContext& ctx,
+                      twin::GeometricPerturbation* out) {
+  Checker& c = ctx.c;
+  const std::string op = gp + ".origin";
+  if (!c.CheckMap(o, op, {"length", "angle"})) return;
+  double length_m = 0, angle_rad = 0;
+  for (const char* key : {"length", "angle"})
+    if (!o[key]) c.Error(o, op + "." + key, "required");
+  c.BindNumber(o, op, "length", &length_m, "a half-width in m, >= 0", kNonNegative);
+  c.BindNumber(o, op, "angle", &angle_rad, "a half-width in rad, >= 0", kNonNegative);
+  out->parameters = twin::GeometricPerturbation::Parameters::kOrigin;
+  ctx.robot_steps.push_back([out, length_m, angle_rad](const kinematics::RobotModel& model) {
+    const int n = model.num_joints();
+    constexpr int kPer = kinematics::RobotModel::kParamsPerJoint;
+    Eigen::VectorXd bounds = Eigen::VectorXd::Zero(model.num_origin_parameters());
+    for (int i = 0; i <= n; ++i) {  // joint origins, then the tool transform
+      bounds.segment<3>(kPer * i).setConstant(length_m);
+      bounds.segment<3>(kPer * i + 3).setConstant(angle_rad);
+    }
+    out->bounds = bounds;
+  });
+}
+
 void BindGeometric(const YAML::Node& g, SectionContext& ctx, twin::GeometricPerturbation* out) {
   Checker& c = ctx.c;
   const std::string gp = "distortions.geometric";
-  if (!c.CheckMap(g, gp, {"bounds", "scale", "values"})) return;
-  if (g["bounds"] && g["values"]) {
-    c.Error(g, gp, "give either bounds (random errors) or values, not both");
+  if (!c.CheckMap(g, gp, {"bounds", "scale", "values", "origin"})) return;
+  const int given = (g["bounds"] ? 1 : 0) + (g["values"] ? 1 : 0) + (g["origin"] ? 1 : 0);
+  if (given > 1) {
+    c.Error(g, gp,
+            "give one of bounds (random DH errors), origin (random joint-origin errors) or "
+            "values, not several");
+  } else if (g["origin"]) {
+    BindOriginBounds(g["origin"], gp, ctx, out);
   } else if (g["bounds"]) {
     out->parameters = twin::GeometricPerturbation::Parameters::kDh;
     if (auto v = c.String(g["bounds"], gp + ".bounds", "a bounds file")) {
@@ -52,10 +84,10 @@ void BindGeometric(const YAML::Node& g, SectionContext& ctx, twin::GeometricPert
   } else if (const YAML::Node vals = g["values"]) {
     BindGeometricValues(vals, gp, ctx, out);
   } else {
-    c.Error(g, gp, "expected bounds (a bounds file) or values");
+    c.Error(g, gp, "expected bounds (a DH bounds file), origin ({length, angle}) or values");
   }
   if (g["scale"]) {
-    if (g["values"]) c.Error(g["scale"], gp + ".scale", "only used with bounds");
+    if (g["values"]) c.Error(g["scale"], gp + ".scale", "only used with bounds or origin");
     c.BindNumber(g, gp, "scale", &out->scale, "a non-negative factor", kNonNegative);
   }
 }

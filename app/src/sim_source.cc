@@ -43,7 +43,8 @@ class KinematicSource : public SimulatedSource {
     std::ostringstream os;
     os << "kinematic simulator (FK of the distorted model)";
     if (actual_.geometric_delta.size())
-      os << ", DH deltas max |.| " << actual_.geometric_delta.cwiseAbs().maxCoeff();
+      os << (actual_.geometric_delta.size() == 4 * actual_.model.num_joints() ? ", DH" : ", origin")
+         << " deltas max |.| " << actual_.geometric_delta.cwiseAbs().maxCoeff();
     return os.str();
   }
 

@@ -60,7 +60,9 @@ class TwinSource : public SimulatedSource {
     std::ostringstream os;
     os << "Bullet twin, " << twin_.num_bullet_links() << " Bullet links";
     if (twin_.geometric_delta().size())
-      os << ", DH deltas max |.| " << twin_.geometric_delta().cwiseAbs().maxCoeff();
+      os << (twin_.geometric_delta().size() == 4 * twin_.nominal_model().num_joints() ? ", DH"
+                                                                                      : ", origin")
+         << " deltas max |.| " << twin_.geometric_delta().cwiseAbs().maxCoeff();
     return os.str();
   }
 

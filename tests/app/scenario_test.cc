@@ -344,8 +344,30 @@ TEST(ScenarioTest, GeometricBoundsAndValuesExclusive) {
                           "    values: [{d: 0.1}, {d: 0.2}]\n");
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0],
-            "s.yaml:9: distortions.geometric: give either bounds (random errors) or "
-            "values, not both");
+            "s.yaml:9: distortions.geometric: give one of bounds (random DH errors), origin "
+            "(random joint-origin errors) or values, not several");
+  EXPECT_THAT(Problems(Base() + "distortions:\n"
+                                "  geometric:\n"  // 8
+                                "    bounds: planar2r.bounds.yaml\n"
+                                "    origin: {length: 0.001, angle: 0.002}\n"),
+              Contains(HasSubstr("s.yaml:9: distortions.geometric: give one of")));
+}
+
+// distortions.geometric.origin: both half-widths required, each a non-negative number.
+TEST(ScenarioTest, GeometricOriginBoundsChecked) {
+  const auto p = Problems(Base() +
+                          "distortions:\n"
+                          "  geometric:\n"
+                          "    origin: {length: -0.001}\n");  // 9
+  EXPECT_THAT(p, Contains("s.yaml:9: distortions.geometric.origin.angle: required"));
+  EXPECT_THAT(p, Contains("s.yaml:9: distortions.geometric.origin.length: expected a half-width "
+                          "in m, >= 0, got \"-0.001\""));
+  EXPECT_THAT(Problems(Base() + "distortions: {geometric: {origin: {length: 1, angle: 2, "
+                                "roll: 3}}}\n"),
+              Contains(HasSubstr("s.yaml:7: distortions.geometric.origin.roll: unknown key")));
+  EXPECT_THAT(Problems(Base() + "distortions: {geometric: {values: [{d: 0.1}, {d: 0}], "
+                                "scale: 2}}\n"),
+              Contains("s.yaml:7: distortions.geometric.scale: only used with bounds or origin"));
 }
 
 TEST(ScenarioTest, LineCenterOutsideLimits) {

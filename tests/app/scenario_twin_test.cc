@@ -13,6 +13,7 @@
 #include "test_support.h"
 #include "twincal/kinematics/robot_io.h"
 #include "twincal/twin/options_yaml.h"
+#include "twincal/twin/perturbation.h"
 
 namespace twincal::app {
 namespace {
@@ -102,6 +103,53 @@ TEST(ScenarioTwinTest, KinematicSimulatorReportsWhatTheRigidTwinReports) {
   EXPECT_GT(largest_noise, 1e-4);  // the reports do carry the sensor noise
   EXPECT_EQ(kinematic->Describe().substr(kinematic->Describe().find("DH deltas")),
             bullet->Describe().substr(bullet->Describe().find("DH deltas")));
+}
+
+// distortions.geometric.origin on an arm without a DH table (planar2r.urdf): every joint
+// origin and the tool transform get x y z errors within the length and roll pitch yaw errors
+// within the angle, the angle offsets none; both simulators apply the same draw.
+TEST(ScenarioTwinTest, OriginErrorsOnAUrdfArm) {
+  constexpr double kLengthM = 1e-3, kAngleRad = 2e-3;
+  constexpr double kRoundingTol = 1e-9;  // m: two FK paths, 2 links
+  const Scenario s = LoadScenarioString(
+      "name: t\nrobot: {file: planar2r.urdf}\nbudget: 3\n"
+      "distortions:\n"
+      "  geometric: {origin: {length: 1.0e-3, angle: 2.0e-3}}\n"
+      "sensor: {sigma_position: 0, sigma_rotation: 0}\n",
+      "s.yaml", kUrdfDir);
+  ASSERT_TRUE(s.robot_checked);
+  const twin::GeometricPerturbation& g = s.twin.geometric;
+  EXPECT_EQ(g.parameters, twin::GeometricPerturbation::Parameters::kOrigin);
+  const kinematics::RobotModel nominal = kinematics::LoadRobot(s.robot_file, s.load);
+  ASSERT_FALSE(nominal.dh());
+  constexpr int kPer = kinematics::RobotModel::kParamsPerJoint;
+  ASSERT_EQ(g.bounds.size(), nominal.num_origin_parameters());
+  const twin::ActualGeometry a =
+      twin::DrawActualGeometry(nominal, g, s.twin.encoder_offsets, s.DistortionSeed());
+  ASSERT_EQ(a.geometric_delta.size(), g.bounds.size());
+  for (int i = 0; i <= nominal.num_joints(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(g.bounds.segment<3>(kPer * i), Eigen::Vector3d::Constant(kLengthM));
+    EXPECT_EQ(g.bounds.segment<3>(kPer * i + 3), Eigen::Vector3d::Constant(kAngleRad));
+    EXPECT_LE(a.geometric_delta.segment<3>(kPer * i).cwiseAbs().maxCoeff(), kLengthM);
+    EXPECT_LE(a.geometric_delta.segment<3>(kPer * i + 3).cwiseAbs().maxCoeff(), kAngleRad);
+    EXPECT_GT(a.geometric_delta.segment<6>(kPer * i).cwiseAbs().maxCoeff(), 0.0);
+    if (i < nominal.num_joints()) {
+      EXPECT_EQ(g.bounds[kPer * i + 6], 0.0);  // the angle offset
+    }
+  }
+  const auto kinematic = MakeKinematicSource(s, nominal);
+  const auto bullet = MakeTwinSource(s, nominal);
+  EXPECT_THAT(bullet->Describe(), HasSubstr("origin deltas max |.| "));
+  double largest_error = 0;
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Vector2d q(0.3 * k - 0.6, 1.0 - 0.3 * k);
+    const Eigen::Vector3d p_truth = kinematic->TruePose(q).translation();
+    EXPECT_LT((p_truth - bullet->TruePose(q).translation()).norm(), kRoundingTol) << k;
+    EXPECT_LT((p_truth - a.ToolPose(q).translation()).norm(), kRoundingTol) << k;
+    largest_error = std::max(largest_error, (p_truth - nominal.ToolPose(q).translation()).norm());
+  }
+  EXPECT_GT(largest_error, 1e-4);  // the errors move the tool by more than noise would
 }
 
 // The kinematic simulator's safety check is the twin's: the same collision shapes (the
