@@ -86,6 +86,7 @@ void BindParametric(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
   if (const YAML::Node ph = ca["physics"]) BindPhysics(ph, c, &p.physics);
   if (const YAML::Node pr = ca["priors"]) BindPriors(pr, ctx, &p);
   c.BindBool(ca, kCp, "restart_physics", &p.restart_physics);
+  c.BindBool(ca, kCp, "sensor_level", &p.sensor_level);
   c.BindNumber(ca, kCp, "payload_radius", &p.payload_radius_m,
                "a positive distance in m (the payload's centre of mass from the tool frame)",
                kPositive);
@@ -213,7 +214,8 @@ void BindCalibrator(const YAML::Node& ca, SectionContext& ctx, calib::Calibrator
                    "priors",
                    "payload_guess",
                    "payload_radius",
-                   "restart_physics"}))
+                   "restart_physics",
+                   "sensor_level"}))
     return;
   using calib::ModelKind;
   using calib::ResidualOutputs;

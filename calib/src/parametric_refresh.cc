@@ -57,6 +57,24 @@ std::optional<Eigen::Isometry3d> RegisterPoints(const std::vector<Eigen::Vector3
   return X;
 }
 
+// With a levelled sensor, a base whose tilt the fit puts below this (rad) is taken as level:
+// gravity_base as given. A joint whose axis is vertical then stays unloaded (its play on the
+// side its last move left, as the twin's), where a tilt of the fit's noise (3e-5 rad on the
+// URDF WAM after 100 poses) would load it with torques of a few mN m, inside the side's
+// rounding band. Mounts are levelled to about 1 mrad; a machinist's level resolves 0.05.
+constexpr double kLevelToleranceRad = 2e-4;
+
+// Gravity in the base frame for a solve that starts from (or found) X_meas_base (m/s^2).
+Eigen::Vector3d GravityInBase(const ParametricStepOptions& options,
+                              const Eigen::Isometry3d& X_meas_base) {
+  if (!options.sensor_level) return options.gravity_base;
+  const double g = options.gravity_base.norm();
+  const Eigen::Vector3d g_base = X_meas_base.linear().transpose() * Eigen::Vector3d(0, 0, -g);
+  const double tilt_rad =
+      std::atan2(g_base.cross(options.gravity_base).norm(), g_base.dot(options.gravity_base));
+  return tilt_rad < kLevelToleranceRad ? options.gravity_base : g_base;
+}
+
 }  // namespace
 
 bool ParametricStepOptions::IsValid(std::string* why) const {
@@ -117,7 +135,7 @@ ParametricEstimate NominalEstimate(const kinematics::RobotModel& nominal,
   const int n = nominal.num_joints();
   e.compliance = Eigen::VectorXd::Zero(n);
   e.physics = PhysicsPriorMean(nominal, options);
-  e.gravity_base = options.gravity_base;
+  e.gravity_base = GravityInBase(options, e.X_meas_base);
   e.beams = BeamGeometry::Of(nominal);
   return e;
 }
@@ -212,6 +230,7 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
       }
     }
   }
+  o.gravity_base = GravityInBase(options, o.X_meas_base_initial);
   ParametricEstimate r = CalibrateNonlinear(nominal, measurements, o);
   if (!r.summary.IsSolutionUsable()) {
     *failure = FailureOf(r.summary);
@@ -222,7 +241,13 @@ ParametricEstimate IdentifyFrom(const kinematics::RobotModel& nominal,
   // the centres of mass and the beams).
   Eigen::VectorXd load_parameters = GetGeometricParameters(*o.load_model, r.parameter_set);
   for (int pass = 0; o.physics.any() && pass < options.max_load_passes; ++pass) {
-    if ((r.parameters - load_parameters).cwiseAbs().maxCoeff() <= kLoadGeometryTolerance) break;
+    const Eigen::Vector3d gravity_found = GravityInBase(options, r.X_meas_base);
+    const double gravity_moved_rad =
+        (gravity_found - o.gravity_base).norm() / std::max(o.gravity_base.norm(), 1e-12);
+    if ((r.parameters - load_parameters).cwiseAbs().maxCoeff() <= kLoadGeometryTolerance &&
+        gravity_moved_rad <= kLoadGeometryTolerance)
+      break;
+    o.gravity_base = gravity_found;
     o.load_model = r.model;
     load_parameters = r.parameters;
     o.geometry_initial = r.parameters;

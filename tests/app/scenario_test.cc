@@ -200,6 +200,11 @@ TEST(ScenarioTest, PayloadRadiusAndRestartParsedAndChecked) {
   EXPECT_EQ(radius(""), std::numeric_limits<double>::infinity());
   EXPECT_EQ(radius("calibrator: {payload_radius: 0.3}\n"), 0.3);
   EXPECT_TRUE(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.parametric.restart_physics);
+  EXPECT_FALSE(LoadScenarioString(Base(), "s.yaml", kUrdfDir).calibrator.parametric.sensor_level);
+  EXPECT_TRUE(LoadScenarioString(Base() + "calibrator: {sensor_level: true}\n", "s.yaml", kUrdfDir)
+                  .calibrator.parametric.sensor_level);
+  EXPECT_THAT(Problems(Base() + "calibrator: {sensor_level: 2}\n"),
+              Contains(HasSubstr("s.yaml:7: calibrator.sensor_level: expected")));
   EXPECT_FALSE(
       LoadScenarioString(Base() + "calibrator: {restart_physics: false}\n", "s.yaml", kUrdfDir)
           .calibrator.parametric.restart_physics);

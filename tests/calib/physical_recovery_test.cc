@@ -15,6 +15,7 @@
 #include "twincal/calib/parameter_bounds.h"
 #include "twincal/calib/parametric_refresh.h"
 #include "twincal/calib/physical_model.h"
+#include "twincal/kinematics/robot_io.h"
 #include "twincal/twin/twin.h"
 
 namespace twincal::calib {
@@ -216,6 +217,85 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   EXPECT_LT(rms, 4 * kHoldoutRmsM);
   EXPECT_GT(rms_nominal_loads, 3 * rms);
   (void)fit_nominal_loads;
+}
+
+// A base that is not level (sensor_level): the WAM from its URDF with joint 1's origin rolled
+// by 2 mrad, backlash on joints 1 to 4, seen by a levelled tracker at an unknown placement.
+// The roll is kinematically the measurement frame's: the fit may put it in either, and with
+// gravity fixed in the base frame the loads then miss it. Joint 1 (its axis 2 mrad off the
+// vertical) is then taken as unloaded where the twin's play follows its torque of 0.01 to
+// 0.04 N m. A levelled sensor states where gravity is whichever way the fit splits the roll;
+// on a level base it changes nothing.
+struct LevelFit {
+  Eigen::Vector3d gravity_base;
+  double fit_rms = 0, holdout_rms = 0;  // m
+};
+
+LevelFit FitOnATiltedBase(double base_roll_rad, bool sensor_level) {
+  constexpr int kPoses = 100;
+  const kinematics::RobotModel wam =
+      kinematics::LoadRobot(twincal::testing::DataPath("urdf/wam7.urdf"));
+  twin::TwinOptions o = PositionSensor();
+  o.geometric.parameters = twin::GeometricPerturbation::Parameters::kOrigin;
+  o.geometric.delta = Eigen::VectorXd::Zero(wam.num_origin_parameters());
+  o.geometric.delta[3] = base_roll_rad;  // j1.roll
+  for (const char* j : {"j1", "j2", "j3", "j4"}) {
+    twin::JointBacklash b;
+    b.joint = j;
+    b.width = 1e-3;
+    o.backlash.push_back(b);
+  }
+  o.sensor.X_meas_base =
+      Eigen::Translation3d(1.5, -0.5, -0.2) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
+  twin::Twin twin(wam, o, 31);
+  std::mt19937_64 rng(32);
+  const std::vector<Measurement> ms =
+      MeasureInSequence(twin, RandomConfigurations(wam, kPoses, rng));
+  ParametricStepOptions step;
+  step.physics.backlash = true;
+  step.estimate_X_meas_base = true;
+  step.use_priors = true;
+  step.gravity_base = o.simulation.gravity;
+  step.sensor_level = sensor_level;
+  bool ok = false;
+  const ParametricEstimate e = IdentifyParametric(wam, NominalEstimate(wam, step), ms, step, &ok);
+  EXPECT_TRUE(ok);
+  LevelFit f;
+  f.gravity_base = e.gravity_base;
+  f.fit_rms = e.summary.rms_position;
+  double s = 0;
+  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kHoldout, rng)) {
+    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
+    s += (e.PredictMeasurement(q).translation() - twin.Measure(q).X_meas_marker_truth.translation())
+             .squaredNorm();
+  }
+  f.holdout_rms = std::sqrt(s / kHoldout);
+  std::printf(
+      "base roll %g rad, sensor_level %d: gravity in the base frame [%.4g %.4g %.4g] "
+      "m/s^2, fit RMS %.3g m, hold-out RMS %.3g m\n",
+      base_roll_rad, sensor_level, f.gravity_base.x(), f.gravity_base.y(), f.gravity_base.z(),
+      f.fit_rms, f.holdout_rms);
+  return f;
+}
+
+TEST(PhysicalRecovery, ALevelledSensorGivesTheLoadsOfABaseThatIsNotLevel) {
+  constexpr double kBaseRollRad = 2e-3;
+  const Eigen::Vector3d g_given = twin::TwinOptions().simulation.gravity;
+  const LevelFit level = FitOnATiltedBase(kBaseRollRad, true);
+  const LevelFit fixed = FitOnATiltedBase(kBaseRollRad, false);
+  // The levelled fit's gravity is tilted by the roll in its base frame (to 5%), the other's
+  // is the given one.
+  EXPECT_EQ(fixed.gravity_base, g_given);
+  EXPECT_NEAR(level.gravity_base.norm(), g_given.norm(), 1e-12 * g_given.norm());
+  EXPECT_NEAR(level.gravity_base.head<2>().norm() / g_given.norm(), kBaseRollRad,
+              0.05 * kBaseRollRad);
+  EXPECT_GT(fixed.holdout_rms, 2.5 * level.holdout_rms);
+  // On a level base the fit's tilt is noise, below the level tolerance: the same fit.
+  const LevelFit level_base = FitOnATiltedBase(0.0, true);
+  const LevelFit level_base_fixed = FitOnATiltedBase(0.0, false);
+  EXPECT_EQ(level_base.gravity_base, g_given);
+  EXPECT_EQ(level_base.holdout_rms, level_base_fixed.holdout_rms);
+  EXPECT_LT(level_base.holdout_rms, 2 * kHoldoutRmsM);
 }
 
 // The payload's centre bound (payload_radius_m): the lander arm with bending links and no

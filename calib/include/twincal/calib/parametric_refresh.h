@@ -55,6 +55,16 @@ struct ParametricStepOptions {
   /// Calibrator into priors.bounds.
   std::string prior_bounds_file;
   Eigen::Vector3d gravity_base = kinematics::DefaultGravityBase();  ///< m/s^2, base frame
+  /// The sensor's frame is levelled (its z axis up, as a laser tracker's level sensor sets
+  /// it): gravity is g_meas = -|gravity_base| z_meas, and each solve takes it into the base
+  /// frame through the measurement frame it starts from, g_base = R_meas_base^T g_meas (the
+  /// load passes through the one it finds). The loads then follow where the fit puts the
+  /// base: an arm whose first axis is not vertical (a base that is not level, or joint-origin
+  /// errors that the measurement frame absorbs kinematically) gets the gravity its links
+  /// feel. A tilt below 2e-4 rad is taken as none (gravity_base as given), so that on a
+  /// level base the fit's noise does not load a vertical axis. Off: gravity_base is taken in
+  /// the base frame as given.
+  bool sensor_level = false;
 
   /// max_load_passes >= 0, huber_delta >= 0, payload_radius_m > 0, a payload guess of finite
   /// mass >= 0 and finite centre within the radius, finite gravity, prior sigmas > 0; else
