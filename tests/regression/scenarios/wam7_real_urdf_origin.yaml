@@ -4,7 +4,10 @@
 # (uniform, drawn per seed; the widths of the calibrator's default priors, priors.length 1 mm
 # and priors.angle 2 mrad), on top of the encoder offsets, bending, backlash on joints 1 to 4,
 # the 2 kg payload and the 10 um tracker at an unknown placement. The calibrator estimates
-# every joint origin (7 n + 6 = 55 parameters) with the default priors.
+# every joint origin (7 n + 6 = 55 parameters) with the default priors. The roll and pitch
+# errors of joint 1's origin tilt the arm's first axis off the vertical; the fit cannot tell
+# them from the tracker's rotation, so it takes gravity from the levelled tracker
+# (calibrator.sensor_level) and the loads follow the tilt.
 name: wam7_real_urdf_origin
 description: "WAM from its URDF: origin errors + offsets + bending + backlash + payload, 10 um tracker, hybrid"
 robot:
@@ -25,6 +28,7 @@ sensor:
   X_meas_base: {xyz: [1.5, -0.5, -0.2], rpy: [0, 0, 0.4]}
 calibrator:
   model: hybrid
+  sensor_level: true
   outputs: position
   estimate_X_meas_base: true
   physics: [link_bending, payload, backlash]
