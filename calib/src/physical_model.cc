@@ -100,6 +100,7 @@ PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
   L.A_M = Eigen::MatrixXd::Zero(2 * n, 4);
   L.play_side = Eigen::VectorXd::Constant(n, -1.0);
   L.unloaded.assign(n, false);
+  L.side_scale = Eigen::VectorXd::Constant(n, kBacklashTorqueScale);
   // Moment about `point` of gravity on the payload, as a row over pi = [m; m p_tool_payload]:
   // (p_tool + R_tool p - point) x m g = m (p_tool - point) x g + (R_tool s) x g.
   auto payload_moment = [&](const Eigen::Vector3d& point) {
@@ -127,7 +128,9 @@ PoseLoads ComputeLoads(const RobotModel& nominal, const BeamGeometry& beams,
           axis_model == nullptr
               ? z
               : Eigen::Vector3d(F_axis[b].linear() * axis_model->joints()[j].axis);
-      L.unloaded[j] = g_norm == 0.0 || z_axis.cross(g / g_norm).norm() < kUnloadedAxis;
+      const double tilt = g_norm == 0.0 ? 0.0 : z_axis.cross(g / g_norm).norm();  // sin
+      L.unloaded[j] = g_norm == 0.0 || tilt < kUnloadedAxis;
+      L.side_scale[j] = kBacklashTorqueScale * std::min(1.0, tilt / kSideScaleTiltRad);
     }
     if (q_previous != nullptr && q[j] < (*q_previous)[j]) L.play_side[j] = 1.0;
     if (!beams.bends[j]) continue;
@@ -201,15 +204,17 @@ Eigen::Isometry3d PhysicalToolPose(const RobotModel& geometry, const BeamGeometr
       dside[j] = 0.0;
     } else {
       const double sd = loads.tau_sd.size() == n ? loads.tau_sd[j] : 0.0;
-      if (sd > kBacklashTorqueScale) {
+      const double scale =
+          loads.side_scale.size() == n ? loads.side_scale[j] : kBacklashTorqueScale;
+      if (sd > scale) {
         // E[sign tau] for tau ~ N(tau, sd^2) and its derivative: 2 Phi(z) - 1, 2 phi(z) / sd.
         const double z = tau[j] / sd;
         side[j] = std::erf(z / std::sqrt(2.0));
         dside[j] = std::sqrt(2.0 / std::numbers::pi) / sd * std::exp(-0.5 * z * z);
       } else {
-        const double t = std::tanh(tau[j] / kBacklashTorqueScale);
+        const double t = std::tanh(tau[j] / scale);
         side[j] = t;
-        dside[j] = (1 - t * t) / kBacklashTorqueScale;
+        dside[j] = (1 - t * t) / scale;
       }
     }
   }

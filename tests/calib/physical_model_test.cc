@@ -109,6 +109,35 @@ TEST(PhysicalModel, UnloadedJointRestsOnTheSideOfItsLastMove) {
   EXPECT_NEAR(q_eff[0], q[0] + 1e-3, kFkTol);
 }
 
+// An axis near the vertical carries torques that scale with its tilt, and so does its side's
+// rounding band: with gravity 2 mrad off the WAM's first axis, joint 1's band is a tenth of
+// kBacklashTorqueScale and its side follows tanh(tau / band); the other joints keep the full
+// band. The Jacobian holds with the sharper band.
+TEST(PhysicalModel, SideBandScalesWithTheTiltOfANearVerticalAxis) {
+  constexpr double kTiltRad = 2e-3;
+  const kinematics::RobotModel wam = LoadDhArm("wam7");
+  const BeamGeometry beams = BeamGeometry::Of(wam);
+  const Eigen::Vector3d g_tilted = Eigen::AngleAxisd(kTiltRad, Eigen::Vector3d::UnitX()) * kGravity;
+  std::mt19937_64 rng(9);
+  Eigen::VectorXd q = RandomConfigurations(wam, 1, rng)[0];
+  q[1] = 0.8;  // joint 3's axis (along the upper arm) 0.8 rad off the vertical
+  const PoseLoads level = ComputeLoads(wam, beams, q, kGravity);
+  EXPECT_TRUE(level.unloaded[0]);
+  const PoseLoads tilted = ComputeLoads(wam, beams, q, g_tilted);
+  ASSERT_FALSE(tilted.unloaded[0]);
+  const double band = kBacklashTorqueScale * std::sin(kTiltRad) / kSideScaleTiltRad;
+  EXPECT_NEAR(tilted.side_scale[0], band, 1e-12 * band);
+  EXPECT_NEAR(std::abs(tilted.tau0[0]), 0.0, 0.1);  // N m: a tilt's torque
+  for (int j = 1; j < 4; ++j) EXPECT_EQ(tilted.side_scale[j], kBacklashTorqueScale) << j;
+  const PhysicalLayout lay{7};
+  Eigen::VectorXd phi = Eigen::VectorXd::Zero(lay.size());
+  phi[lay.backlash(0)] = 5e-4;
+  Eigen::VectorXd q_eff;
+  PhysicalToolPose(wam, beams, tilted, q, phi, nullptr, &q_eff);
+  EXPECT_NEAR(q_eff[0] - q[0], 5e-4 * std::tanh(tilted.tau0[0] / band), kFkTol);
+  ExpectJacobianMatchesCentralDifferences(wam, beams, tilted, q, SomePhysics(wam, rng), 0);
+}
+
 TEST(PhysicalModel, JacobianMatchesCentralDifferences) {
   const kinematics::RobotModel wam = LoadDhArm("wam7");
   const BeamGeometry beams = BeamGeometry::Of(wam);

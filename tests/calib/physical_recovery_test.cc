@@ -289,7 +289,9 @@ TEST(PhysicalRecovery, ALevelledSensorGivesTheLoadsOfABaseThatIsNotLevel) {
   EXPECT_NEAR(level.gravity_base.norm(), g_given.norm(), 1e-12 * g_given.norm());
   EXPECT_NEAR(level.gravity_base.head<2>().norm() / g_given.norm(), kBaseRollRad,
               0.05 * kBaseRollRad);
-  EXPECT_GT(fixed.holdout_rms, 2.5 * level.holdout_rms);
+  // Measured: 250 um without, 22.6 um with (86 um with the side's full band on joint 1).
+  EXPECT_GT(fixed.holdout_rms, 5 * level.holdout_rms);
+  EXPECT_LT(level.holdout_rms, 8 * kHoldoutRmsM);
   // On a level base the fit's tilt is noise, below the level tolerance: the same fit.
   const LevelFit level_base = FitOnATiltedBase(0.0, true);
   const LevelFit level_base_fixed = FitOnATiltedBase(0.0, false);

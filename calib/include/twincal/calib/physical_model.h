@@ -23,14 +23,15 @@
 //   q_eff_i = q_i + c_joint_i tau_i + beta_i s_i
 //   X_base_tool = prod_i [ X_{i-1}_Ji M_i(q_eff_i + offset_i) D_i ] X_n_tool,
 //   D_i = Tr(h_i) Rot(e1, c_i1 M_i1) Rot(e2, c_i2 M_i2) Tr(-h_i)
-// where s_i is the side of the free play: tanh(tau_i / kBacklashTorqueScale) for a joint that
-// carries gravity, and for a joint whose axis is parallel to gravity (no static load) the
-// side its last move left it on: -1 after the command increased (and for a pose with no
-// history: approached from below), +1 after it decreased, unchanged when it repeated. This is
-// the backlash behaviour of the twin (docs/twin_options.md). For selection (PoseLoads::tau_sd),
-// where the torque's sign is uncertain the side is its expectation instead: 2 Phi(tau / sd) - 1
-// for tau ~ N(tau, sd^2), whose derivative 2 phi(tau / sd) / sd spreads over the torques that
-// uncertainty spans rather than over kBacklashTorqueScale.
+// where s_i is the side of the free play: tanh(tau_i / s) for a joint that carries gravity
+// (s = kBacklashTorqueScale, scaled down with the tilt for an axis near the vertical), and for a
+// joint whose axis is parallel to gravity (no static load) the side its last move left it on: -1
+// after the command increased (and for a pose with no history: approached from below), +1 after it
+// decreased, unchanged when it repeated. This is the backlash behaviour of the twin
+// (docs/twin_options.md). For selection (PoseLoads::tau_sd), where the torque's sign is uncertain
+// the side is its expectation instead: 2 Phi(tau / sd) - 1 for tau ~ N(tau, sd^2), whose derivative
+// 2 phi(tau / sd) / sd spreads over the torques that uncertainty spans rather than over
+// kBacklashTorqueScale.
 //
 // Jacobian. d X_base_tool / d phi is exact for this model (loads are constants of q except
 // through pi): columns are twists of the joints and of the two hinge axes of each link on the
@@ -49,6 +50,11 @@ namespace twincal::calib {
 /// Below this (N m) the smooth sign of a gravity torque rounds off; the twin switches sides
 /// sharply, so only poses within this torque of a sign change disagree.
 inline constexpr double kBacklashTorqueScale = 1e-2;
+/// An axis closer than this to the vertical (rad, angle to gravity) carries torques that scale
+/// with its tilt: its rounding band is kBacklashTorqueScale times tilt / kSideScaleTiltRad, so
+/// that an axis 2 mrad off the vertical (torques of 0.01 to 0.04 N m on the WAM) is rounded
+/// by 1e-3 N m, not 1e-2.
+inline constexpr double kSideScaleTiltRad = 2e-2;
 
 /// Which physical terms a calibration estimates (each off by default).
 struct PhysicalTerms {
@@ -86,6 +92,9 @@ struct PoseLoads {
   Eigen::MatrixXd A_M;         ///< 2n x 4, row 2 i + a
   Eigen::VectorXd play_side;   ///< n: the last-move side (+-1) of joints with no static load
   std::vector<bool> unloaded;  ///< n: axis parallel to gravity
+  /// n: the rounding band of each loaded joint's side (N m): kBacklashTorqueScale, less for an
+  /// axis within kSideScaleTiltRad of the vertical. Empty: kBacklashTorqueScale for all.
+  Eigen::VectorXd side_scale;
   /// Empty, or n standard deviations of tau (N m, TorqueStddev): PhysicalToolPose then takes
   /// the side of a loaded joint whose sd exceeds kBacklashTorqueScale as its expectation
   /// E[sign tau] = erf(tau / (sqrt(2) sd)) for tau ~ N(tau, sd^2) (see the file comment).
