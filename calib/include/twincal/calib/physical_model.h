@@ -30,8 +30,7 @@
 // decreased, unchanged when it repeated. This is the backlash behaviour of the twin
 // (docs/twin_options.md). For selection (PoseLoads::tau_sd), where the torque's sign is uncertain
 // the side is its expectation instead: 2 Phi(tau / sd) - 1 for tau ~ N(tau, sd^2), whose derivative
-// 2 phi(tau / sd) / sd spreads over the torques that uncertainty spans rather than over
-// kBacklashTorqueScale.
+// 2 phi(tau / sd) / sd spreads over the torques that uncertainty spans rather than over s.
 //
 // Jacobian. d X_base_tool / d phi is exact for this model (loads are constants of q except
 // through pi): columns are twists of the joints and of the two hinge axes of each link on the
@@ -96,7 +95,7 @@ struct PoseLoads {
   /// axis within kSideScaleTiltRad of the vertical. Empty: kBacklashTorqueScale for all.
   Eigen::VectorXd side_scale;
   /// Empty, or n standard deviations of tau (N m, TorqueStddev): PhysicalToolPose then takes
-  /// the side of a loaded joint whose sd exceeds kBacklashTorqueScale as its expectation
+  /// the side of a loaded joint whose sd exceeds its band (side_scale) as its expectation
   /// E[sign tau] = erf(tau / (sqrt(2) sd)) for tau ~ N(tau, sd^2) (see the file comment).
   Eigen::VectorXd tau_sd;
 };
