@@ -62,6 +62,18 @@ TEST(LanderHybridRegression, BendingLinksPhysicalModelIvrBatches) {
                kMaxPhysicalMedianM, kMaxPhysicalWorstM);
 }
 
+// The lander arm from its URDF with joint-origin errors up to 1 mm and 2 mrad, bending and
+// backlash on joints 2 to 4 (tests/regression/scenarios/lander_urdf_origin.yaml), ivr at the
+// scenario's 100. Measured 2026-12-22, seeds 1-5: 39.0 23.0 27.6 46.1 43.1 um, median 39.0 um;
+// random 24.0 143 20.5 174 49.9 um. Thresholds about 2x the median and the worst.
+constexpr double kMaxUrdfOriginMedianM = 80e-6;
+constexpr double kMaxUrdfOriginWorstM = 100e-6;
+
+TEST(LanderHybridRegression, UrdfArmWithOriginErrorsIvr) {
+  ExpectWithin("lander_urdf_origin", {"tests/regression/scenarios/lander_urdf_origin.yaml", "ivr"},
+               kPhysicalSeeds, kMaxUrdfOriginMedianM, kMaxUrdfOriginWorstM);
+}
+
 TEST(LanderHybridRegression, PositionOnlyTracker) {
   ExpectWithin("lander_tracker", {"scenarios/lander_tracker.yaml", "gp-ucb", 40, 2000, 100}, kSeeds,
                kMaxTrackerMedianM, kMaxTrackerWorstM);
