@@ -42,9 +42,7 @@ class KinematicSource : public SimulatedSource {
   std::string Describe() const override {
     std::ostringstream os;
     os << "kinematic simulator (FK of the distorted model)";
-    if (actual_.geometric_delta.size())
-      os << (actual_.geometric_delta.size() == 4 * actual_.model.num_joints() ? ", DH" : ", origin")
-         << " deltas max |.| " << actual_.geometric_delta.cwiseAbs().maxCoeff();
+    os << DescribeGeometricDelta(actual_.geometric_delta, actual_.model.num_joints());
     return os.str();
   }
 
@@ -64,6 +62,14 @@ const twin::TwinOptions& CompleteTwinOptions(const Scenario& scenario) {
                            ": read without its robot (check_robot false): the per-joint "
                            "distortions are missing; a simulator needs LoadScenario(path)");
   return scenario.twin;
+}
+
+std::string DescribeGeometricDelta(const Eigen::VectorXd& delta, int num_joints) {
+  if (delta.size() == 0) return "";
+  std::ostringstream os;
+  os << (delta.size() == 4 * num_joints ? ", DH" : ", origin") << " deltas max |.| "
+     << delta.cwiseAbs().maxCoeff();
+  return os.str();
 }
 
 calib::Measurement SensorMeasurement(const Eigen::VectorXd& q,

@@ -56,6 +56,10 @@ std::unique_ptr<SimulatedSource> MakeSource(const Scenario& scenario,
 /// robot (LoadScenario with check_robot false): its per-joint distortions are not in it.
 const twin::TwinOptions& CompleteTwinOptions(const Scenario& scenario);
 
+/// ", DH deltas max |.| X" or ", origin deltas max |.| X" for a simulator's Describe: the
+/// largest geometric error it drew (size 4 n: DH, else origin; m or rad), "" for none.
+std::string DescribeGeometricDelta(const Eigen::VectorXd& delta, int num_joints);
+
 /// What the calibrator gets of a sensor report at command q: the reported pose and the
 /// sensor's kind and sigmas (no rotation sigma for a position sensor).
 calib::Measurement SensorMeasurement(const Eigen::VectorXd& q,

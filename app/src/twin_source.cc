@@ -59,10 +59,7 @@ class TwinSource : public SimulatedSource {
   std::string Describe() const override {
     std::ostringstream os;
     os << "Bullet twin, " << twin_.num_bullet_links() << " Bullet links";
-    if (twin_.geometric_delta().size())
-      os << (twin_.geometric_delta().size() == 4 * twin_.nominal_model().num_joints() ? ", DH"
-                                                                                      : ", origin")
-         << " deltas max |.| " << twin_.geometric_delta().cwiseAbs().maxCoeff();
+    os << DescribeGeometricDelta(twin_.geometric_delta(), twin_.nominal_model().num_joints());
     return os.str();
   }
 

@@ -51,6 +51,18 @@ std::vector<Measurement> MeasureInSequence(twin::Twin& twin,
   return ms;
 }
 
+// The twin's true marker positions at qs, each pose approached from 1 mrad below (as the
+// model predicts a pose with no history).
+std::vector<Eigen::Vector3d> TruthFromBelow(twin::Twin& twin, const kinematics::RobotModel& model,
+                                            const std::vector<Eigen::VectorXd>& qs) {
+  std::vector<Eigen::Vector3d> p_true;
+  for (const Eigen::VectorXd& q : qs) {
+    twin.Measure((q.array() - 1e-3).max(model.LowerLimits().array()).matrix());
+    p_true.push_back(twin.Measure(q).X_meas_marker_truth.translation());
+  }
+  return p_true;
+}
+
 // Measures kMeasurements poses in sequence with `twin`, fits with `options` (the geometry
 // held at the nominal: only the physical terms are estimated), and scores kHoldout new
 // poses, each approached from below (as the model predicts a pose with no history).
@@ -66,12 +78,12 @@ Recovery Recover(const kinematics::RobotModel& wam, const twin::TwinOptions& twi
   options.gravity_base = twin_options.simulation.gravity;
   Recovery r;
   r.result = CalibrateNonlinear(wam, ms, options);
+  const std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
+  const std::vector<Eigen::Vector3d> p_true = TruthFromBelow(twin, wam, holdout);
   double s = 0, s_rigid = 0;
-  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kHoldout, rng)) {
-    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
-    const Eigen::Vector3d p_true = twin.Measure(q).X_meas_marker_truth.translation();
-    s += (r.result.PredictMeasurement(q).translation() - p_true).squaredNorm();
-    s_rigid += (wam.ToolPose(q).translation() - p_true).squaredNorm();
+  for (size_t i = 0; i < holdout.size(); ++i) {
+    s += (r.result.PredictMeasurement(holdout[i]).translation() - p_true[i]).squaredNorm();
+    s_rigid += (wam.ToolPose(holdout[i]).translation() - p_true[i]).squaredNorm();
   }
   r.holdout_rms = std::sqrt(s / kHoldout);
   r.rigid_rms = std::sqrt(s_rigid / kHoldout);
@@ -185,12 +197,8 @@ TEST(PhysicalRecovery, BacklashBendingAndPayloadOnAPerturbedArmNeedLoadsOnTheFit
   twin::Twin twin(wam, o, 21);
   std::mt19937_64 rng(22);
   const std::vector<Measurement> ms = MeasureInSequence(twin, RandomConfigurations(wam, 150, rng));
-  std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
-  std::vector<Eigen::Vector3d> p_true;
-  for (const Eigen::VectorXd& q : holdout) {
-    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
-    p_true.push_back(twin.Measure(q).X_meas_marker_truth.translation());
-  }
+  const std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
+  const std::vector<Eigen::Vector3d> p_true = TruthFromBelow(twin, wam, holdout);
   ParametricStepOptions step;
   step.physics.link_bending = step.physics.backlash = step.physics.payload = true;
   step.gravity_base = o.simulation.gravity;
@@ -263,12 +271,11 @@ LevelFit FitOnATiltedBase(double base_roll_rad, bool sensor_level) {
   LevelFit f;
   f.gravity_base = e.gravity_base;
   f.fit_rms = e.summary.rms_position;
+  const std::vector<Eigen::VectorXd> holdout = RandomConfigurations(wam, kHoldout, rng);
+  const std::vector<Eigen::Vector3d> p_true = TruthFromBelow(twin, wam, holdout);
   double s = 0;
-  for (const Eigen::VectorXd& q : RandomConfigurations(wam, kHoldout, rng)) {
-    twin.Measure((q.array() - 1e-3).max(wam.LowerLimits().array()).matrix());
-    s += (e.PredictMeasurement(q).translation() - twin.Measure(q).X_meas_marker_truth.translation())
-             .squaredNorm();
-  }
+  for (size_t i = 0; i < holdout.size(); ++i)
+    s += (e.PredictMeasurement(holdout[i]).translation() - p_true[i]).squaredNorm();
   f.holdout_rms = std::sqrt(s / kHoldout);
   std::printf(
       "base roll %g rad, sensor_level %d: gravity in the base frame [%.4g %.4g %.4g] "
